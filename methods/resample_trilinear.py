@@ -2,7 +2,8 @@
 
 LaMar, Hamann & Joy (1999), Section 4, eq. (3) and the formula after it:
 ``f(p) = sum_{i,j,k in {0,1}} f_{x0+i, y0+j, z0+k} L_i(u) L_j(v) L_k(w)`` with
-``L_0(t) = 1 - t``, ``L_1(t) = t`` and (u, v, w) p's local parameters in its S cell.
+``L_0(t) = 1 - t``, ``L_1(t) = t`` and (u, v, w) p's local parameters in its S cell, the sum
+:func:`methods.stencil.tensor_stencil` (one vector load per pair of x-neighbours).
 """
 
 from __future__ import annotations
@@ -11,37 +12,39 @@ import numba as nb
 import numpy as np
 
 from .parallel import run_rows
-from .resampling import cell_and_fraction, clamp_reach, logical, prepare, vertex_ranges
+from .resampling import ROW_CHUNK, clamp_reach, logical, prepare, row_cells, vertex_ranges
+from .stencil import tensor_stencil
 
 
 @nb.njit(cache=True, nogil=True)
 def _trilinear_kernel(j0, j1, src, a, bg, reach, kstart, kstop, out):
     nz, ny, nx = src.shape
-    rz, ry, rx = reach[0], reach[1], reach[2]
+    dims = np.array([nz, ny, nx])
+    flat = src.ravel()
+    sy_ = nx
+    sz_ = ny * nx
     nj, ni, nk = out.shape
+    d = np.ascontiguousarray(a[:3, 0])
+    b = np.empty(3)
+    off = np.empty(ROW_CHUNK, np.int64)
+    tz = np.empty(ROW_CHUNK)
+    ty = np.empty(ROW_CHUNK)
+    tx = np.empty(ROW_CHUNK)
+    inside = np.empty(ROW_CHUNK, np.bool_)
     for j in range(j0, j1):
         for i in range(ni):
-            bz = a[0, 1] * j + a[0, 2] * i + a[0, 3]
-            by = a[1, 1] * j + a[1, 2] * i + a[1, 3]
-            bx = a[2, 1] * j + a[2, 2] * i + a[2, 3]
-            for k in range(kstart[j, i], kstop[j, i]):
-                sz = bz + a[0, 0] * k
-                sy = by + a[1, 0] * k
-                sx = bx + a[2, 0] * k
-                if (sz < -rz or sz > nz - 1 + rz or sy < -ry or sy > ny - 1 + ry or sx < -rx
-                        or sx > nx - 1 + rx):
-                    out[j, i, k] = bg
-                    continue
-                z0, w = cell_and_fraction(sz, nz)
-                y0, v = cell_and_fraction(sy, ny)
-                x0, u = cell_and_fraction(sx, nx)
-                c00 = src[z0, y0, x0] * (1.0 - u) + src[z0, y0, x0 + 1] * u
-                c01 = src[z0, y0 + 1, x0] * (1.0 - u) + src[z0, y0 + 1, x0 + 1] * u
-                c10 = src[z0 + 1, y0, x0] * (1.0 - u) + src[z0 + 1, y0, x0 + 1] * u
-                c11 = src[z0 + 1, y0 + 1, x0] * (1.0 - u) + src[z0 + 1, y0 + 1, x0 + 1] * u
-                c0 = c00 * (1.0 - v) + c01 * v
-                c1 = c10 * (1.0 - v) + c11 * v
-                out[j, i, k] = c0 * (1.0 - w) + c1 * w
+            for r in range(3):
+                b[r] = a[r, 1] * j + a[r, 2] * i + a[r, 3]
+            for k0 in range(kstart[j, i], kstop[j, i], ROW_CHUNK):
+                n = min(ROW_CHUNK, kstop[j, i] - k0)
+                row_cells(b, d, k0, n, dims, reach, sz_, sy_, off, tz, ty, tx, inside)
+                for m in range(n):
+                    if inside[m]:
+                        w, v, u = tz[m], ty[m], tx[m]
+                        out[j, i, k0 + m] = tensor_stencil(flat, off[m], sy_, sz_, (1.0 - w, w),
+                                                           (1.0 - v, v), (1.0 - u, u))
+                    else:
+                        out[j, i, k0 + m] = bg
 
 
 def resample_trilinear(values, t_to_s, shape, background=None, dtype=np.float32,

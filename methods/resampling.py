@@ -50,6 +50,46 @@ def cell_and_fraction(s, n):
     return c, s - c
 
 
+#: T vertices per pass of :func:`row_cells` (its scratch arrays stay in L1)
+ROW_CHUNK = 64
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _clamp_to(s, hi):
+    s = s if s > 0.0 else 0.0
+    return s if s < hi else hi
+
+
+@nb.njit(cache=True, nogil=True)
+def row_cells(b, d, k0, n, dims, reach, sz_, sy_, off, tz, ty, tx, inside):
+    """The S cells of the T vertices ``k0 .. k0+n-1`` of one ray-major row, in one branch-free
+    (vectorised) pass; a resampler's kernel then sums each cell's stencil.
+
+    The vertex at k is at S index ``b + k d`` (``b``, ``d``: 3-vectors z, y, x). Per vertex m:
+    ``inside[m]``: within ``reach`` of S's box (else it gets the background); the position
+    clamped to the box, its cell c = :func:`cell_and_fraction`'s and fractions ``tz, ty, tx``;
+    ``off[m] = c_z sz_ + c_y sy_ + c_x``, the cell's flat index for strides ``sz_, sy_``.
+    """
+    nz, ny, nx = dims[0], dims[1], dims[2]
+    for m in range(n):
+        kf = float(k0 + m)
+        sz = b[0] + d[0] * kf
+        sy = b[1] + d[1] * kf
+        sx = b[2] + d[2] * kf
+        inside[m] = ((sz >= -reach[0]) & (sz <= nz - 1 + reach[0]) & (sy >= -reach[1])
+                     & (sy <= ny - 1 + reach[1]) & (sx >= -reach[2]) & (sx <= nx - 1 + reach[2]))
+        cz = _clamp_to(sz, nz - 1.0)
+        cy = _clamp_to(sy, ny - 1.0)
+        cx = _clamp_to(sx, nx - 1.0)
+        fz = min(np.floor(cz), nz - 2.0)
+        fy = min(np.floor(cy), ny - 2.0)
+        fx = min(np.floor(cx), nx - 2.0)
+        tz[m] = cz - fz
+        ty[m] = cy - fy
+        tx[m] = cx - fx
+        off[m] = int(fz) * sz_ + int(fy) * sy_ + int(fx)
+
+
 def prepare(values, t_to_s, shape, background, dtype):
     """Validate common resampler inputs; return (S array, affine, background, output array).
 
@@ -58,6 +98,9 @@ def prepare(values, t_to_s, shape, background, dtype):
     view ``out.transpose(2, 0, 1)`` (see :func:`logical`).
     """
     values = np.ascontiguousarray(values)
+    if values.dtype.kind not in "iuf" or not values.dtype.isnative:
+        values = values.astype(np.float32 if values.dtype.kind not in "iuf"
+                               else values.dtype.newbyteorder("="))
     if values.ndim != 3 or min(values.shape) < 2:
         raise InputError(f"volume: expected a 3-D array with every axis >= 2, got {values.shape}")
     a = np.ascontiguousarray(np.asarray(t_to_s, dtype=np.float64))
