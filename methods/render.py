@@ -11,6 +11,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 from . import registry, sparse
@@ -156,14 +157,33 @@ def normals_from_t_gradient(grad: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """Eye-space unit normals (x right, y up, z toward viewer) from T-index gradients.
 
     T is isotropic in world units, so the gradient in T index (k, j, i) = camera (depth, down,
-    right) has the world gradient's direction. Normals are flipped to face the viewer; a zero
-    gradient gives (0, 0, 1).
+    right) has the world gradient's direction: eye = (g_i, -g_j, -g_k), normalised. Normals are
+    flipped to face the viewer; a zero gradient gives (0, 0, 1); pixels without a hit get 0.
     """
-    eye = np.stack([grad[..., 2], -grad[..., 1], -grad[..., 0]], axis=-1)
-    norm = np.linalg.norm(eye, axis=-1, keepdims=True)
-    n = np.where(norm > 0, eye / np.where(norm > 0, norm, 1.0), np.array([0.0, 0.0, 1.0]))
-    n = np.where(n[..., 2:3] < 0, -n, n)
-    return np.where(mask[..., None], n, 0.0).astype(np.float32)
+    out = np.zeros(mask.shape + (3,), np.float32)
+    _eye_normals(np.ascontiguousarray(grad, np.float64), np.ascontiguousarray(mask), out)
+    return out
+
+
+@nb.njit(cache=True)
+def _eye_normals(grad, mask, out):
+    h, w = mask.shape
+    for r in range(h):
+        for c in range(w):
+            if not mask[r, c]:
+                continue
+            x = grad[r, c, 2]
+            y = -grad[r, c, 1]
+            z = -grad[r, c, 0]
+            norm = np.sqrt(x * x + y * y + z * z)
+            if not norm > 0.0:
+                out[r, c, 2] = 1.0
+                continue
+            if z < 0.0:
+                norm = -norm
+            out[r, c, 0] = x / norm
+            out[r, c, 1] = y / norm
+            out[r, c, 2] = z / norm
 
 
 @dataclass

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from .hits import HitBuffer
@@ -27,11 +28,24 @@ class Material:
 
 def shade(hits: HitBuffer, material: Material = Material()) -> np.ndarray:
     """Linear RGB image (H, W, 3) float32 of a hit buffer (module docstring)."""
-    h, w = hits.mask.shape
-    rgb = np.empty((h, w, 3), np.float32)
-    rgb[:] = np.clip(np.asarray(material.background, np.float32), 0.0, 1.0)
-    nz = np.clip(hits.normal[hits.mask, 2].astype(np.float64), 0.0, 1.0)
-    c = np.asarray(material.albedo) * (material.ambient + material.diffuse * nz)[:, None]
-    c += (material.specular * nz ** material.shininess)[:, None]
-    rgb[hits.mask] = np.clip(c, 0.0, 1.0)
+    rgb = np.empty(hits.mask.shape + (3,), np.float32)
+    _shade(np.ascontiguousarray(hits.mask), np.ascontiguousarray(hits.normal[..., 2]),
+           np.asarray(material.albedo, np.float64), float(material.ambient),
+           float(material.diffuse), float(material.specular), float(material.shininess),
+           np.clip(np.asarray(material.background, np.float64), 0.0, 1.0), rgb)
     return rgb
+
+
+@nb.njit(cache=True)
+def _shade(mask, nz, albedo, ambient, diffuse, specular, shininess, background, rgb):
+    h, w = mask.shape
+    for r in range(h):
+        for c in range(w):
+            if not mask[r, c]:
+                for ch in range(3):
+                    rgb[r, c, ch] = background[ch]
+                continue
+            n = min(max(np.float64(nz[r, c]), 0.0), 1.0)
+            spec = specular * n ** shininess
+            for ch in range(3):
+                rgb[r, c, ch] = min(max(albedo[ch] * (ambient + diffuse * n) + spec, 0.0), 1.0)

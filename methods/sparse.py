@@ -35,7 +35,6 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
-from scipy import ndimage
 
 from .parallel import run_rows
 
@@ -69,6 +68,88 @@ def overshoot(n_taps: int) -> float:
     return (4.0 / 3.0) ** 3 if n_taps == 4 else 1.0
 
 
+@nb.njit(cache=True, nogil=True)
+def _window_min_max(lo, hi, r):
+    """Per cell, the min of ``lo`` and the max of ``hi`` over the cube of cells within
+    Chebyshev distance r, clamped to the array (scipy.ndimage's minimum_filter and
+    maximum_filter of size 2r + 1 with mode "nearest"), as three separable passes."""
+    nz, ny, nx = lo.shape
+    lo1 = np.empty_like(lo)
+    hi1 = np.empty_like(hi)
+    for z in range(nz):
+        for y in range(ny):
+            for x in range(nx):
+                a = lo[z, y, x]
+                b = hi[z, y, x]
+                for w in range(max(x - r, 0), min(x + r, nx - 1) + 1):
+                    a = a if a < lo[z, y, w] else lo[z, y, w]
+                    b = b if b > hi[z, y, w] else hi[z, y, w]
+                lo1[z, y, x] = a
+                hi1[z, y, x] = b
+    lo2 = lo1.copy()
+    hi2 = hi1.copy()
+    for z in range(nz):
+        for y in range(ny):
+            for w in range(max(y - r, 0), min(y + r, ny - 1) + 1):
+                for x in range(nx):
+                    lo2[z, y, x] = lo2[z, y, x] if lo2[z, y, x] < lo1[z, w, x] else lo1[z, w, x]
+                    hi2[z, y, x] = hi2[z, y, x] if hi2[z, y, x] > hi1[z, w, x] else hi1[z, w, x]
+    lo3 = lo2.copy()
+    hi3 = hi2.copy()
+    for z in range(nz):
+        for w in range(max(z - r, 0), min(z + r, nz - 1) + 1):
+            for y in range(ny):
+                for x in range(nx):
+                    lo3[z, y, x] = lo3[z, y, x] if lo3[z, y, x] < lo2[w, y, x] else lo2[w, y, x]
+                    hi3[z, y, x] = hi3[z, y, x] if hi3[z, y, x] > hi2[w, y, x] else hi2[w, y, x]
+    return lo3, hi3
+
+
+@nb.njit(cache=True, nogil=True)
+def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
+    """The padded grid of S cells whose neighbourhood may hold the surface (module docstring).
+
+    Cell (z, y, x) of the grid is S cell (z, y, x) - pad. Its interval is S's (the nearest edge
+    cell's for the padding, united with the background ``bg`` there); U is the union over the
+    cells within Chebyshev distance r; the cell is active where ``iso`` lies in
+    ``[mid(U) - weight half(U), mid(U) + weight half(U)]`` widened by 1e-6 of U's magnitude, or,
+    within r of S's faces, where that range reaches above ``iso`` (a cap).
+    """
+    sz, sy, sx = s_lo.shape
+    shape = (sz + 2 * pad, sy + 2 * pad, sx + 2 * pad)
+    lo = np.empty(shape, np.float32)
+    hi = np.empty(shape, np.float32)
+    for z in range(shape[0]):
+        zz = min(max(z - pad, 0), sz - 1)
+        for y in range(shape[1]):
+            yy = min(max(y - pad, 0), sy - 1)
+            for x in range(shape[2]):
+                xx = min(max(x - pad, 0), sx - 1)
+                a = s_lo[zz, yy, xx]
+                b = s_hi[zz, yy, xx]
+                if zz != z - pad or yy != y - pad or xx != x - pad:
+                    a = min(a, bg)
+                    b = max(b, bg)
+                lo[z, y, x] = a
+                hi[z, y, x] = b
+    lo, hi = _window_min_max(lo, hi, r)
+    active = np.empty(shape, np.bool_)
+    for z in range(shape[0]):
+        for y in range(shape[1]):
+            for x in range(shape[2]):
+                u_lo = np.float64(lo[z, y, x])
+                u_hi = np.float64(hi[z, y, x])
+                mid = 0.5 * (u_lo + u_hi)
+                half = 0.5 * (u_hi - u_lo) * weight
+                margin = 1e-6 * max(abs(u_lo), abs(u_hi))
+                top = mid + half + margin
+                act = iso >= mid - half - margin and iso <= top
+                near = (z - pad < r or z - pad > sz - 1 - r or y - pad < r
+                        or y - pad > sy - 1 - r or x - pad < r or x - pad > sx - 1 - r)
+                active[z, y, x] = act or (near and top >= iso)
+    return active
+
+
 @nb.njit(cache=True)
 def _active_cell(active, r, a, k, j, i):
     # whether T cell (k, j, i) may hold the surface: its centre's S cell is active
@@ -84,12 +165,40 @@ def _active_cell(active, r, a, k, j, i):
     return active[cz, cy, cx]
 
 
+@nb.njit(cache=True)
+def _k_window(active, r, a, nk, j, i):
+    # the k range [k0, k1) of T cells (k, j, i) whose centre may lie on ``active``'s grid
+    # (S cell index + r in [0, shape)), one cell of slack each way: cells outside it are not
+    # active, so the scans below need not test them
+    k0 = 0.0
+    k1 = nk - 1.0
+    for ax in range(3):
+        base = a[ax, 0] * 0.5 + a[ax, 1] * (j + 0.5) + a[ax, 2] * (i + 0.5) + a[ax, 3]
+        lo = -r - base
+        hi = active.shape[ax] - r - base
+        d = a[ax, 0]
+        if d == 0.0:
+            if lo > 0.0 or hi <= 0.0:
+                return 0, 0
+            continue
+        t0 = lo / d
+        t1 = hi / d
+        if d < 0.0:
+            t0, t1 = t1, t0
+        k0 = max(k0, np.floor(t0) - 1.0)
+        k1 = min(k1, np.ceil(t1) + 1.0)
+    if k1 <= k0:
+        return 0, 0
+    return int(k0), int(k1)
+
+
 @nb.njit(cache=True, nogil=True)
 def _cell_ranges(j0, j1, active, r, a, nk, start, stop):
     for j in range(j0, j1):
         for i in range(start.shape[1]):
+            k0, k1 = _k_window(active, r, a, nk, j, i)
             first = -1
-            for k in range(nk - 1):
+            for k in range(k0, k1):
                 if _active_cell(active, r, a, k, j, i):
                     first = k
                     break
@@ -98,7 +207,7 @@ def _cell_ranges(j0, j1, active, r, a, nk, start, stop):
                 stop[j, i] = 0
                 continue
             last = first
-            for k in range(nk - 2, first, -1):
+            for k in range(k1 - 1, first, -1):
                 if _active_cell(active, r, a, k, j, i):
                     last = k
                     break
@@ -140,29 +249,8 @@ def plan(volume, grid, resampler: str, tracer_module: str, iso: float,
     pad = r + 1
     # cells outside S hold T vertices of the clamped extension (the edge cells' values) or,
     # farther out, the background (methods.resampling): their interval is the union of both
-    bg = np.float32(background)
-    lo = np.pad(s_lo, pad, mode="edge")
-    hi = np.pad(s_hi, pad, mode="edge")
-    inside = np.zeros(lo.shape, bool)
-    inside[pad:-pad, pad:-pad, pad:-pad] = True
-    lo = np.where(inside, lo, np.minimum(lo, bg))
-    hi = np.where(inside, hi, np.maximum(hi, bg))
-    size = 2 * r + 1
-    u_lo = ndimage.minimum_filter(lo, size=size, mode="nearest")
-    u_hi = ndimage.maximum_filter(hi, size=size, mode="nearest")
-    mid = 0.5 * (u_lo.astype(np.float64) + u_hi)
-    half = 0.5 * (u_hi.astype(np.float64) - u_lo) * overshoot(tracer.N_TAPS)
-    margin = 1e-6 * np.maximum(np.abs(u_lo), np.abs(u_hi))
-    active = (iso >= mid - half - margin) & (iso <= mid + half + margin)
-    # caps: near S's faces, wherever the solid {f > iso} may reach a face (methods.caster)
-    layer = np.zeros(lo.shape, bool)
-    for axis, n in enumerate(s_lo.shape):
-        c = np.arange(lo.shape[axis]) - pad          # real cell index along this axis
-        near = (c < r) | (c > n - 1 - r)
-        shape = [1, 1, 1]
-        shape[axis] = -1
-        layer |= near.reshape(shape)
-    active |= layer & (mid + half + margin >= iso)
+    active = _active_s_cells(s_lo, s_hi, pad, r, np.float32(background), float(iso),
+                             overshoot(tracer.N_TAPS))
     nk, nj, ni = grid.shape
     cstart = np.empty((nj - 1, ni - 1), np.int64)
     cstop = np.empty_like(cstart)
