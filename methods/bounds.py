@@ -93,17 +93,23 @@ def active_ranges(t: np.ndarray, background: float, lo_off: int, n_taps: int):
     return start, stop
 
 
-def run_bounds(kernel, t: np.ndarray, start=None, stop=None, lo=None, hi=None):
-    """Run a tracer's interval kernel ``kernel(a0, a1, t, start, stop, lo, hi)`` over the rows
-    of cells of ``t``: cells ``[start, stop)`` along the last axis (default all), into ``lo``
-    and ``hi`` (float32, allocated if None); returns ``(lo, hi)``."""
+def run_bounds(kernel, t: np.ndarray, start=None, stop=None, lo=None, hi=None, base=None):
+    """Run a tracer's interval kernel ``kernel(a0, a1, t, start, stop, base, lo, hi)`` over the
+    rows of cells of ``t``: cells ``[start, stop)`` along the last axis (default all), into
+    ``lo`` and ``hi`` (float32, allocated full-size if None); returns ``(lo, hi)``.
+
+    Cell c of row (a, b) is stored at ``[a, b, c - base[a, b]]`` (default base 0: the arrays
+    have t's cell shape); :func:`prefix_bounds` stores a row from its first cell on.
+    """
     shape = tuple(n - 1 for n in t.shape)
     if lo is None:
         lo = np.empty(shape, np.float32)
         hi = np.empty(shape, np.float32)
     if start is None:
         start, stop = full_ranges(shape)
-    run_rows(kernel, t.shape[0] - 1, t, start, stop, lo, hi)
+    if base is None:
+        base = np.zeros(shape[:2], np.int64)
+    run_rows(kernel, t.shape[0] - 1, t, start, stop, base, lo, hi)
     return lo, hi
 
 
@@ -113,10 +119,12 @@ def full_ranges(shape) -> tuple[np.ndarray, np.ndarray]:
 
 
 PREFIX_CHUNK = 24
+#: cells of interval storage per row of cells (:func:`prefix_bounds`)
+PREFIX_CAPACITY = 3 * PREFIX_CHUNK
 
 
 @nb.njit(cache=True, nogil=True)
-def _advance(j0, j1, cell_lo, cell_hi, iso, s, e, cstop, first, state, chunk):
+def _advance(j0, j1, cell_lo, cell_hi, iso, base, s, e, cstop, first, state, chunk):
     # After the cells [s, e) of each row got their intervals: look for the row's first
     # candidate there, and set the next window. state 0: searching; 1: found, one more chunk
     # to go; 2: finished (e is then the end of the computed prefix).
@@ -128,7 +136,7 @@ def _advance(j0, j1, cell_lo, cell_hi, iso, s, e, cstop, first, state, chunk):
                 lo = cell_lo[j, i]
                 hi = cell_hi[j, i]
                 for k in range(s[j, i], e[j, i]):
-                    if lo[k] <= iso and iso <= hi[k]:
+                    if lo[k - base[j, i]] <= iso and iso <= hi[k - base[j, i]]:
                         first[j, i] = k
                         state[j, i] = 1
                         break
@@ -147,25 +155,31 @@ def prefix_bounds(cell_bounds, t: np.ndarray, cstart: np.ndarray, cstop: np.ndar
                   cell_lo: np.ndarray, cell_hi: np.ndarray, iso: float,
                   chunk: int = PREFIX_CHUNK):
     """Intervals only as far as rays need them: per row of cells, front to back in chunks of
-    ``chunk`` cells, up to one chunk past the row's first candidate (or to ``cstop``).
+    ``chunk`` cells, up to one chunk past the row's first candidate (or to ``cstop``), and at
+    most ``cell_lo.shape[2]`` cells (the storage capacity) from ``cstart``.
 
-    The first candidate of a row is the same as with all intervals computed; cells past the
-    computed prefix ``done`` (exclusive) have no interval, and the caster tests them without
-    skipping, so images are unchanged. ``cell_bounds(t, start, stop, lo, hi)`` is the tracer's.
-    Returns ``(first, done)``, per row: the first candidate (-1: none in [cstart, cstop)) and
-    the end of the computed prefix.
+    Cell k of row (j, i) is stored at ``cell_lo[j, i, k - cstart[j, i]]``, so the storage is
+    a few dozen cells per row whatever T's depth (fresh memory is costly to touch). Cells past
+    the computed prefix ``done`` (exclusive) have no interval, and the caster tests them
+    without skipping, so images are unchanged. ``cell_bounds(t, start, stop, lo, hi, base)``
+    is the tracer's. Returns ``(first, done)``, per row: the first candidate (-1: none in
+    [cstart, cstop); ``done`` where the capacity ran out before one was found, as every cell
+    before it excludes iso) and the end of the computed prefix.
     """
     first = np.full(cstart.shape, -1, np.int64)
     state = np.zeros(cstart.shape, np.int64)
+    limit = np.minimum(cstop, cstart + cell_lo.shape[2])
     s = cstart.copy()
-    e = np.minimum(cstart + chunk, cstop)
+    e = np.minimum(cstart + chunk, limit)
     state[e <= s] = 2
     while True:
         live = state != 2
         if not live.any():
             break
         stop = np.where(live, e, s)
-        cell_bounds(t, s, stop, cell_lo, cell_hi)
-        run_rows(_advance, s.shape[0], cell_lo, cell_hi, float(iso), s, e, cstop, first, state,
-                 chunk)
+        cell_bounds(t, s, stop, cell_lo, cell_hi, cstart)
+        run_rows(_advance, s.shape[0], cell_lo, cell_hi, float(iso), cstart, s, e, limit, first,
+                 state, chunk)
+    unknown = (first < 0) & (e < cstop)
+    first[unknown] = e[unknown]
     return first, e

@@ -13,10 +13,11 @@ interpolant, as module-level numba functions:
 * ``weights(t, out)``, ``dweights(t, out)``: 1-D basis weights and their derivatives;
 * ``segment(g) -> (c0, c1, c2, c3)``: power-basis coefficients of a cell's segment in t in [0, 1]
   from the ray profile at the stencil's planes;
-* ``cell_bounds(T, start, stop, lo, hi)``: per-cell intervals (a Python function) for T in any
-  axis order, computed for the cells ``[start, stop)`` of each row along the last axis (see
-  :func:`methods.bounds.active_ranges`). The caster passes T ray-major, (j, i, k), so that a
-  ray's cells are contiguous.
+* ``cell_bounds(T, start, stop, lo, hi, base)``: per-cell intervals (a Python function) for T
+  in any axis order, computed for the cells ``[start, stop)`` of each row along the last axis
+  (see :func:`methods.bounds.active_ranges`), cell c of row (a, b) stored at
+  ``[a, b, c - base[a, b]]`` (:func:`methods.bounds.run_bounds`). The caster passes T
+  ray-major, (j, i, k), so that a ray's cells are contiguous.
 
 *Clipping.* The rendered solid is {f > iso} clipped to S's box, as the reference renderers
 close it (:mod:`metrics.reference`). Each ray is clipped to the k interval [k_in, k_out] where it
@@ -126,8 +127,9 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, cstart, cstop, jrow, icol, is
     # column's first candidate cell (-1: the column interval excludes iso). The cells of a
     # column that can hold the surface at all lie in [cstart, cstop) (a sparse plan's range,
     # or the cells whose stencil is not all background). With skipping, cells have intervals
-    # only in [cstart, done) (methods.bounds.prefix_bounds); later cells are tested without
-    # skipping. a is t_to_s, m camera_to_world, s_shape S's shape (module doc, "Clipping").
+    # only in [cstart, done), cell k at [j, i, k - cstart] (methods.bounds.prefix_bounds);
+    # later cells are tested without skipping. a is t_to_s, m camera_to_world, s_shape S's
+    # shape (module doc, "Clipping").
     nj, ni, nk = t.shape
     height = jrow.shape[0]
     width = icol.shape[0]
@@ -200,8 +202,8 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, cstart, cstop, jrow, icol, is
                 nskip = 0
             ntest = 0
             for k in range(k_first, k_last):
-                if skip and k < done[j0, i0] and (iso < cell_lo[j0, i0, k]
-                                                  or iso > cell_hi[j0, i0, k]):
+                if skip and k < done[j0, i0] and (iso < cell_lo[j0, i0, k - k_range0]
+                                                  or iso > cell_hi[j0, i0, k - k_range0]):
                     nskip += 1
                     continue
                 ntest += 1

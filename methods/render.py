@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 from . import registry, sparse
-from .bounds import active_ranges, full_ranges, prefix_bounds
+from .bounds import PREFIX_CAPACITY, active_ranges, full_ranges, prefix_bounds
 from .caster import PROFILE_SNAP, kernel_for, run_kernel
 from .errors import InputError
 from .hits import HitBuffer
@@ -124,7 +124,8 @@ def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str
     else:
         cstart, cstop = full_ranges(tuple(n - 1 for n in t.shape))
     if skip:
-        shape = tuple(n - 1 for n in t.shape)
+        nj, ni, nk = t.shape
+        shape = (nj - 1, ni - 1, min(nk - 1, PREFIX_CAPACITY))
         cell_lo = np.empty(shape, np.float32)
         cell_hi = np.empty(shape, np.float32)
         first, done = prefix_bounds(module.cell_bounds, t, cstart, cstop, cell_lo, cell_hi, iso)

@@ -32,7 +32,7 @@ def _cell_row(e, i, im, ip, lo, hi):
 
 
 @nb.njit(cache=True, nogil=True)
-def _bounds_kernel(a0, a1, t, start, stop, lo, hi):
+def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
     # Axes here are t's own (a, b, c), c fastest. For each row (a, b) of cells, e[m]
     # (m = 4 p + q) holds, at every vertex of the row's window [v0, v1) along c, the (a, b)
     # Bernstein coefficient (p, q) of the stencil column; the c direction is then converted
@@ -83,15 +83,18 @@ def _bounds_kernel(a0, a1, t, start, stop, lo, hi):
                 if n > 2:
                     mn[n - 2], mx[n - 2] = _cell_row(em, n - 2, n - 3, n - 1, mn[n - 2],
                                                      mx[n - 2])
+            o = v0 - base[a, b]
             for x in range(x0, x1):
-                lo[a, b, v0 + x], hi[a, b, v0 + x] = widen(mn[x], mx[x])
+                lo[a, b, o + x], hi[a, b, o + x] = widen(mn[x], mx[x])
 
 
-def cell_bounds(t: np.ndarray, start=None, stop=None, lo=None, hi=None):
+def cell_bounds(t: np.ndarray, start=None, stop=None, lo=None, hi=None, base=None):
     """Per T cell: float32 [lo, hi] of the tricubic patch's 64 Bernstein coefficients, widened.
 
     ``t`` may be in any axis order (its last axis is processed contiguously). Only the cells in
     ``[start, stop)`` along the last axis of each row are computed (default: all); the others
-    keep the values already in ``lo`` and ``hi`` (see :func:`methods.bounds.active_ranges`).
+    keep the values already in ``lo`` and ``hi`` (see :func:`methods.bounds.active_ranges`);
+    cell c of row (a, b) is stored at ``[a, b, c - base[a, b]]`` (see
+    :func:`methods.bounds.run_bounds`).
     """
-    return run_bounds(_bounds_kernel, t, start, stop, lo, hi)
+    return run_bounds(_bounds_kernel, t, start, stop, lo, hi, base)

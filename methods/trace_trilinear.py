@@ -39,7 +39,7 @@ def segment(g):
 
 
 @nb.njit(cache=True, nogil=True)
-def _bounds_kernel(a0, a1, t, start, stop, lo, hi):
+def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
     na, nb_, nc = t.shape
     for a in range(a0, a1):
         for b in range(nb_ - 1):
@@ -52,13 +52,14 @@ def _bounds_kernel(a0, a1, t, start, stop, lo, hi):
                             v = t[a + da, b + db, c + dc]
                             mn = min(mn, v)
                             mx = max(mx, v)
-                lo[a, b, c], hi[a, b, c] = widen(mn, mx)
+                lo[a, b, c - base[a, b]], hi[a, b, c - base[a, b]] = widen(mn, mx)
 
 
-def cell_bounds(t: np.ndarray, start=None, stop=None, lo=None, hi=None):
+def cell_bounds(t: np.ndarray, start=None, stop=None, lo=None, hi=None, base=None):
     """Per T cell: float32 [lo, hi] of its 8 vertex values, widened; ``t`` in any axis order.
 
     Only cells in ``[start, stop)`` along the last axis of each row are computed (default all);
-    the others keep the values already in ``lo`` and ``hi``.
+    the others keep the values already in ``lo`` and ``hi``. Cell c of row (a, b) is stored at
+    ``[a, b, c - base[a, b]]`` (:func:`methods.bounds.run_bounds`).
     """
-    return run_bounds(_bounds_kernel, t, start, stop, lo, hi)
+    return run_bounds(_bounds_kernel, t, start, stop, lo, hi, base)

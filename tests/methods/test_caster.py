@@ -90,3 +90,23 @@ def test_depth_is_measured_from_image_plane():
     assert hit.sum() > 0
     np.testing.assert_allclose(r.hits.depth[hit], expect, atol=1e-5)
     np.testing.assert_allclose(r.hits.normal[hit], [[0, 0, 1]] * hit.sum(), atol=1e-6)
+
+
+@pytest.mark.parametrize("tracer", ["tricubic", "trilinear"])
+def test_deep_surface_beyond_interval_capacity_renders_as_without_skipping(tracer):
+    # a sphere of radius 8 at the centre of a 100^3 box, dense T at factor 2: a ray crosses at
+    # least 2 * (50 - 8) = 84 non-background cells before the sphere, more than the interval
+    # storage holds (PREFIX_CAPACITY), so the caster tests the rest without intervals
+    from methods.bounds import PREFIX_CAPACITY
+    from methods.volume import make_volume
+    assert PREFIX_CAPACITY < 84
+    n = 100
+    z, y, x = np.mgrid[:n, :n, :n].astype(np.float32) - (n - 1) / 2
+    vol = make_volume(8.0 - np.sqrt(z * z + y * y + x * x), (1.0, 1.0, 1.0))
+    view = View(20, 10, 0, 120, 120)
+    on = render(vol, 0.0, view, "catmull-rom", tracer, 2.0, sparse=False)
+    off = render(vol, 0.0, view, "catmull-rom", tracer, 2.0, skip=False)
+    assert on.hits.mask.sum() > 50
+    np.testing.assert_array_equal(on.hits.mask, off.hits.mask)
+    np.testing.assert_array_equal(on.hits.depth, off.hits.depth)
+    np.testing.assert_array_equal(on.hits.normal, off.hits.normal)
