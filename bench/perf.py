@@ -112,7 +112,9 @@ def frame_table(n, size, frames):
     for rs, tr in combos:
         if rs == "hardy" and n > 64:
             continue
-        render(vol, iso, view, rs, tr)
+        t0 = time.perf_counter()
+        render(vol, iso, view, rs, tr)           # first in this process: kernels load, buffers
+        first = time.perf_counter() - t0
         single = min(render(vol, iso, view, rs, tr).timings["total_s"] for _ in range(2))
         t0 = time.perf_counter()
         for f in range(frames):
@@ -120,7 +122,8 @@ def frame_table(n, size, frames):
         per = (time.perf_counter() - t0) / frames
         mem, _ = peak_mb(lambda r=rs, t=tr: render(vol, iso, view, r, t))
         rows.append({"S": f"{n}^3", "size": size, "method": f"{rs}/{tr}",
-                     "single_ms": single * 1e3, "per_frame_ms": per * 1e3,
+                     "first_ms": first * 1e3, "single_ms": single * 1e3,
+                     "per_frame_ms": per * 1e3,
                      "build_ms": 0.0, "peak_mb": mem})
     for factor in ((1, 2) if n <= 128 else (1,)):     # x2 of 256^3 is 512^3 samples
         build, trace, mesh = mesh_pipeline(vol, iso, view, factor)
@@ -230,7 +233,8 @@ def main(argv=None) -> int:
         print(f"\n== frame time, S {n}^3, {size}x{size}, {nf}-frame animation")
         rows = frame_table(n, size, nf)
         out["frames"].extend(rows)
-        print_table(rows, [("method", "method", ""), ("single_ms", "one frame ms", ".1f"),
+        print_table(rows, [("method", "method", ""), ("first_ms", "first in process ms", ".1f"),
+                           ("single_ms", "one frame ms", ".1f"),
                            ("per_frame_ms", f"per frame of {nf} ms", ".1f"),
                            ("build_ms", "mesh build ms", ".1f"), ("peak_mb", "peak MiB", ".0f")])
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from . import registry, sparse
+from . import registry, sparse, workspace
 from .bounds import PREFIX_CAPACITY, active_ranges, full_ranges, prefix_bounds
 from .caster import PROFILE_SNAP, kernel_for, run_kernel
 from .errors import InputError
@@ -126,8 +126,8 @@ def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str
     if skip:
         nj, ni, nk = t.shape
         shape = (nj - 1, ni - 1, min(nk - 1, PREFIX_CAPACITY))
-        cell_lo = np.empty(shape, np.float32)
-        cell_hi = np.empty(shape, np.float32)
+        cell_lo = workspace.empty("cell_lo", shape, np.float32)
+        cell_hi = workspace.empty("cell_hi", shape, np.float32)
         first, done = prefix_bounds(module.cell_bounds, t, cstart, cstop, cell_lo, cell_hi, iso)
     else:
         cell_lo = cell_hi = np.empty((1, 1, 1), np.float32)

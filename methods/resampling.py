@@ -18,6 +18,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from . import workspace
 from .errors import InputError
 
 INSIDE_EPS = 1e-6
@@ -93,9 +94,10 @@ def row_cells(b, d, k0, n, dims, reach, sz_, sy_, off, tz, ty, tx, inside):
 def prepare(values, t_to_s, shape, background, dtype):
     """Validate common resampler inputs; return (S array, affine, background, output array).
 
-    The output is allocated in T's *ray-major* memory layout (j, i, k): depth is the fastest
-    axis, so a ray's samples are contiguous for the caster. Resamplers return the (k, j, i)
-    view ``out.transpose(2, 0, 1)`` (see :func:`logical`).
+    The output (:func:`methods.workspace.empty`: reused from frame to frame) is in T's
+    *ray-major* memory layout (j, i, k): depth is the fastest axis, so a ray's samples are
+    contiguous for the caster. Resamplers return the (k, j, i) view ``out.transpose(2, 0, 1)``
+    (see :func:`logical`).
     """
     values = np.ascontiguousarray(values)
     if values.dtype.kind not in "iuf" or not values.dtype.isnative:
@@ -109,7 +111,7 @@ def prepare(values, t_to_s, shape, background, dtype):
     if background is None:
         background = float(values.min())
     nk, nj, ni = (int(n) for n in shape)
-    out = np.empty((nj, ni, nk), dtype=dtype)
+    out = workspace.empty("T", (nj, ni, nk), dtype)
     return values, a, float(background), out
 
 

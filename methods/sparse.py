@@ -69,61 +69,15 @@ def overshoot(n_taps: int) -> float:
 
 
 @nb.njit(cache=True, nogil=True)
-def _window_min_max(lo, hi, r):
-    """Per cell, the min of ``lo`` and the max of ``hi`` over the cube of cells within
-    Chebyshev distance r, clamped to the array (scipy.ndimage's minimum_filter and
-    maximum_filter of size 2r + 1 with mode "nearest"), as three separable passes."""
-    nz, ny, nx = lo.shape
-    lo1 = np.empty_like(lo)
-    hi1 = np.empty_like(hi)
-    for z in range(nz):
-        for y in range(ny):
-            for x in range(nx):
-                a = lo[z, y, x]
-                b = hi[z, y, x]
-                for w in range(max(x - r, 0), min(x + r, nx - 1) + 1):
-                    a = a if a < lo[z, y, w] else lo[z, y, w]
-                    b = b if b > hi[z, y, w] else hi[z, y, w]
-                lo1[z, y, x] = a
-                hi1[z, y, x] = b
-    lo2 = lo1.copy()
-    hi2 = hi1.copy()
-    for z in range(nz):
-        for y in range(ny):
-            for w in range(max(y - r, 0), min(y + r, ny - 1) + 1):
-                for x in range(nx):
-                    lo2[z, y, x] = lo2[z, y, x] if lo2[z, y, x] < lo1[z, w, x] else lo1[z, w, x]
-                    hi2[z, y, x] = hi2[z, y, x] if hi2[z, y, x] > hi1[z, w, x] else hi1[z, w, x]
-    lo3 = lo2.copy()
-    hi3 = hi2.copy()
-    for z in range(nz):
-        for w in range(max(z - r, 0), min(z + r, nz - 1) + 1):
-            for y in range(ny):
-                for x in range(nx):
-                    lo3[z, y, x] = lo3[z, y, x] if lo3[z, y, x] < lo2[w, y, x] else lo2[w, y, x]
-                    hi3[z, y, x] = hi3[z, y, x] if hi3[z, y, x] > hi2[w, y, x] else hi2[w, y, x]
-    return lo3, hi3
-
-
-@nb.njit(cache=True, nogil=True)
-def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
-    """The padded grid of S cells whose neighbourhood may hold the surface (module docstring).
-
-    Cell (z, y, x) of the grid is S cell (z, y, x) - pad. Its interval is S's (the nearest edge
-    cell's for the padding, united with the background ``bg`` there); U is the union over the
-    cells within Chebyshev distance r; the cell is active where ``iso`` lies in
-    ``[mid(U) - weight half(U), mid(U) + weight half(U)]`` widened by 1e-6 of U's magnitude, or,
-    within r of S's faces, where that range reaches above ``iso`` (a cap).
-    """
+def _padded_intervals(z0, z1, s_lo, s_hi, pad, bg, lo, hi):
+    # cell (z, y, x) of the padded grid is S cell (z, y, x) - pad: S's interval, or for the
+    # padding the nearest edge cell's united with the background
     sz, sy, sx = s_lo.shape
-    shape = (sz + 2 * pad, sy + 2 * pad, sx + 2 * pad)
-    lo = np.empty(shape, np.float32)
-    hi = np.empty(shape, np.float32)
-    for z in range(shape[0]):
+    for z in range(z0, z1):
         zz = min(max(z - pad, 0), sz - 1)
-        for y in range(shape[1]):
+        for y in range(lo.shape[1]):
             yy = min(max(y - pad, 0), sy - 1)
-            for x in range(shape[2]):
+            for x in range(lo.shape[2]):
                 xx = min(max(x - pad, 0), sx - 1)
                 a = s_lo[zz, yy, xx]
                 b = s_hi[zz, yy, xx]
@@ -132,13 +86,53 @@ def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
                     b = max(b, bg)
                 lo[z, y, x] = a
                 hi[z, y, x] = b
-    lo, hi = _window_min_max(lo, hi, r)
-    active = np.empty(shape, np.bool_)
-    for z in range(shape[0]):
-        for y in range(shape[1]):
-            for x in range(shape[2]):
-                u_lo = np.float64(lo[z, y, x])
-                u_hi = np.float64(hi[z, y, x])
+
+
+@nb.njit(cache=True, nogil=True)
+def _window_xy(z0, z1, lo, hi, r, lo2, hi2):
+    # planes z0..z1-1 of lo2 / hi2: min of lo / max of hi over the (2r+1)^2 window in (y, x),
+    # clamped to the array
+    nz, ny, nx = lo.shape
+    row_lo = np.empty(nx, lo.dtype)
+    row_hi = np.empty(nx, hi.dtype)
+    for z in range(z0, z1):
+        for y in range(ny):
+            for x in range(nx):
+                row_lo[x] = lo[z, y, x]
+                row_hi[x] = hi[z, y, x]
+            for w in range(max(y - r, 0), min(y + r, ny - 1) + 1):
+                for x in range(nx):
+                    row_lo[x] = row_lo[x] if row_lo[x] < lo[z, w, x] else lo[z, w, x]
+                    row_hi[x] = row_hi[x] if row_hi[x] > hi[z, w, x] else hi[z, w, x]
+            for x in range(nx):
+                a = row_lo[x]
+                b = row_hi[x]
+                for w in range(max(x - r, 0), min(x + r, nx - 1) + 1):
+                    a = a if a < row_lo[w] else row_lo[w]
+                    b = b if b > row_hi[w] else row_hi[w]
+                lo2[z, y, x] = a
+                hi2[z, y, x] = b
+
+
+@nb.njit(cache=True, nogil=True)
+def _window_z_and_test(z0, z1, lo2, hi2, r, pad, s_shape, iso, weight, active):
+    # the window along z, then the test of the module docstring per cell
+    nz, ny, nx = lo2.shape
+    sz, sy, sx = s_shape[0], s_shape[1], s_shape[2]
+    row_lo = np.empty(nx, lo2.dtype)
+    row_hi = np.empty(nx, hi2.dtype)
+    for z in range(z0, z1):
+        for y in range(ny):
+            for x in range(nx):
+                row_lo[x] = lo2[z, y, x]
+                row_hi[x] = hi2[z, y, x]
+            for w in range(max(z - r, 0), min(z + r, nz - 1) + 1):
+                for x in range(nx):
+                    row_lo[x] = row_lo[x] if row_lo[x] < lo2[w, y, x] else lo2[w, y, x]
+                    row_hi[x] = row_hi[x] if row_hi[x] > hi2[w, y, x] else hi2[w, y, x]
+            for x in range(nx):
+                u_lo = np.float64(row_lo[x])
+                u_hi = np.float64(row_hi[x])
                 mid = 0.5 * (u_lo + u_hi)
                 half = 0.5 * (u_hi - u_lo) * weight
                 margin = 1e-6 * max(abs(u_lo), abs(u_hi))
@@ -147,6 +141,28 @@ def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
                 near = (z - pad < r or z - pad > sz - 1 - r or y - pad < r
                         or y - pad > sy - 1 - r or x - pad < r or x - pad > sx - 1 - r)
                 active[z, y, x] = act or (near and top >= iso)
+
+
+def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
+    """The padded grid of S cells whose neighbourhood may hold the surface (module docstring).
+
+    Cell (z, y, x) of the grid is S cell (z, y, x) - pad. Its interval is S's (the nearest edge
+    cell's for the padding, united with the background ``bg`` there); U is the union over the
+    cells within Chebyshev distance r (scipy.ndimage's minimum / maximum filter of size 2r + 1,
+    mode "nearest", as separable passes); the cell is active where ``iso`` lies in
+    ``[mid(U) - weight half(U), mid(U) + weight half(U)]`` widened by 1e-6 of U's magnitude, or,
+    within r of S's faces, where that range reaches above ``iso`` (a cap).
+    """
+    shape = tuple(n + 2 * pad for n in s_lo.shape)
+    lo = np.empty(shape, np.float32)
+    hi = np.empty(shape, np.float32)
+    run_rows(_padded_intervals, shape[0], s_lo, s_hi, pad, bg, lo, hi)
+    lo2 = np.empty(shape, np.float32)
+    hi2 = np.empty(shape, np.float32)
+    run_rows(_window_xy, shape[0], lo, hi, r, lo2, hi2)
+    active = np.empty(shape, np.bool_)
+    run_rows(_window_z_and_test, shape[0], lo2, hi2, r, pad, np.array(s_lo.shape), float(iso),
+             float(weight), active)
     return active
 
 

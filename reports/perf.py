@@ -23,8 +23,9 @@ null) has the keys:
   starts with ``"ratio "`` (``"ratio catmull-rom / vtk cubic"``) hold a throughput ratio in
   ``mvox_s`` and null ``seconds``;
 * ``frames``: rows ``{S, size, method, single_ms, per_frame_ms, build_ms, peak_mb}`` (and
-  ``triangles`` for the mesh rows ``"mesh (marching cubes xF)"``): one frame, and the mean per
-  frame of an animation, of each resampler/tracer against the mesh pipeline;
+  ``triangles`` for the mesh rows ``"mesh (marching cubes xF)"``, optional ``first_ms``: the
+  combination's first frame in the process): one frame, and the mean per frame of an
+  animation, of each resampler/tracer against the mesh pipeline;
 * ``scaling``: rows ``{threads, S, size, resample_s, bounds_s, trace_s, shade_s, total_s}`` of
   catmull-rom/tricubic frames; the values are **milliseconds** despite the ``_s`` names (the
   render's stage keys, multiplied by 1000);
@@ -512,12 +513,15 @@ def _tables(doc):
         "id": "perf-frames",
         "head": [("S", "source grid"), ("image", "pixels per side"),
                  ("method", "resampler/tracer, or the mesh pipeline"),
+                 ("first (ms)", "the first frame of the combination in the process: "
+                                "cached kernels load, frame buffers are new"),
                  ("one frame (ms)", "one frame from S (the mesh: build + trace)"),
                  ("per frame (ms)", "mean per frame of the animation (the mesh is built once)"),
                  ("mesh build (ms)", "marching cubes + Embree scene"),
                  ("peak MiB", "tracemalloc peak"), ("triangles", "mesh triangles")],
         "rows": [[_size_cell(r["S"]), _cell(r["size"], "int"), _cell(r["method"], "label"),
-                  _cell(r["single_ms"], "ms"), _cell(r["per_frame_ms"], "ms"),
+                  _cell(r.get("first_ms"), "ms"), _cell(r["single_ms"], "ms"),
+                  _cell(r["per_frame_ms"], "ms"),
                   _cell(r["build_ms"], "ms") if r["method"].startswith("mesh") else
                   _cell(None), _cell(r["peak_mb"]), _cell(r.get("triangles"), "int")]
                  for r in doc["frames"]]}

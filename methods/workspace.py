@@ -1,0 +1,54 @@
+"""Large per-frame buffers, kept from one frame to the next.
+
+Touching fresh memory is costly: every new page faults and is zeroed by the kernel (on this
+2-core VM, writing 430 MB scattered over the 1.7 GB T of a 256^3 volume at factor 2 costs
+about 2 s in page faults, as long as resampling it). T and the cell intervals are allocated anew
+for every frame and freed after it, so an animation would pay that every frame. :func:`empty`
+instead hands out a view of a buffer kept per ``name`` and reuses it when nobody holds the
+previous frame's array any more (its reference count says so), so later frames write into
+memory that is already mapped. The contents are undefined, as with ``np.empty``.
+
+Buffers smaller than :data:`MIN_BYTES` are plain ``np.empty``. :func:`release` drops the kept
+buffers (their memory returns to the system once no array uses it).
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+
+import numpy as np
+
+MIN_BYTES = 64 * 2**20
+_KEPT: dict[str, np.ndarray] = {}
+_LOCK = threading.Lock()
+
+
+def empty(name: str, shape, dtype) -> np.ndarray:
+    """An uninitialised array of ``shape`` and ``dtype`` (C order), backed by the buffer kept
+    for ``name`` when that buffer is large enough and no longer referenced elsewhere."""
+    shape = tuple(int(n) for n in shape)
+    dtype = np.dtype(dtype)
+    nbytes = dtype.itemsize * int(np.prod(shape, dtype=np.int64))
+    if nbytes < MIN_BYTES:
+        return np.empty(shape, dtype)
+    with _LOCK:
+        buf = _KEPT.get(name)
+        # references: _KEPT, ``buf`` and getrefcount's argument; any array made from it adds one
+        if buf is None or buf.nbytes < nbytes or sys.getrefcount(buf) > 3:
+            # a little headroom: the next view's T is a little larger or smaller
+            buf = np.empty(nbytes + nbytes // 8, np.uint8)
+            _KEPT[name] = buf
+        return buf[:nbytes].view(dtype).reshape(shape)
+
+
+def release() -> None:
+    """Forget every kept buffer."""
+    with _LOCK:
+        _KEPT.clear()
+
+
+def kept_bytes() -> int:
+    """Bytes held by kept buffers."""
+    with _LOCK:
+        return sum(b.nbytes for b in _KEPT.values())
