@@ -12,6 +12,8 @@ run on the same machine:
   frame and per frame of a 24-frame animation (the mesh is built once and re-traced; the paper's
   method resamples every frame);
 * scaling with S size and image size (256^2 to 1024^2), 1 against 2 threads;
+* the limits of the resampling kernels (:mod:`bench.limits`): arithmetic (S in L1), the kernel
+  on S in and beyond L2, memory write bandwidth;
 * peak memory of each stage (tracemalloc: the numpy arrays the stage allocates, which are all of
   isobench's large buffers; numba kernels allocate only small per-row scratch).
 """
@@ -23,12 +25,13 @@ import sys
 import time
 import tracemalloc
 
-from methods import registry
+from methods import registry, workspace
 from methods.field import CatmullRomField
 from methods.parallel import set_threads, threads
 from methods.render import render, resample
 from methods.view import View
 
+from .limits import limits_table
 from .peers import scipy_affine, vtk_available, vtk_reslice
 from .phantoms import get_phantom
 from .timing import best_of, environment, print_table, write_json
@@ -42,7 +45,9 @@ def ml_volume(n: int):
 
 
 def peak_mb(fn) -> tuple[float, object]:
-    """Peak traced allocation (MiB) while ``fn`` runs, and its result."""
+    """Peak traced allocation (MiB) while ``fn`` runs, and its result. Kept frame buffers are
+    dropped first (:mod:`methods.workspace`), so that ``fn`` allocates, and counts, its own."""
+    workspace.release()
     tracemalloc.start()
     try:
         out = fn()
@@ -253,6 +258,11 @@ def main(argv=None) -> int:
                                 ("effective_mvox_s", "effective Mvox/s", ".1f"),
                                 ("maxrss_mb", "peak RSS MiB", ".0f"),
                                 ("pixels_hit", "pixels hit", "")])
+    print("\n== limits of the resampling kernels (1 thread, ns per computed T vertex)")
+    out["limits"] = limits_table([32, 64] if args.quick else [n for n in sizes if n != 128])
+    print_table(out["limits"], [("kernel", "kernel", ""), ("case", "case", ""),
+                                ("ns_per_vertex", "ns/vertex", ".1f"),
+                                ("mvox_s", "Mvox/s", ".1f")])
     print(f"\nwrote {write_json(args.output, out)}")
     return 0
 

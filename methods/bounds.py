@@ -119,15 +119,20 @@ def full_ranges(shape) -> tuple[np.ndarray, np.ndarray]:
 
 
 PREFIX_CHUNK = 24
+PREFIX_TAIL = 24
 #: cells of interval storage per row of cells (:func:`prefix_bounds`)
-PREFIX_CAPACITY = 3 * PREFIX_CHUNK
+PREFIX_CAPACITY = 2 * PREFIX_CHUNK + PREFIX_TAIL
 
 
 @nb.njit(cache=True, nogil=True)
-def _advance(j0, j1, cell_lo, cell_hi, iso, base, s, e, cstop, first, state, chunk):
-    # After the cells [s, e) of each row got their intervals: look for the row's first
-    # candidate there, and set the next window. state 0: searching; 1: found, one more chunk
-    # to go; 2: finished (e is then the end of the computed prefix).
+def _advance(j0, j1, cell_lo, cell_hi, iso, base, s, e, cstop, first, state, chunk, tail):
+    # After the cells [s, e) of each row got their intervals (cell k stored at k - base): look
+    # for the row's first candidate there, and set the next window: ``chunk`` cells while
+    # searching (sliding ``base`` up to the window when the storage would overflow: every
+    # earlier cell excludes iso and is never read), the rest of the tail once found, within
+    # the storage. state 0: searching; 1: found, the tail to go; 2: finished (e is then the
+    # end of the computed prefix).
+    cap = cell_lo.shape[2]
     for j in range(j0, j1):
         for i in range(s.shape[1]):
             if state[j, i] == 2:
@@ -138,48 +143,62 @@ def _advance(j0, j1, cell_lo, cell_hi, iso, base, s, e, cstop, first, state, chu
                 for k in range(s[j, i], e[j, i]):
                     if lo[k - base[j, i]] <= iso and iso <= hi[k - base[j, i]]:
                         first[j, i] = k
-                        state[j, i] = 1
+                        # intervals up to the end of k's chunk (counted from the window's
+                        # start) and the tail after it
+                        need = s[j, i] + chunk * ((k - s[j, i]) // chunk + 1) + tail
+                        need = min(need, cstop[j, i], base[j, i] + cap)
+                        state[j, i] = 2 if e[j, i] >= need else 1
+                        if state[j, i] == 1:
+                            s[j, i] = e[j, i]
+                            e[j, i] = need
                         break
-            elif state[j, i] == 1:
-                state[j, i] = 2
+                if state[j, i] != 0:
+                    continue
+            else:
+                state[j, i] = 2                 # the tail is done
+                continue
             if e[j, i] >= cstop[j, i]:
                 state[j, i] = 2
-            if state[j, i] == 2:
-                s[j, i] = e[j, i]
-            else:
-                s[j, i] = e[j, i]
-                e[j, i] = min(e[j, i] + chunk, cstop[j, i])
+                continue
+            s[j, i] = e[j, i]
+            e[j, i] = min(e[j, i] + chunk, cstop[j, i])
+            if e[j, i] - base[j, i] > cap:
+                base[j, i] = s[j, i]
 
 
 def prefix_bounds(cell_bounds, t: np.ndarray, cstart: np.ndarray, cstop: np.ndarray,
                   cell_lo: np.ndarray, cell_hi: np.ndarray, iso: float,
-                  chunk: int = PREFIX_CHUNK):
+                  chunk: int = PREFIX_CHUNK, tail: int = PREFIX_TAIL):
     """Intervals only as far as rays need them: per row of cells, front to back in chunks of
-    ``chunk`` cells, up to one chunk past the row's first candidate (or to ``cstop``), and at
-    most ``cell_lo.shape[2]`` cells (the storage capacity) from ``cstart``.
+    ``chunk`` cells, then ``tail`` cells past the chunk that holds the row's first candidate
+    (or to ``cstop``). (A ray usually hits in its first candidate; the tail lets it skip on if
+    not.) The first window is the first chunk and its tail, so most rows take one pass.
 
-    Cell k of row (j, i) is stored at ``cell_lo[j, i, k - cstart[j, i]]``, so the storage is
-    a few dozen cells per row whatever T's depth (fresh memory is costly to touch). Cells past
-    the computed prefix ``done`` (exclusive) have no interval, and the caster tests them
-    without skipping, so images are unchanged. ``cell_bounds(t, start, stop, lo, hi, base)``
-    is the tracer's. Returns ``(first, done)``, per row: the first candidate (-1: none in
-    [cstart, cstop); ``done`` where the capacity ran out before one was found, as every cell
-    before it excludes iso) and the end of the computed prefix.
+    The storage holds ``cell_lo.shape[2]`` cells per row (>= ``chunk``), a window that slides
+    along the row while its first candidate is searched: cell k of row (j, i) is stored at
+    ``cell_lo[j, i, k - base[j, i]]``, and the cells before ``base`` (all excluding iso) are
+    not kept. So the storage is a few dozen cells per row whatever T's depth (fresh memory is
+    costly to touch). Cells past the computed prefix ``done`` (exclusive) have no interval,
+    and the caster tests them without skipping, so images are unchanged.
+    ``cell_bounds(t, start, stop, lo, hi, base)`` is the tracer's. Returns
+    ``(first, done, base)``, per row: the first candidate (-1: none in [cstart, cstop)), the
+    end of the computed prefix and the storage's first cell.
     """
+    cap = cell_lo.shape[2]
+    chunk = min(chunk, cap)
     first = np.full(cstart.shape, -1, np.int64)
     state = np.zeros(cstart.shape, np.int64)
-    limit = np.minimum(cstop, cstart + cell_lo.shape[2])
+    base = cstart.copy()
     s = cstart.copy()
-    e = np.minimum(cstart + chunk, limit)
+    # the first window holds the first chunk and its tail: one pass for most rows
+    e = np.minimum(cstart + min(chunk + tail, cap), cstop)
     state[e <= s] = 2
     while True:
         live = state != 2
         if not live.any():
             break
         stop = np.where(live, e, s)
-        cell_bounds(t, s, stop, cell_lo, cell_hi, cstart)
-        run_rows(_advance, s.shape[0], cell_lo, cell_hi, float(iso), cstart, s, e, limit, first,
-                 state, chunk)
-    unknown = (first < 0) & (e < cstop)
-    first[unknown] = e[unknown]
-    return first, e
+        cell_bounds(t, s, stop, cell_lo, cell_hi, base)
+        run_rows(_advance, s.shape[0], cell_lo, cell_hi, float(iso), base, s, e, cstop, first,
+                 state, chunk, tail)
+    return first, e, base

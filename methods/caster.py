@@ -26,6 +26,11 @@ enters the box, the ray hits the face itself (a *cap*, normal: the face's). T ho
 extension of S just outside the box (:mod:`methods.resampling`), so no jump to a background
 value makes the cubic interpolants overshoot near S's faces.
 
+*Two passes.* A first pass of the kernel finds the caps and marks the columns of cells that
+some other ray must walk; intervals are computed only for those columns; the second pass walks
+the other rays. (Where the solid meets S's faces most rays end at a cap: Marschner-Lobb's
+default view has 98 % of its hits there, and their columns need no intervals.)
+
 *Snapping.* The ray profile g_k is a float64 sum of N_TAPS^2 weighted T values, exact only up to
 rounding: a constant T equal to iso gives g_k = iso (1 +- ~30 eps), which the root solver would
 take for a real (noise) polynomial and report roots of it. So a profile value within
@@ -121,15 +126,17 @@ def _profile(t, k, jidx, iidx, wj, wi, prof, have, stamp, iso, snap, g):
 
 
 @nb.njit(cache=True, nogil=True)
-def cast(r0, r1, t, cell_lo, cell_hi, first, done, cstart, cstop, jrow, icol, iso, snap,
-         skip, a, m, s_shape, mask, kpos, grad, tested, skipped):
+def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol, iso, snap,
+         skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only):
     # t is T in ray-major layout (j, i, k); cell bounds are (j, i, k) cells; first[j, i] is the
     # column's first candidate cell (-1: the column interval excludes iso). The cells of a
     # column that can hold the surface at all lie in [cstart, cstop) (a sparse plan's range,
     # or the cells whose stencil is not all background). With skipping, cells have intervals
-    # only in [cstart, done), cell k at [j, i, k - cstart] (methods.bounds.prefix_bounds);
+    # only in [first, done), cell k at [j, i, k - base] (methods.bounds.prefix_bounds);
     # later cells are tested without skipping. a is t_to_s, m camera_to_world, s_shape S's
-    # shape (module doc, "Clipping").
+    # shape (module doc, "Clipping"). With caps_only, only the caps are found, and walk[r, c]
+    # and need[j, i] are set for the rays that must walk their cells and for their columns
+    # ("Two passes"); otherwise only the rays with walk[r, c] set are traced.
     nj, ni, nk = t.shape
     height = jrow.shape[0]
     width = icol.shape[0]
@@ -155,6 +162,8 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, cstart, cstop, jrow, icol, is
         g = np.zeros(N_TAPS)
         roots = np.empty(3)
         for c in range(width):
+            if not caps_only and not walk[r, c]:
+                continue                        # a cap or no cells: done by the first pass
             fi = icol[c]
             if not (fi >= 0.0 and fi <= ni - 1.0):
                 continue
@@ -188,6 +197,10 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, cstart, cstop, jrow, icol, is
                         grad[r, c, 1] = m[face, 1]
                         grad[r, c, 2] = m[face, 2]
                     continue
+            if caps_only:
+                need[j0, i0] = 1
+                walk[r, c] = 1
+                continue
             k_first = max(k_range0, k_cell)
             k_last = min(k_range1, int(np.floor(k_out)) + 1, nk - 1)
             # counters: cells of the clipped range skipped by their interval, and tested
@@ -202,8 +215,8 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, cstart, cstop, jrow, icol, is
                 nskip = 0
             ntest = 0
             for k in range(k_first, k_last):
-                if skip and k < done[j0, i0] and (iso < cell_lo[j0, i0, k - k_range0]
-                                                  or iso > cell_hi[j0, i0, k - k_range0]):
+                if skip and k < done[j0, i0] and (iso < cell_lo[j0, i0, k - base[j0, i0]]
+                                                  or iso > cell_hi[j0, i0, k - base[j0, i0]]):
                     nskip += 1
                     continue
                 ntest += 1

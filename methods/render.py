@@ -123,16 +123,7 @@ def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str
         cstart, cstop = active_ranges(t, bg, module.LO, module.N_TAPS)
     else:
         cstart, cstop = full_ranges(tuple(n - 1 for n in t.shape))
-    if skip:
-        nj, ni, nk = t.shape
-        shape = (nj - 1, ni - 1, min(nk - 1, PREFIX_CAPACITY))
-        cell_lo = workspace.empty("cell_lo", shape, np.float32)
-        cell_hi = workspace.empty("cell_hi", shape, np.float32)
-        first, done = prefix_bounds(module.cell_bounds, t, cstart, cstop, cell_lo, cell_hi, iso)
-    else:
-        cell_lo = cell_hi = np.empty((1, 1, 1), np.float32)
-        first, done = np.full(cstart.shape, -1, np.int64), cstop
-    t1 = time.perf_counter()
+    t_ranges = time.perf_counter()
     jrow, icol = grid.pixel_t_coords()
     h, w = len(jrow), len(icol)
     mask = np.zeros((h, w), bool)
@@ -140,17 +131,43 @@ def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str
     grad = np.zeros((h, w, 3))
     tested = np.zeros((h, w), np.int32)
     skipped = np.zeros((h, w), np.int32)
-    s_shape = np.asarray(resampled.source_shape, np.float64)
-    run_kernel(kernel, h, t, cell_lo, cell_hi, first, done, cstart, cstop, jrow, icol, float(iso),
-               PROFILE_SNAP, bool(skip), np.ascontiguousarray(grid.t_to_s),
-               np.ascontiguousarray(grid.plane.camera_to_world), s_shape, mask, kpos, grad,
-               tested, skipped)
+    need = np.zeros(cstart.shape, np.uint8)
+    walkers = np.zeros((h, w), np.uint8)
+    geometry = (np.ascontiguousarray(grid.t_to_s),
+                np.ascontiguousarray(grid.plane.camera_to_world),
+                np.asarray(resampled.source_shape, np.float64))
+
+    def trace(cell_lo, cell_hi, first, done, base, caps_only):
+        run_kernel(kernel, h, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol,
+                   float(iso), PROFILE_SNAP, bool(skip), *geometry, mask, kpos, grad, tested,
+                   skipped, need, walkers, caps_only)
+
+    # first pass: the caps, and which columns other rays walk (methods.caster, "Two passes")
+    none = np.full(cstart.shape, -1, np.int64)
+    dummy = np.empty((1, 1, 1), np.float32)
+    trace(dummy, dummy, none, cstop, cstart, True)
+    t_caps = time.perf_counter()
+    if skip:
+        nj, ni, nk = t.shape
+        shape = (nj - 1, ni - 1, min(nk - 1, PREFIX_CAPACITY))
+        cell_lo = workspace.empty("cell_lo", shape, np.float32)
+        cell_hi = workspace.empty("cell_hi", shape, np.float32)
+        walked = need.astype(bool)
+        first, done, base = prefix_bounds(module.cell_bounds, t, np.where(walked, cstart, 0),
+                                          np.where(walked, cstop, 0), cell_lo, cell_hi, iso)
+    else:
+        cell_lo = cell_hi = dummy
+        first, done, base = none, cstop, cstart
+    t1 = time.perf_counter()
+    trace(cell_lo, cell_hi, first, done, base, False)
     t2 = time.perf_counter()
     hits = HitBuffer(mask, grid.depth_of_k(kpos), normals_from_t_gradient(grad, mask),
                      tested, skipped)
     hits.stats = {"cells_tested": int(tested.sum()), "cells_skipped": int(skipped.sum()),
                   "columns_skipped": int(((tested == 0) & (skipped > 0)).sum()),
-                  "pixels_hit": int(mask.sum()), "bounds_s": t1 - t0, "trace_s": t2 - t1}
+                  "pixels_hit": int(mask.sum()),
+                  "bounds_s": (t_ranges - t0) + (t1 - t_caps),
+                  "trace_s": (t_caps - t_ranges) + (t2 - t1)}
     return hits
 
 

@@ -18,6 +18,8 @@ from .bounds import run_bounds, widen
 from .catmull_rom import LO, N_TAPS, bernstein, dweights, segment, weights  # noqa: F401
 from .resampling import clampi
 
+SIXTH = 1.0 / 6.0
+
 
 @nb.njit(cache=True)
 def _cell_row(e, i, im, ip, lo, hi):
@@ -26,8 +28,8 @@ def _cell_row(e, i, im, ip, lo, hi):
     e1 = e[i]
     e2 = e[i + 1]
     e3 = e[ip]
-    b1 = e1 + (e2 - e0) / 6.0
-    b2 = e2 - (e3 - e1) / 6.0
+    b1 = e1 + (e2 - e0) * SIXTH
+    b2 = e2 - (e3 - e1) * SIXTH
     return (min(lo, min(min(e1, e2), min(b1, b2))), max(hi, max(max(e1, e2), max(b1, b2))))
 
 
@@ -59,14 +61,14 @@ def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
                 r3 = t[ap, clampi(b + 2, nb_), v0:]
                 for x in range(n):
                     g[p, 0, x] = r1[x]
-                    g[p, 1, x] = r1[x] + (r2[x] - r0[x]) / 6.0
-                    g[p, 2, x] = r2[x] - (r3[x] - r1[x]) / 6.0
+                    g[p, 1, x] = r1[x] + (r2[x] - r0[x]) * SIXTH
+                    g[p, 2, x] = r2[x] - (r3[x] - r1[x]) * SIXTH
                     g[p, 3, x] = r2[x]
             for q in range(4):
                 for x in range(n):
                     e[q, x] = g[1, q, x]
-                    e[4 + q, x] = g[1, q, x] + (g[2, q, x] - g[0, q, x]) / 6.0
-                    e[8 + q, x] = g[2, q, x] - (g[3, q, x] - g[1, q, x]) / 6.0
+                    e[4 + q, x] = g[1, q, x] + (g[2, q, x] - g[0, q, x]) * SIXTH
+                    e[8 + q, x] = g[2, q, x] - (g[3, q, x] - g[1, q, x]) * SIXTH
                     e[12 + q, x] = g[2, q, x]
             x0 = c0 - v0                       # first and last local cells
             x1 = c1 - v0

@@ -57,11 +57,11 @@ def test_trilinear_bounds_are_corner_extremes():
     assert (lo <= corners.min(0)).all() and (hi >= corners.max(0)).all()
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), capacity=st.integers(1, 40), chunk=st.integers(1, 9),
-       tracer=st.sampled_from(["cubic", "linear"]))
-def test_prefix_bounds_finds_the_first_candidate_in_compact_storage(seed, capacity, chunk,
-                                                                     tracer):
+       tail=st.integers(1, 9), tracer=st.sampled_from(["cubic", "linear"]))
+def test_prefix_bounds_finds_the_first_candidate_in_a_sliding_window(seed, capacity, chunk,
+                                                                     tail, tracer):
     from methods.bounds import prefix_bounds
     bounds = cubic_bounds if tracer == "cubic" else linear_bounds
     rng = np.random.default_rng(seed)
@@ -72,21 +72,18 @@ def test_prefix_bounds_finds_the_first_candidate_in_compact_storage(seed, capaci
     cstop = np.minimum(cstart + rng.integers(0, 40, (4, 5)), 47)
     lo = np.full((4, 5, capacity), np.nan, np.float32)
     hi = np.full((4, 5, capacity), np.nan, np.float32)
-    first, done = prefix_bounds(bounds, t, cstart, cstop, lo, hi, iso, chunk)
+    first, done, base = prefix_bounds(bounds, t, cstart, cstop, lo, hi, iso, chunk, tail)
     for j in range(4):
         for i in range(5):
             s, e = cstart[j, i], cstop[j, i]
             cand = [k for k in range(s, e) if full_lo[j, i, k] <= iso <= full_hi[j, i, k]]
-            assert s <= done[j, i] <= min(e, s + capacity) or e <= s
-            if e > s:
-                # every stored interval is the full computation's, at k - cstart
-                n = done[j, i] - s
-                np.testing.assert_array_equal(lo[j, i, :n], full_lo[j, i, s:done[j, i]])
-                np.testing.assert_array_equal(hi[j, i, :n], full_hi[j, i, s:done[j, i]])
-            if cand and cand[0] < done[j, i]:
-                assert first[j, i] == cand[0]
-            elif cand or done[j, i] < e:
-                # capacity ran out before a candidate: the walk starts at done, untested
-                assert first[j, i] == done[j, i] and done[j, i] == s + capacity
-            else:
-                assert first[j, i] == -1
+            assert first[j, i] == (cand[0] if cand else -1)
+            if e <= s:
+                continue
+            b, d = base[j, i], done[j, i]
+            assert s <= b <= d <= e and d - b <= capacity
+            if cand:
+                assert b <= cand[0] < d           # the candidate's interval is kept
+            # every kept interval is the full computation's, at k - base
+            np.testing.assert_array_equal(lo[j, i, :d - b], full_lo[j, i, b:d])
+            np.testing.assert_array_equal(hi[j, i, :d - b], full_hi[j, i, b:d])

@@ -96,7 +96,7 @@ def test_depth_is_measured_from_image_plane():
 def test_deep_surface_beyond_interval_capacity_renders_as_without_skipping(tracer):
     # a sphere of radius 8 at the centre of a 100^3 box, dense T at factor 2: a ray crosses at
     # least 2 * (50 - 8) = 84 non-background cells before the sphere, more than the interval
-    # storage holds (PREFIX_CAPACITY), so the caster tests the rest without intervals
+    # storage holds (PREFIX_CAPACITY), so its window slides (methods.bounds.prefix_bounds)
     from methods.bounds import PREFIX_CAPACITY
     from methods.volume import make_volume
     assert PREFIX_CAPACITY < 84
@@ -110,3 +110,5 @@ def test_deep_surface_beyond_interval_capacity_renders_as_without_skipping(trace
     np.testing.assert_array_equal(on.hits.mask, off.hits.mask)
     np.testing.assert_array_equal(on.hits.depth, off.hits.depth)
     np.testing.assert_array_equal(on.hits.normal, off.hits.normal)
+    # the intervals still skip the empty cells in front of the sphere
+    assert on.hits.stats["cells_tested"] * 10 < off.hits.stats["cells_tested"]
