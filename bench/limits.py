@@ -100,7 +100,7 @@ def _kernel_rows(size):
     return rows
 
 
-def limits_table(sizes=(64, 256)):
+def limits_table(sizes=(64, 256), memory_bytes=2**30):
     rows = []
     saved = threads()
     set_threads(1)
@@ -114,7 +114,7 @@ def limits_table(sizes=(64, 256)):
                          "ns_per_vertex": t / n * 1e9, "mvox_s": n / t / 1e6})
         for size in sizes:
             rows.extend(_kernel_rows(size))
-        big = np.empty(2**28, np.float32)                  # 1 GiB
+        big = np.empty(memory_bytes // 4, np.float32)
         t = _best(lambda: big.fill(1.0), 2)
         rows.append({"kernel": "memory", "case": f"write bandwidth {big.nbytes / t / 1e9:.1f} GB/s",
                      "ns_per_vertex": t / big.size * 1e9, "mvox_s": big.size / t / 1e6})

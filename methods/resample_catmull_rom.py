@@ -35,8 +35,10 @@ def _catmull_rom_kernel(j0, j1, padded, a, bg, reach, kstart, kstop, out):
     sy_ = px
     sz_ = py * px
     nj, ni, nk = out.shape
-    d = np.ascontiguousarray(a[:3, 0])
+    d = np.empty(3)
     b = np.empty(3)
+    for r in range(3):
+        d[r] = a[r, 0]
     off = np.empty(ROW_CHUNK, np.int64)
     tz = np.empty(ROW_CHUNK)
     ty = np.empty(ROW_CHUNK)

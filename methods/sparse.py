@@ -181,38 +181,37 @@ def _active_cell(active, r, a, k, j, i):
     return active[cz, cy, cx]
 
 
-@nb.njit(cache=True)
-def _k_window(active, r, a, nk, j, i):
-    # the k range [k0, k1) of T cells (k, j, i) whose centre may lie on ``active``'s grid
-    # (S cell index + r in [0, shape)), one cell of slack each way: cells outside it are not
-    # active, so the scans below need not test them
-    k0 = 0.0
-    k1 = nk - 1.0
+def _k_windows(shape, r, a, nk, nj, ni):
+    """Per row (j, i) of T cells, the k range [k0, k1) of cells whose centre may lie on the
+    padded grid of ``shape`` (S cell index + r in [0, shape)), one cell of slack each way:
+    cells outside it are not active, so :func:`_cell_ranges` need not test them."""
+    j = np.arange(nj - 1)[:, None] + 0.5
+    i = np.arange(ni - 1)[None, :] + 0.5
+    k0 = np.zeros((nj - 1, ni - 1))
+    k1 = np.full((nj - 1, ni - 1), nk - 1.0)
     for ax in range(3):
-        base = a[ax, 0] * 0.5 + a[ax, 1] * (j + 0.5) + a[ax, 2] * (i + 0.5) + a[ax, 3]
+        base = a[ax, 0] * 0.5 + a[ax, 1] * j + a[ax, 2] * i + a[ax, 3]
         lo = -r - base
-        hi = active.shape[ax] - r - base
+        hi = shape[ax] - r - base
         d = a[ax, 0]
         if d == 0.0:
-            if lo > 0.0 or hi <= 0.0:
-                return 0, 0
+            outside = (lo > 0.0) | (hi <= 0.0)
+            k1 = np.where(outside, 0.0, k1)
             continue
-        t0 = lo / d
-        t1 = hi / d
-        if d < 0.0:
-            t0, t1 = t1, t0
-        k0 = max(k0, np.floor(t0) - 1.0)
-        k1 = min(k1, np.ceil(t1) + 1.0)
-    if k1 <= k0:
-        return 0, 0
-    return int(k0), int(k1)
+        t0, t1 = (lo / d, hi / d) if d > 0.0 else (hi / d, lo / d)
+        k0 = np.maximum(k0, np.floor(t0) - 1.0)
+        k1 = np.minimum(k1, np.ceil(t1) + 1.0)
+    k0 = np.clip(k0, 0, nk - 1)
+    k1 = np.clip(k1, k0, nk - 1)
+    return k0.astype(np.int64), k1.astype(np.int64)
 
 
 @nb.njit(cache=True, nogil=True)
-def _cell_ranges(j0, j1, active, r, a, nk, start, stop):
+def _cell_ranges(j0, j1, active, r, a, window0, window1, start, stop):
     for j in range(j0, j1):
         for i in range(start.shape[1]):
-            k0, k1 = _k_window(active, r, a, nk, j, i)
+            k0 = window0[j, i]
+            k1 = window1[j, i]
             first = -1
             for k in range(k0, k1):
                 if _active_cell(active, r, a, k, j, i):
@@ -270,7 +269,8 @@ def plan(volume, grid, resampler: str, tracer_module: str, iso: float,
     nk, nj, ni = grid.shape
     cstart = np.empty((nj - 1, ni - 1), np.int64)
     cstop = np.empty_like(cstart)
-    run_rows(_cell_ranges, nj - 1, active, pad, grid.t_to_s, nk, cstart, cstop)
+    window0, window1 = _k_windows(active.shape, pad, grid.t_to_s, nk, nj, ni)
+    run_rows(_cell_ranges, nj - 1, active, pad, grid.t_to_s, window0, window1, cstart, cstop)
     # a range that reaches within N_TAPS cells of T's ends is extended to the end, so that the
     # caster's background cells (methods.caster) read only computed cell intervals
     near = tracer.N_TAPS
