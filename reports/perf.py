@@ -26,6 +26,8 @@ null) has the keys:
   ``triangles`` for the mesh rows ``"mesh (marching cubes xF)"``, optional ``first_ms``: the
   combination's first frame in the process): one frame, and the mean per frame of an
   animation, of each resampler/tracer against the mesh pipeline;
+* ``limits`` (optional): rows ``{kernel, case, ns_per_vertex, mvox_s}`` of
+  :mod:`bench.limits`, the resampling kernels against their limits;
 * ``scaling``: rows ``{threads, S, size, resample_s, bounds_s, trace_s, shade_s, total_s}`` of
   catmull-rom/tricubic frames; the values are **milliseconds** despite the ``_s`` names (the
   render's stage keys, multiplied by 1000);
@@ -547,6 +549,15 @@ def _tables(doc):
                   _cell(r["effective_mvox_s"]), _cell(r["maxrss_mb"], text=_ms_text(
                       r["maxrss_mb"])), _cell(r["pixels_hit"], "int")]
                  for r in doc["sparse"]]}
+    limits = [r for r in doc.get("limits") or [] if isinstance(r, dict)]
+    t["limits"] = {
+        "id": "perf-limits",
+        "head": [("kernel", ""), ("case", "arithmetic: the per-vertex work on an S in L1; "
+                                          "kernel: the whole kernel on S of that size; memory: "
+                                          "a streaming write (a T vertex is 4 bytes)"),
+                 ("ns per vertex", "one thread, per computed T vertex"), ("Mvox/s", "")],
+        "rows": [[_cell(str(r.get("kernel")), "label"), _cell(str(r.get("case")), "text"),
+                  _cell(r.get("ns_per_vertex")), _cell(r.get("mvox_s"))] for r in limits]}
     return t
 
 

@@ -96,14 +96,19 @@ def test_performance_section_in_chromium(browser, perf_report, tmp_path):
     assert min(charts.evaluate_all("l => l.map(i => i.naturalWidth)")) > 300
     section = page.locator("#performance")
     assert section.is_visible()
-    assert section.locator("ul.floors li").count() == 5
-    assert section.locator("ul.floors li.not-met").count() >= 1
+    from reports.perf import floors
+    statuses = [f["status"] for f in floors(perf_report["perf"])]
+    assert section.locator("ul.floors li").count() == len(statuses) == 5
+    for status in ("met", "not met", "not measured"):
+        cls = status.replace(" ", "-")
+        assert section.locator(f"ul.floors li.{cls}").count() == statuses.count(status)
     # a perf table sorts like the others: by one frame (ms), twice, the order flips
     head = page.locator("#perf-frames th", has_text="one frame")
     head.click()
-    first = page.locator("#perf-frames tbody tr td:nth-child(4)").all_inner_texts()
+    column = 5                                  # S, image, method, first, one frame
+    first = page.locator(f"#perf-frames tbody tr td:nth-child({column})").all_inner_texts()
     head.click()
-    second = page.locator("#perf-frames tbody tr td:nth-child(4)").all_inner_texts()
+    second = page.locator(f"#perf-frames tbody tr td:nth-child({column})").all_inner_texts()
     assert second == first[::-1] and len(first) == len(perf_report["perf"]["frames"])
     page.locator("a[href='#performance']").click()
     shot = tmp_path / "performance.png"

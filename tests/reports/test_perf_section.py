@@ -42,7 +42,7 @@ def test_section_from_the_quick_benchmark(perf_report):
     res = [r for r in perf["resampling"] if not r["method"].startswith("ratio ")]
     assert len(_table_rows(page, "perf-resampling")) == len(res)
     assert len(_table_rows(page, "perf-ratios")) == len(perf["resampling"]) - len(res)
-    for key in ("frames", "scaling", "sparse"):
+    for key in ("frames", "scaling", "sparse", "limits"):
         assert len(_table_rows(page, f"perf-{key}")) == len(perf[key]) > 0
     text = _text(out / "index.html")
     # the machine, from the benchmark's environment
