@@ -176,7 +176,6 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
             if k_range1 <= k_range0 or k_out < k_in:
                 continue                        # outside S's box or the plan's range
             _weights(fi - i0, wi)
-            _dweights(fi - i0, dwi)
             for q in range(N_TAPS):
                 iidx[q] = clampi(i0 + LO + q, ni)
             stamp = c + 1
@@ -231,6 +230,7 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                     tt = roots[0]
                     mask[r, c] = True
                     kpos[r, c] = k + tt
+                    _dweights(fi - i0, dwi)
                     _weights(tt, wk)
                     _dweights(tt, dwk)
                     gk = 0.0

@@ -13,6 +13,7 @@ CPUs; :func:`set_threads` changes it at run time (the benchmarks compare 1 and 2
 
 from __future__ import annotations
 
+import itertools
 import os
 from concurrent.futures import ThreadPoolExecutor
 
@@ -45,15 +46,32 @@ def _pool() -> ThreadPoolExecutor:
 
 
 def run_rows(kernel, n_rows: int, *args, chunk: int | None = None) -> None:
-    """Run ``kernel(r0, r1, *args)`` over ``[0, n_rows)`` in chunks on the thread pool."""
+    """Run ``kernel(r0, r1, *args)`` over ``[0, n_rows)`` in chunks of ``chunk`` rows.
+
+    The job queue is a shared counter of chunk indices: each of the threads (the calling
+    thread among them) takes the next chunk until none is left, so there is one task per
+    thread, not per chunk (a task costs tens of microseconds; a chunk a few).
+    """
     if n_rows <= 0:
-        return
-    if _THREADS == 1:
-        kernel(0, n_rows, *args)
         return
     if chunk is None:
         chunk = max(1, -(-n_rows // (CHUNKS_PER_THREAD * _THREADS)))
-    futures = [_pool().submit(kernel, r0, min(r0 + chunk, n_rows), *args)
-               for r0 in range(0, n_rows, chunk)]
-    for f in futures:
-        f.result()
+    n_jobs = -(-n_rows // chunk)
+    if _THREADS == 1 or n_jobs == 1:
+        kernel(0, n_rows, *args)
+        return
+    jobs = itertools.count()            # next() on it is atomic under the GIL
+
+    def worker():
+        while True:
+            j = next(jobs)
+            if j >= n_jobs:
+                return
+            kernel(j * chunk, min((j + 1) * chunk, n_rows), *args)
+
+    futures = [_pool().submit(worker) for _ in range(min(_THREADS, n_jobs) - 1)]
+    try:
+        worker()
+    finally:
+        for f in futures:
+            f.result()
