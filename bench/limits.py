@@ -26,7 +26,6 @@ from methods.resample_catmull_rom import _catmull_rom_kernel, _weights4
 from methods.resample_trilinear import _trilinear_kernel
 from methods.resampling import ROW_CHUNK, clamp_reach, prepare, row_cells, vertex_ranges
 from methods.stencil import tensor_stencil
-from methods.view import View
 
 
 @nb.njit(cache=True)
@@ -81,10 +80,9 @@ def _best(fn, repeat=3):
     return best
 
 
-def _kernel_rows(size):
-    from .perf import VIEW, ml_volume
-    vol, _ = ml_volume(size)
-    ref = resample(vol, View(*VIEW), "trilinear", 2.0)
+def _kernel_rows(volume, view):
+    ref = resample(volume, view, "trilinear", 2.0)
+    vol = volume
     src, a, bg, out = prepare(vol.values, ref.t_to_s, ref.values.shape, None, np.float32)
     del ref
     reach = clamp_reach(a)
@@ -95,12 +93,15 @@ def _kernel_rows(size):
     for name, kernel, arr in (("catmull-rom", _catmull_rom_kernel, np.pad(src, 1, mode="edge")),
                               ("trilinear", _trilinear_kernel, src)):
         t = _best(lambda: kernel(0, nj, arr, a, bg, reach, ks, ke, out), 1)  # noqa: B023
-        rows.append({"kernel": name, "case": f"kernel: S {size}^3",
+        size = (f"{vol.shape[0]}^3" if len(set(vol.shape)) == 1
+                else "x".join(map(str, vol.shape)))
+        rows.append({"kernel": name, "case": f"kernel: S {size}",
                      "ns_per_vertex": t / computed * 1e9, "mvox_s": computed / t / 1e6})
     return rows
 
 
-def limits_table(sizes=(64, 256), memory_bytes=2**30):
+def limits_table(volumes, view, memory_bytes=2**30):
+    """The rows (module docstring) for each volume of ``volumes`` seen from ``view``."""
     rows = []
     saved = threads()
     set_threads(1)
@@ -112,8 +113,8 @@ def limits_table(sizes=(64, 256), memory_bytes=2**30):
             t = _best(lambda tp=taps: _l1_loop(s.ravel(), 20, 400, tp, n, out))
             rows.append({"kernel": name, "case": "arithmetic: S in L1",
                          "ns_per_vertex": t / n * 1e9, "mvox_s": n / t / 1e6})
-        for size in sizes:
-            rows.extend(_kernel_rows(size))
+        for volume in volumes:
+            rows.extend(_kernel_rows(volume, view))
         big = np.empty(memory_bytes // 4, np.float32)
         t = _best(lambda: big.fill(1.0), 2)
         rows.append({"kernel": "memory", "case": f"write bandwidth {big.nbytes / t / 1e9:.1f} GB/s",

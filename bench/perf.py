@@ -34,7 +34,7 @@ from methods.view import View
 from .limits import limits_table
 from .peers import scipy_affine, vtk_available, vtk_reslice
 from .phantoms import get_phantom
-from .timing import best_of, environment, print_table, write_json
+from .timing import best_of_interleaved, environment, print_table, write_json
 
 VIEW = (30.0, 20.0, 0.0)
 
@@ -71,20 +71,24 @@ def _resampling_rows(n, repeat):
     nvox = ref.values.size
     shape = ref.values.shape
     t_to_s, bg = ref.t_to_s, ref.background
-    rep = repeat if nvox < 5e7 else 1
-    cands = [(name, lambda m=name: resample(vol, View(*VIEW), m, 2.0))
-             for name in registry.RESAMPLERS if not (name == "hardy" and n > 128)]
-    cands.append(("scipy order 1", lambda: scipy_affine(vol.values, t_to_s, shape, bg, 1)))
+    del ref
+    def ours(method):
+        workspace.release()           # T in fresh memory, as the peers allocate theirs
+        return resample(vol, View(*VIEW), method, 2.0)
+
+    cands = {name: (lambda m=name: ours(m))
+             for name in registry.RESAMPLERS if not (name == "hardy" and n > 128)}
+    cands["scipy order 1"] = lambda: scipy_affine(vol.values, t_to_s, shape, bg, 1)
     if n <= 128:
-        cands.append(("scipy order 3", lambda: scipy_affine(vol.values, t_to_s, shape, bg, 3)))
+        cands["scipy order 3"] = lambda: scipy_affine(vol.values, t_to_s, shape, bg, 3)
     if vtk_available():
         for mode in ("linear", "cubic"):
-            cands.append((f"vtk {mode}", lambda m=mode: vtk_reslice(
-                vol.values, t_to_s, shape, bg, m, threads())))
-    del ref
-    times = {}
-    for name, fn in cands:
-        times[name] = best_of(fn, rep, warmup=1 if n <= 128 else 0)
+            cands[f"vtk {mode}"] = (lambda m=mode: vtk_reslice(vol.values, t_to_s, shape, bg, m,
+                                                               threads()))
+    big = nvox >= 5e7
+    # interleaved rounds: isobench and its peers see the same spells of a shared machine
+    times = best_of_interleaved(cands, repeat=2 if big else repeat, warmup=0 if big else 1)
+    for name in cands:
         rows.append({"S": f"{n}^3", "T": "x".join(map(str, shape)), "method": name,
                      "seconds": times[name], "mvox_s": nvox / times[name] / 1e6})
     for mine, peer in (("catmull-rom", "vtk cubic"), ("trilinear", "vtk linear")):
@@ -259,7 +263,9 @@ def main(argv=None) -> int:
                                 ("maxrss_mb", "peak RSS MiB", ".0f"),
                                 ("pixels_hit", "pixels hit", "")])
     print("\n== limits of the resampling kernels (1 thread, ns per computed T vertex)")
-    out["limits"] = limits_table([32, 64] if args.quick else [n for n in sizes if n != 128])
+    out["limits"] = limits_table([ml_volume(n)[0] for n in
+                                  ([32, 64] if args.quick else [n for n in sizes if n != 128])],
+                                 View(*VIEW))
     print_table(out["limits"], [("kernel", "kernel", ""), ("case", "case", ""),
                                 ("ns_per_vertex", "ns/vertex", ".1f"),
                                 ("mvox_s", "Mvox/s", ".1f")])

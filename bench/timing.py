@@ -21,6 +21,22 @@ def best_of(fn, repeat: int = 5, warmup: int = 1) -> float:
     return best
 
 
+def best_of_interleaved(fns: dict, repeat: int = 3, warmup: int = 1) -> dict:
+    """Seconds of the fastest of ``repeat`` calls of each of ``fns`` (name -> callable), the
+    calls interleaved round by round (a b c, a b c, ...), so that a slow spell of a shared
+    machine touches every candidate alike; ``warmup`` rounds first."""
+    for _ in range(warmup):
+        for fn in fns.values():
+            fn()
+    best = {name: float("inf") for name in fns}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - t0)
+    return best
+
+
 def environment() -> dict:
     """Machine and package versions, for the JSON a benchmark writes."""
     import numba

@@ -27,7 +27,8 @@ def test_within_reach_counts_the_vertices_the_resamplers_compute():
 
 
 def test_limits_table_rows():
-    rows = limits_table([16], memory_bytes=2**26)
+    vol = make_volume(np.random.default_rng(1).uniform(0, 1, (16, 16, 16)), (1.0, 1.0, 1.0))
+    rows = limits_table([vol], View(30, 20, 0), memory_bytes=2**26)
     kinds = [(r["kernel"], r["case"].split(":")[0]) for r in rows]
     assert ("catmull-rom", "arithmetic") in kinds and ("trilinear", "kernel") in kinds
     assert rows[-1]["kernel"] == "memory"
