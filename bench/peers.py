@@ -23,8 +23,10 @@ def vtk_available() -> bool:
     return True
 
 
-def vtk_reslice(values, t_to_s, shape, background, mode="cubic", threads=2):
-    """T from S with ``vtkImageReslice`` (interpolation ``mode`` "linear" or "cubic")."""
+def vtk_reslicer(values, t_to_s, shape, background, mode="cubic", threads=2):
+    """A callable that resamples T from S with one ``vtkImageReslice`` (interpolation ``mode``
+    "linear" or "cubic") and returns T's values; each call re-executes the same filter, which
+    reuses its output array (as a VTK pipeline rendering frame after frame does)."""
     import vtk
     from vtk.util import numpy_support
 
@@ -55,9 +57,19 @@ def vtk_reslice(values, t_to_s, shape, background, mode="cubic", threads=2):
         reslice.SetInterpolationModeToCubic()
     else:
         reslice.SetInterpolationModeToLinear()
-    reslice.Update()
-    out = numpy_support.vtk_to_numpy(reslice.GetOutput().GetPointData().GetScalars())
-    return out.reshape(nk, nj, ni)
+
+    def run():
+        reslice.Modified()
+        reslice.Update()
+        out = numpy_support.vtk_to_numpy(reslice.GetOutput().GetPointData().GetScalars())
+        return out.reshape(nk, nj, ni)
+
+    return run
+
+
+def vtk_reslice(values, t_to_s, shape, background, mode="cubic", threads=2):
+    """T from S with ``vtkImageReslice`` (interpolation ``mode`` "linear" or "cubic")."""
+    return vtk_reslicer(values, t_to_s, shape, background, mode, threads)()
 
 
 def scipy_affine(values, t_to_s, shape, background, order=1):

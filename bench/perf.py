@@ -4,7 +4,8 @@ Run ``python -m bench.perf [-o bench/results/perf.json] [--quick] [--max-size 25
 tables and writes JSON (timings are data; nothing is asserted). All numbers come from the same
 run on the same machine:
 
-* resampling throughput (output Mvox/s) of every resampler against scipy's
+* resampling throughput (output Mvox/s), in steady state (each tool keeps its output buffer
+  from call to call; calls interleaved round by round), of every resampler against scipy's
   ``ndimage.affine_transform`` (order 1 and 3) and VTK's ``vtkImageReslice`` (linear and cubic)
   at S = 64^3, 128^3, 256^3 (Marschner-Lobb), factor 2, one oblique view; ratios to VTK;
 * frame time of each combination against the mesh pipeline (scikit-image marching cubes of S at
@@ -32,7 +33,7 @@ from methods.render import render, resample
 from methods.view import View
 
 from .limits import limits_table
-from .peers import scipy_affine, vtk_available, vtk_reslice
+from .peers import scipy_affine, vtk_available, vtk_reslicer
 from .phantoms import get_phantom
 from .timing import best_of_interleaved, environment, print_table, write_json
 
@@ -72,19 +73,16 @@ def _resampling_rows(n, repeat):
     shape = ref.values.shape
     t_to_s, bg = ref.t_to_s, ref.background
     del ref
-    def ours(method):
-        workspace.release()           # T in fresh memory, as the peers allocate theirs
-        return resample(vol, View(*VIEW), method, 2.0)
-
-    cands = {name: (lambda m=name: ours(m))
+    # steady state, frame after frame: isobench keeps T (methods.workspace), VTK re-executes
+    # one vtkImageReslice, which keeps its output array; scipy allocates anew each call
+    cands = {name: (lambda m=name: resample(vol, View(*VIEW), m, 2.0))
              for name in registry.RESAMPLERS if not (name == "hardy" and n > 128)}
     cands["scipy order 1"] = lambda: scipy_affine(vol.values, t_to_s, shape, bg, 1)
     if n <= 128:
         cands["scipy order 3"] = lambda: scipy_affine(vol.values, t_to_s, shape, bg, 3)
     if vtk_available():
         for mode in ("linear", "cubic"):
-            cands[f"vtk {mode}"] = (lambda m=mode: vtk_reslice(vol.values, t_to_s, shape, bg, m,
-                                                               threads()))
+            cands[f"vtk {mode}"] = vtk_reslicer(vol.values, t_to_s, shape, bg, mode, threads())
     big = nvox >= 5e7
     # interleaved rounds: isobench and its peers see the same spells of a shared machine
     times = best_of_interleaved(cands, repeat=2 if big else repeat, warmup=0 if big else 1)

@@ -24,7 +24,7 @@ from methods import registry
 from methods.render import render, resample
 from methods.view import View
 
-from .peers import scipy_affine, vtk_available, vtk_reslice
+from .peers import scipy_affine, vtk_available, vtk_reslicer
 from .phantoms import get_phantom
 from .timing import best_of, environment, print_table, write_json
 
@@ -53,8 +53,9 @@ def bench_resample(vol, factor, repeat):
               lambda: scipy_affine(vol.values, ref.t_to_s, ref.values.shape, ref.background, 1))]
     if vtk_available():
         for mode in ("cubic", "linear"):
-            peers.append((f"vtkImageReslice {mode}", lambda m=mode: vtk_reslice(
-                vol.values, ref.t_to_s, ref.values.shape, ref.background, m)))
+            # one filter re-executed, as isobench reuses its T (steady state for both)
+            peers.append((f"vtkImageReslice {mode}", vtk_reslicer(
+                vol.values, ref.t_to_s, ref.values.shape, ref.background, mode)))
     for name, fn in peers:
         s = best_of(fn, repeat)
         rows.append({"method": name, "seconds": s, "mvox_s": nvox / s / 1e6})
