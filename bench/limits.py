@@ -20,11 +20,17 @@ import time
 import numba as nb
 import numpy as np
 
+from methods.catmull_rom import weights4
 from methods.parallel import set_threads, threads
 from methods.render import resample
-from methods.resample_catmull_rom import _catmull_rom_kernel, _weights4
-from methods.resample_trilinear import _trilinear_kernel
-from methods.resampling import ROW_CHUNK, clamp_reach, prepare, row_cells, vertex_ranges
+from methods.resampling import (
+    ROW_CHUNK,
+    clamp_reach,
+    prepare,
+    resample_rows,
+    row_cells,
+    vertex_ranges,
+)
 from methods.stencil import tensor_stencil
 
 
@@ -45,8 +51,8 @@ def _l1_loop(flat, sy, sz, n_taps, n, out):
         row_cells(b, d, k0 % 256, ROW_CHUNK, dims, reach, sz, sy, off, tz, ty, tx, inside)
         for m in range(ROW_CHUNK):
             if n_taps == 4:
-                acc += tensor_stencil(flat, off[m], sy, sz, _weights4(tz[m]), _weights4(ty[m]),
-                                      _weights4(tx[m]))
+                acc += tensor_stencil(flat, off[m], sy, sz, weights4(tz[m]), weights4(ty[m]),
+                                      weights4(tx[m]))
             else:
                 w, v, u = tz[m], ty[m], tx[m]
                 acc += tensor_stencil(flat, off[m], sy, sz, (1.0 - w, w), (1.0 - v, v),
@@ -90,9 +96,10 @@ def _kernel_rows(volume, view):
     computed = _within_reach(a, np.array(src.shape, np.float64), reach, nj, ni, nk)
     ks, ke = vertex_ranges(out)
     rows = []
-    for name, kernel, arr in (("catmull-rom", _catmull_rom_kernel, np.pad(src, 1, mode="edge")),
-                              ("trilinear", _trilinear_kernel, src)):
-        t = _best(lambda: kernel(0, nj, arr, a, bg, reach, ks, ke, out), 1)  # noqa: B023
+    for name, arr, pad in (("catmull-rom", np.pad(src, 1, mode="edge"), 1),
+                           ("trilinear", src, 0)):
+        t = _best(lambda: resample_rows(0, nj, arr, pad, pad == 1, a, bg, reach, ks,  # noqa: B023
+                                        ke, out), 1)
         size = (f"{vol.shape[0]}^3" if len(set(vol.shape)) == 1
                 else "x".join(map(str, vol.shape)))
         rows.append({"kernel": name, "case": f"kernel: S {size}",

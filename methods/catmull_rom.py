@@ -44,6 +44,15 @@ def weights(t, out):
 
 
 @nb.njit(cache=True)
+def weights4(t):
+    """The four blending functions at t as a tuple (kept in registers): ``[1 t t^2 t^3] M_C``."""
+    t2 = t * t
+    t3 = t2 * t
+    return (0.5 * (-t + 2.0 * t2 - t3), 0.5 * (2.0 - 5.0 * t2 + 3.0 * t3),
+            0.5 * (t + 4.0 * t2 - 3.0 * t3), 0.5 * (-t2 + t3))
+
+
+@nb.njit(cache=True)
 def dweights(t, out):
     """Derivatives dC_i/dt of the Catmull-Rom blending functions."""
     t2 = t * t

@@ -19,7 +19,9 @@ import numba as nb
 import numpy as np
 
 from . import workspace
+from .catmull_rom import weights4
 from .errors import InputError
+from .stencil import tensor_stencil
 
 INSIDE_EPS = 1e-6
 #: T steps outside S's box within which T holds the clamped extension (a cell's stencil reach)
@@ -89,6 +91,51 @@ def row_cells(b, d, k0, n, dims, reach, sz_, sy_, off, tz, ty, tx, inside):
         ty[m] = cy - fy
         tx[m] = cx - fx
         off[m] = int(fz) * sz_ + int(fy) * sy_ + int(fx)
+
+
+@nb.njit(cache=True, nogil=True)
+def resample_rows(j0, j1, src, pad, cubic, a, bg, reach, kstart, kstop, out):
+    """The resampling kernel of the trilinear and Catmull-Rom resamplers, over the ray-major
+    rows j0..j1-1 of T (``out``), vertices ``[kstart, kstop)`` of each row.
+
+    ``src`` is S padded by ``pad`` edge samples per side (Catmull-Rom: 1, so that the stencil
+    c-1..c+2 of every cell c is ``src``'s c..c+3 whatever the border; trilinear: 0). A vertex
+    within ``reach`` of S's box gets the tensor sum of its cell's stencil
+    (:func:`methods.stencil.tensor_stencil`) with the Catmull-Rom weights (``cubic``) or the
+    linear ones; the others get ``bg``.
+    """
+    pz, py, px = src.shape
+    dims = np.array([pz - 2 * pad, py - 2 * pad, px - 2 * pad])
+    flat = src.ravel()
+    sy_ = px
+    sz_ = py * px
+    nj, ni, nk = out.shape
+    d = np.empty(3)
+    b = np.empty(3)
+    for r in range(3):
+        d[r] = a[r, 0]
+    off = np.empty(ROW_CHUNK, np.int64)
+    tz = np.empty(ROW_CHUNK)
+    ty = np.empty(ROW_CHUNK)
+    tx = np.empty(ROW_CHUNK)
+    inside = np.empty(ROW_CHUNK, np.bool_)
+    for j in range(j0, j1):
+        for i in range(ni):
+            for r in range(3):
+                b[r] = a[r, 1] * j + a[r, 2] * i + a[r, 3]
+            for k0 in range(kstart[j, i], kstop[j, i], ROW_CHUNK):
+                n = min(ROW_CHUNK, kstop[j, i] - k0)
+                row_cells(b, d, k0, n, dims, reach, sz_, sy_, off, tz, ty, tx, inside)
+                for m in range(n):
+                    w, v, u = tz[m], ty[m], tx[m]
+                    if not inside[m]:
+                        out[j, i, k0 + m] = bg
+                    elif cubic:
+                        out[j, i, k0 + m] = tensor_stencil(flat, off[m], sy_, sz_, weights4(w),
+                                                           weights4(v), weights4(u))
+                    else:
+                        out[j, i, k0 + m] = tensor_stencil(flat, off[m], sy_, sz_, (1.0 - w, w),
+                                                           (1.0 - v, v), (1.0 - u, u))
 
 
 def prepare(values, t_to_s, shape, background, dtype):
