@@ -197,11 +197,11 @@ def _eye_normals(grad, mask, out):
             if not norm > 0.0:
                 out[r, c, 2] = 1.0
                 continue
-            if z < 0.0:
-                norm = -norm
-            out[r, c, 0] = x / norm
-            out[r, c, 1] = y / norm
-            out[r, c, 2] = z / norm
+            # flipped on the sign of the *normalised* z, as a unit vector faces the viewer
+            s = -1.0 if z / norm < 0.0 else 1.0
+            out[r, c, 0] = s * (x / norm)
+            out[r, c, 1] = s * (y / norm)
+            out[r, c, 2] = s * (z / norm)
 
 
 @dataclass
