@@ -180,9 +180,10 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                 iidx[q] = clampi(i0 + LO + q, ni)
             stamp = c + 1
             # the cap: where the ray enters S's box inside the solid f > iso, the surface
-            # is the face itself (the solid is closed by S's box)
+            # is the face itself (the solid is closed by S's box); tested in the first pass
+            # only, whose walkers are the rays without one
             k_cell = min(int(np.floor(k_in)), nk - 2)
-            if k_cell >= k_range0 and k_cell < k_range1:
+            if caps_only and k_cell >= k_range0 and k_cell < k_range1:
                 _profile(t, k_cell, jidx, iidx, wj, wi, prof, have, stamp, iso, snap, g)
                 c0, c1, c2, c3 = _segment(g)
                 tt = k_in - k_cell
