@@ -16,7 +16,7 @@ import colour
 import numpy as np
 import OpenImageIO as oiio
 
-from methods.errors import InputError
+from isobench.methods.errors import InputError
 
 
 @contextlib.contextmanager

@@ -12,9 +12,9 @@ from typing import Protocol
 import numba as nb
 import numpy as np
 
-from .catmull_rom import dweights, weights
-from .parallel import run_rows
-from .resampling import cell_and_fraction, clampi
+from isobench.methods.catmull_rom import dweights, weights
+from isobench.methods.parallel import run_rows
+from isobench.methods.resamplers.shared import cell_and_fraction, clampi
 
 
 class Field(Protocol):

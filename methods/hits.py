@@ -8,7 +8,8 @@ metrics consume it.
   units (see :mod:`methods.view`); NaN where there is no hit.
 * ``normal`` (H, W, 3) float32: unit normal in eye space (x right, y up, z toward the viewer),
   the normalised gradient of the interpolant flipped to face the viewer (z >= 0); 0 on misses.
-* ``counters``: cell statistics of the caster (see :class:`methods.caster.CastStats`), per pixel
+* ``counters``: cell statistics of the caster (see :class:`methods.casting.caster.CastStats`), per
+pixel
   arrays ``cells_tested`` and ``cells_skipped`` and totals in ``stats``.
 """
 

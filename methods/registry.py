@@ -14,7 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 
-from .errors import InputError
+from isobench.methods.errors import InputError
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,8 @@ class ResamplerSpec:
 
 @dataclass(frozen=True)
 class TracerSpec:
-    """A tracer: ``module`` names the module holding its numba interpolant (methods.caster)."""
+    """A tracer: ``module`` names the module holding its numba interpolant
+    (:mod:`methods.casting.caster`)."""
 
     name: str
     module: str
@@ -89,9 +90,9 @@ def get_tracer(name: str) -> TracerSpec:
 
 
 def _register_builtins() -> None:
-    from .resample_catmull_rom import resample_catmull_rom
-    from .resample_hardy import default_r2, resample_hardy
-    from .resample_trilinear import resample_trilinear
+    from isobench.methods.resamplers.catmull_rom import resample_catmull_rom
+    from isobench.methods.resamplers.hardy import default_r2, resample_hardy
+    from isobench.methods.resamplers.trilinear import resample_trilinear
 
     register_resampler(ResamplerSpec(
         "trilinear", resample_trilinear, "trilinear interpolation of the 8 vertices of the S cell",
@@ -103,10 +104,12 @@ def _register_builtins() -> None:
         "hardy", resample_hardy, "Hardy's multiquadric over the 64-point stencil",
         "LaMar, Hamann & Joy 1999, Sec. 4; Hardy 1971", {"r2": default_r2()}))
     register_tracer(TracerSpec(
-        "trilinear", "methods.trace_trilinear", "trilinear cells: a linear segment per cell",
+        "trilinear", "isobench.methods.tracers.trilinear",
+        "trilinear cells: a linear segment per cell",
         "LaMar, Hamann & Joy 1999, Secs. 1, 5"))
     register_tracer(TracerSpec(
-        "tricubic", "methods.trace_tricubic", "tricubic Catmull-Rom cells: a cubic per cell",
+        "tricubic", "isobench.methods.tracers.tricubic",
+        "tricubic Catmull-Rom cells: a cubic per cell",
         "LaMar, Hamann & Joy 1999, Secs. 3, 5"))
 
 

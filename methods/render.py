@@ -14,20 +14,26 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from . import registry, sparse, workspace
-from .bounds import PREFIX_CAPACITY, active_ranges, full_ranges, prefix_bounds
-from .caster import PROFILE_SNAP, kernel_for, run_kernel
-from .errors import InputError
-from .hits import HitBuffer
-from .resampling import ray_major
-from .shading import Material, shade
-from .sparse import SparsePlan
-from .tgrid import DEFAULT_FACTOR, TGrid, make_tgrid
-from .view import View
-from .volume import Volume
+from isobench.methods import registry, workspace
+from isobench.methods.casting import sparse
+from isobench.methods.casting.bounds import (
+    PREFIX_CAPACITY,
+    active_ranges,
+    full_ranges,
+    prefix_bounds,
+)
+from isobench.methods.casting.caster import PROFILE_SNAP, kernel_for, run_kernel
+from isobench.methods.casting.sparse import SparsePlan
+from isobench.methods.errors import InputError
+from isobench.methods.hits import HitBuffer
+from isobench.methods.resamplers.shared import ray_major
+from isobench.methods.shading import Material, shade
+from isobench.methods.tgrid import DEFAULT_FACTOR, TGrid, make_tgrid
+from isobench.methods.view import View
+from isobench.methods.volume import Volume
 
 PRECISIONS = {"float32": np.float32, "float64": np.float64}
-#: Root solvers the caster accepts: methods.roots.ROOT_SOLVERS and its float32 variants.
+#: Root solvers the caster accepts: methods.casting.roots.ROOT_SOLVERS and its float32 variants.
 SOLVERS = ("robust", "cardano", "robust32", "cardano32")
 
 
@@ -66,7 +72,8 @@ def resample(volume: Volume, view: View, method: str = "catmull-rom",
     Section 4 of the paper. ``background`` (default: S's minimum) is the value of T vertices
     outside S; ``params`` go to the resampler (e.g. ``r2`` for ``hardy``). With
     ``sparse_for=(iso, tracer)`` only the T vertices that cells able to hold that isosurface
-    read are computed (:mod:`methods.sparse`; dense where the resampler has no S-side bound);
+    read are computed (:mod:`methods.casting.sparse`; dense where the resampler has no S-side
+    bound);
     the other entries of ``values`` are then undefined and ``plan`` records which are set.
     """
     spec = registry.get_resampler(method)
@@ -98,7 +105,8 @@ def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str
          skip: bool = True) -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
-    Sections 5-6 of the paper; see :mod:`methods.caster`. ``skip`` turns interval skipping of
+    Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
+    of
     columns and cells on or off (the image is the same either way). ``hits.stats`` holds the
     counters and the seconds spent on bounds and tracing.
     """
@@ -119,7 +127,7 @@ def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str
     if plan is not None:
         cstart, cstop = plan.cell_start, plan.cell_stop
     elif skip:
-        # cells whose whole stencil is background cannot hold a crossing (methods.bounds)
+        # cells whose whole stencil is background cannot hold a crossing (methods.casting.bounds)
         cstart, cstop = active_ranges(t, bg, module.LO, module.N_TAPS)
     else:
         cstart, cstop = full_ranges(tuple(n - 1 for n in t.shape))
@@ -142,7 +150,7 @@ def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str
                    float(iso), PROFILE_SNAP, bool(skip), *geometry, mask, kpos, grad, tested,
                    skipped, need, walkers, caps_only)
 
-    # first pass: the caps, and which columns other rays walk (methods.caster, "Two passes")
+    # first pass: the caps, and which columns other rays walk (methods.casting.caster, "Two passes")
     none = np.full(cstart.shape, -1, np.int64)
     dummy = np.empty((1, 1, 1), np.float32)
     trace(dummy, dummy, none, cstop, cstart, True)
@@ -234,7 +242,8 @@ def render(volume: Volume, iso: float, view: View, resample_method: str = "catmu
     """Resample, cast and shade in one call (Section 6 of the paper); times every stage.
 
     ``sparse`` (the default) resamples only the part of T the isosurface can reach
-    (:mod:`methods.sparse`; the image is identical to dense resampling); it applies only with
+    (:mod:`methods.casting.sparse`; the image is identical to dense resampling); it applies only
+    with
     interval skipping on (``skip=False`` walks every cell of a dense T).
     """
     iso = check_iso(volume, iso)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from .hits import HitBuffer
+from isobench.methods.hits import HitBuffer
 
 
 @dataclass(frozen=True)

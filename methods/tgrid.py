@@ -23,9 +23,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .view import ImagePlane, View
-from .volume import Volume
+from isobench.methods.errors import InputError
+from isobench.methods.view import ImagePlane, View
+from isobench.methods.volume import Volume
 
 DEFAULT_FACTOR = 2.0
 MAX_T_BYTES = int(float(os.environ.get("ISOBENCH_MAX_T_BYTES", 8 * 2**30)))

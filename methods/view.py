@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .errors import InputError
-from .volume import Volume
+from isobench.methods.errors import InputError
+from isobench.methods.volume import Volume
 
 MAX_IMAGE_SIDE = 16384
 

@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import InputError
+from isobench.methods.errors import InputError
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,5 @@
-"""isobench.metrics — the scoring: the Embree reference renderer, analytic ground truth, image
-and temporal metrics (DESIGN.md, "The house", floor 2; imports ``methods`` only).
+"""isobench.metrics — the scoring: the Embree reference renderer, analytic ground truth,
+image and temporal metrics (DESIGN.md, "The house", floor 2; imports ``methods`` only).
 
 * :mod:`metrics.reference`: :class:`~metrics.reference.ReferenceMesh`, a marching-cubes mesh of
   a continuous field traced with Embree (embreex).
@@ -11,9 +11,8 @@ and temporal metrics (DESIGN.md, "The house", floor 2; imports ``methods`` only)
 
 from __future__ import annotations
 
-from methods.errors import InputError
-
-from .image import (
+from isobench.methods.errors import InputError
+from isobench.metrics.image import (
     coverage,
     delta_e_2000,
     depth_error,
@@ -23,7 +22,7 @@ from .image import (
     sobel_energy,
     sobel_maps,
 )
-from .temporal import flicker, flicker_free
+from isobench.metrics.temporal import flicker, flicker_free
 
 #: Canonical metric name -> function (in the manner of colour's ``DELTA_E_METHODS``).
 METRICS = {

@@ -6,7 +6,8 @@ root-finding precision. For each pixel ray ``x(t) = o + t d`` of
 direction, so ``t`` is the depth in S voxel units):
 
 1. *Clip* the ray to S's box ``[0, (n - 1) world_scale]`` (slab method): ``[t_in, t_out]``.
-2. *Closure at the faces.* As in the caster (:mod:`methods.resampling`: outside S the value is
+2. *Closure at the faces.* As in the caster (:mod:`methods.resamplers.shared`: outside S the value
+is
    the *background*, by default S's minimum), the field is taken to be ``background`` outside the
    box. So if ``f(x(t_in)) - iso`` and ``background - iso`` lie on different sides of 0 (the
    *inside* of the surface is ``f >= iso``), the ray hits S's face at ``t_in``; its normal is the
@@ -31,10 +32,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from methods.errors import InputError
-from methods.hits import HitBuffer
-from methods.view import ImagePlane, View
-from methods.volume import Volume
+from isobench.methods.errors import InputError
+from isobench.methods.hits import HitBuffer
+from isobench.methods.view import ImagePlane, View
+from isobench.methods.volume import Volume
 
 DEFAULT_STEP = 0.05
 DEFAULT_TOL = 1e-10

@@ -21,7 +21,7 @@ import colour
 import numpy as np
 from scipy import ndimage as ndi
 
-from methods.errors import InputError
+from isobench.methods.errors import InputError
 
 #: Erosion of the common-hit mask for the Sobel artifact energy, in pixels (DESIGN.md).
 SOBEL_EROSION = 2

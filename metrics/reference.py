@@ -15,7 +15,7 @@ Construction (:meth:`ReferenceMesh.build`):
    Sampling goes in z-slabs of at most ``max_points`` samples, so memory stays bounded for large
    grids; each slab is meshed on its own (below) and only triangles accumulate.
 2. *Closure at S's faces.* The caster gives T vertices outside S the *background* value (by
-   default S's minimum, :mod:`methods.resampling`), which closes surfaces that S's faces cut.
+   default S's minimum, :mod:`methods.resamplers.shared`), which closes surfaces that S's faces cut.
    The reference does the same: the fine grid is padded with one layer of ``background``, and
    the cap vertices that marching cubes puts between a face sample and the pad are moved onto the
    face (so the cap lies exactly in S's face plane, as in :mod:`metrics.groundtruth`); their
@@ -60,10 +60,10 @@ from dataclasses import field as dc_field
 
 import numpy as np
 
-from methods.errors import InputError
-from methods.hits import HitBuffer
-from methods.view import ImagePlane, View
-from methods.volume import Volume
+from isobench.methods.errors import InputError
+from isobench.methods.hits import HitBuffer
+from isobench.methods.view import ImagePlane, View
+from isobench.methods.volume import Volume
 
 DEFAULT_REF_FACTOR = 4
 DEFAULT_MAX_POINTS = 1 << 22
@@ -99,10 +99,10 @@ def sample_field_slab(fld, z_indices: np.ndarray, shape_yx: tuple[int, int],
 
 def catmull_rom_fine_sampler(volume: Volume, ref_factor: int):
     """A slab sampler for the Catmull-Rom interpolant of S, by
-    :func:`methods.resample_catmull_rom.resample_catmull_rom` with a pure scaling affine
+    :func:`methods.resamplers.catmull_rom.resample_catmull_rom` with a pure scaling affine
     (fine index ``m`` -> S index ``m / ref_factor``): the same values as
     :class:`methods.field.CatmullRomField` at the fine grid points, much faster."""
-    from methods.resample_catmull_rom import resample_catmull_rom
+    from isobench.methods.resamplers.catmull_rom import resample_catmull_rom
 
     ny, nx = fine_shape(volume, ref_factor)[1:]
 
@@ -357,7 +357,7 @@ def reference_for(volume: Volume, iso: float, fld=None, ref_factor: int = DEFAUL
     given, else with the Catmull-Rom interpolant of S (:class:`methods.field.CatmullRomField`,
     sampled by :func:`catmull_rom_fine_sampler`)."""
     if fld is None:
-        from methods.field import CatmullRomField
+        from isobench.methods.field import CatmullRomField
 
         fld = CatmullRomField(volume)
         kwargs.setdefault("sampler", catmull_rom_fine_sampler(volume, _check_ref_factor(

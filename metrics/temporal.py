@@ -4,7 +4,7 @@ LaMar, Hamann & Joy (1999), Section 7: trilinear resampling leaves stripes that 
 object turns; tricubic resampling and tracing make them nearly vanish. These metrics put a number
 on it (DESIGN.md, "Metric definitions"). Inputs are stacks over frames t = 0 .. F-1 of CIE L*
 images (F, H, W) (:func:`metrics.image.lightness` of the shaded linear RGB) and hit masks
-(F, H, W), frames of a camera path in small rotation steps (:mod:`bench.animation`).
+(F, H, W), frames of a camera path in small rotation steps (:mod:`bench.study.animation`).
 
 A metric that needs more frames than given returns ``None`` (not 0: a single frame shows no
 flicker, it does not show the absence of flicker); over an empty pixel set it is NaN.
@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from methods.errors import InputError
+from isobench.methods.errors import InputError
 
 
 def _frames(a, what, dtype=None):

@@ -33,7 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from .schema import METRIC_KEYS, SchemaError, validate
+from isobench.reports.schema import METRIC_KEYS, SchemaError, validate
 
 BASELINE_SCHEMA = "isobench.baseline"
 BASELINE_VERSION = 1

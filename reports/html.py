@@ -23,7 +23,7 @@ map and the looping animations of the method and of its L* error (with colour ba
 methods (descriptions and citations from ``results["catalog"]``), the metric definitions and
 the environment.
 
-When the output folder holds ``perf.json`` (``python -m bench.perf -o OUT/perf.json``, run
+When the output folder holds ``perf.json`` (``python -m isobench.bench.perf -o OUT/perf.json``, run
 before or after ``isobench run -o OUT``; after it, run again to refresh the page) the page
 also has a performance section (:mod:`reports.perf`): the benchmark's charts
 (``figures/perf-*.svg``) and tables, its machine and which of the performance floors hold. A
@@ -36,9 +36,21 @@ import math
 import re
 from pathlib import Path
 
-from .figures import METRIC_LABELS, _atomic_write, colorbar_figure, pareto_figure, pareto_front
-from .perf import perf_section
-from .schema import METRIC_FIELDS, METRIC_KEYS, TIMING_FIELDS, records_by_scene, validate
+from isobench.reports.figures import (
+    METRIC_LABELS,
+    _atomic_write,
+    colorbar_figure,
+    pareto_figure,
+    pareto_front,
+)
+from isobench.reports.perf import perf_section
+from isobench.reports.schema import (
+    METRIC_FIELDS,
+    METRIC_KEYS,
+    TIMING_FIELDS,
+    records_by_scene,
+    validate,
+)
 
 VIEWS = (("image", "Image", None, "reference"),
          ("sobel", "Sobel of L*", "sobel", "reference_sobel"),
@@ -189,7 +201,7 @@ def render_report(results: dict, assets: dict, out_dir) -> Path:
     validate(results)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    env = jinja2.Environment(loader=jinja2.PackageLoader("reports", "templates"),
+    env = jinja2.Environment(loader=jinja2.PackageLoader("isobench.reports", "templates"),
                              autoescape=jinja2.select_autoescape(["html"]),
                              trim_blocks=True, lstrip_blocks=True,
                              undefined=jinja2.StrictUndefined)

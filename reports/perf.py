@@ -1,11 +1,11 @@
-"""The performance section of the HTML report, from the JSON of ``python -m bench.perf``.
+"""The performance section of the HTML report, from the JSON of ``python -m isobench.bench.perf``.
 
 The benchmark (``bench/perf.py``) and the method matrix (``isobench run``) are separate
 commands; the report joins them through a file. :func:`perf_section` looks for
 ``perf.json`` (:data:`PERF_FILE`) in the report's output folder, and
 :func:`reports.html.render_report` shows the section when it is there. So either::
 
-    python -m bench.perf -o out/perf.json      # first the benchmark ...
+    python -m isobench.bench.perf -o out/perf.json      # first the benchmark ...
     isobench run SCENES -o out                 # ... then the run, whose report includes it
 
 or the reverse order followed by a second ``isobench run -o out`` (cheap: its records come
@@ -27,7 +27,7 @@ null) has the keys:
   combination's first frame in the process): one frame, and the mean per frame of an
   animation, of each resampler/tracer against the mesh pipeline;
 * ``limits`` (optional): rows ``{kernel, case, ns_per_vertex, mvox_s}`` of
-  :mod:`bench.limits`, the resampling kernels against their limits;
+  :mod:`bench.perf.limits`, the resampling kernels against their limits;
 * ``scaling``: rows ``{threads, S, size, resample_s, bounds_s, trace_s, shade_s, total_s}`` of
   catmull-rom/tricubic frames; the values are **milliseconds** despite the ``_s`` names (the
   render's stage keys, multiplied by 1000);
@@ -53,8 +53,8 @@ import math
 import re
 from pathlib import Path
 
-from .figures import RESAMPLER_COLOURS, _plain_log_ticks, _save_svg
-from .schema import json_safe
+from isobench.reports.figures import RESAMPLER_COLOURS, _plain_log_ticks, _save_svg
+from isobench.reports.schema import json_safe
 
 PERF_FILE = "perf.json"
 FLOOR_CUBIC = 2.0
@@ -98,7 +98,7 @@ def load_perf(path) -> dict:
         doc = json.loads(text)
     except json.JSONDecodeError as exc:
         raise ValueError(f"{path}: not JSON ({exc}); expected the output of "
-                         "python -m bench.perf -o PATH") from None
+                         "python -m isobench.bench.perf -o PATH") from None
     return check_perf(doc, name=str(path))
 
 
@@ -120,12 +120,12 @@ def check_perf(doc, name: str = PERF_FILE) -> dict:
     Raises ``ValueError`` naming the first offending field and what was expected."""
     if not isinstance(doc, dict):
         raise ValueError(f"{name}: expected a JSON object with the keys environment, "
-                         f"{', '.join(SECTIONS)} (python -m bench.perf), "
+                         f"{', '.join(SECTIONS)} (python -m isobench.bench.perf), "
                          f"got {type(doc).__name__}")
     missing = [k for k in ("environment", *SECTIONS) if k not in doc]
     if missing:
         raise ValueError(f"{name}: missing {', '.join(missing)}; expected the keys "
-                         f"environment, {', '.join(SECTIONS)} (python -m bench.perf)")
+                         f"environment, {', '.join(SECTIONS)} (python -m isobench.bench.perf)")
     doc = json_safe(doc)
     if not isinstance(doc["environment"], dict):
         raise ValueError(f"{name}: environment: expected an object, "
@@ -538,7 +538,7 @@ def _tables(doc):
                  for r in doc["scaling"]]}
     t["sparse"] = {
         "id": "perf-sparse",
-        "head": [("volume", ""), ("mode", "dense T or sparse T (methods.sparse)"),
+        "head": [("volume", ""), ("mode", "dense T or sparse T (methods.casting.sparse)"),
                  ("resample (ms)", ""), ("bounds (ms)", ""), ("trace (ms)", ""),
                  ("total (ms)", ""),
                  ("effective Mvox/s", "T's dense voxel count over the resampling time"),

@@ -1,7 +1,7 @@
 """The results schema: what ``isobench run`` writes to ``results.json`` and what ``reports/`` reads.
 
 This module is the one thing :mod:`reports` shares with the rest of isobench (DESIGN.md, "The
-house"): the runner (:mod:`bench.matrix`) produces a document of this shape, the HTML report
+house"): the runner (:mod:`bench.study.matrix`) produces a document of this shape, the HTML report
 (:mod:`reports.html`) and the regression check (:mod:`reports.check`) consume it. Everything in
 it is plain JSON: numbers, strings, booleans, lists, objects and ``null``. A number that could
 not be measured (NaN, e.g. a metric over an empty pixel set) is written as ``null``, never as

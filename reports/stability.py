@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from .schema import json_safe
+from isobench.reports.schema import json_safe
 
 SCHEMA_NAME = "isobench.stability"
 
@@ -55,7 +55,7 @@ def fmt(v, kind: str = "g") -> str:
 def _env():
     import jinja2
 
-    env = jinja2.Environment(loader=jinja2.PackageLoader("reports", "templates"),
+    env = jinja2.Environment(loader=jinja2.PackageLoader("isobench.reports", "templates"),
                              autoescape=jinja2.select_autoescape(["html"]),
                              trim_blocks=True, lstrip_blocks=True,
                              undefined=jinja2.StrictUndefined)

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bench.cli import build_parser, main
+from isobench.bench.cli.main import build_parser, main
 
 ROOT = Path(__file__).resolve().parents[2]
 VOLUME_COMMANDS = ("render", "resample", "score", "animate", "run")
@@ -299,8 +299,8 @@ class Sentinel(Exception):
 
 @pytest.fixture
 def guard(monkeypatch):
-    import methods.render as render_mod
-    from methods.view import ImagePlane
+    import isobench.methods.render as render_mod
+    from isobench.methods.view import ImagePlane
 
     rays = ImagePlane.rays_world
 
@@ -380,7 +380,8 @@ def test_bad_input_subprocess(name, command, inputs, tmp_path):
     before = _snapshot(inputs, out)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     env.pop("ISOBENCH_DEBUG", None)
-    p = subprocess.run([sys.executable, "-m", "bench.cli", *_argv(case, command, inputs, out)],
+    argv = _argv(case, command, inputs, out)
+    p = subprocess.run([sys.executable, "-m", "isobench.bench.cli", *argv],
                        capture_output=True, text=True, env=env, cwd=tmp_path, timeout=120)
     lines = p.stderr.strip().splitlines()
     assert p.returncode == 2, p.stderr

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bench.cli import main
-from bench.imageio import read_image
+from isobench.bench.cli.main import main
+from isobench.bench.imageio import read_image
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -89,8 +89,9 @@ def test_bad_volume_files(tmp_path, capsys, content, needle):
 def test_console_script_subprocess(tmp_path):
     # The real process: exit code and a one-line message, no traceback.
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    p = subprocess.run([sys.executable, "-m", "bench.cli", "render", "sphere", "--iso", "99",
-                        "-o", str(tmp_path / "a.png")], capture_output=True, text=True, env=env)
+    p = subprocess.run([sys.executable, "-m", "isobench.bench.cli", "render", "sphere",
+                        "--iso", "99", "-o", str(tmp_path / "a.png")],
+                       capture_output=True, text=True, env=env)
     assert p.returncode == 2 and "Traceback" not in p.stderr
     assert len(p.stderr.strip().splitlines()) == 1
     json.dumps(p.stderr)

@@ -12,12 +12,12 @@ import time
 
 import pytest
 
-from bench.cli import main
-from bench.executors import TaskError, get_executor
-from bench.matrix import run_matrix
-from bench.scenes import load_scenes
-from methods.errors import InputError
-from methods.parallel import threads as kernel_threads
+from isobench.bench.cli.main import main
+from isobench.bench.study.executors import TaskError, get_executor
+from isobench.bench.study.matrix import run_matrix
+from isobench.bench.study.scenes import load_scenes
+from isobench.methods.errors import InputError
+from isobench.methods.parallel import threads as kernel_threads
 
 try:
     import distributed
@@ -194,7 +194,7 @@ def test_tasks_carry_no_volume_and_the_reference_is_computed_once(scene_file, tm
     scoring tasks receive the render tasks' hit buffers: results, by design.)"""
     import pickle
 
-    from bench.executors import InProcessExecutor
+    from isobench.bench.study.executors import InProcessExecutor
 
     class Recording(InProcessExecutor):
         def __init__(self):

@@ -1,12 +1,12 @@
-"""bench.limits: the count of computed T vertices it divides by, and the table it writes."""
+"""bench.perf.limits: the count of computed T vertices it divides by, and the table it writes."""
 
 import numpy as np
 
-from bench.limits import _within_reach, limits_table
-from methods.render import resample
-from methods.resampling import clamp_reach
-from methods.view import View
-from methods.volume import make_volume
+from isobench.bench.perf.limits import _within_reach, limits_table
+from isobench.methods.render import resample
+from isobench.methods.resamplers.shared import clamp_reach
+from isobench.methods.view import View
+from isobench.methods.volume import make_volume
 
 
 def test_within_reach_counts_the_vertices_the_resamplers_compute():

@@ -8,9 +8,9 @@ import time
 
 import pytest
 
-from bench.cli import main
-from bench.executors import InProcessExecutor, ProcessExecutor, get_executor
-from bench.scenes import (
+from isobench.bench.cli.main import main
+from isobench.bench.study.executors import InProcessExecutor, ProcessExecutor, get_executor
+from isobench.bench.study.scenes import (
     MethodSpec,
     expand_methods,
     load_scenes,
@@ -19,8 +19,8 @@ from bench.scenes import (
     scene_from_dict,
     scene_to_dict,
 )
-from methods.errors import InputError
-from reports.schema import CSV_COLUMNS, METRIC_KEYS, TIMING_KEYS, validate
+from isobench.methods.errors import InputError
+from isobench.reports.schema import CSV_COLUMNS, METRIC_KEYS, TIMING_KEYS, validate
 
 TINY = """
 name = "tiny-torus"
@@ -247,7 +247,7 @@ def test_executors_map_in_order_and_report_progress():
 
 
 def test_tasks_take_and_give_picklable_data(tmp_path):
-    from bench import matrix
+    from isobench.bench.study import tasks as matrix
     [s] = load_scenes(_write(tmp_path, TINY.replace('"catmull-rom/tricubic", ', '')))
     ref = matrix.task_reference(s, str(tmp_path / "c"))
     pickle.loads(pickle.dumps(ref))

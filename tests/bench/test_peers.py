@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from bench.peers import scipy_affine, vtk_available, vtk_reslice
-from bench.phantoms import get_phantom
-from methods.render import resample
-from methods.view import View
+from isobench.bench.perf.peers import scipy_affine, vtk_available, vtk_reslice
+from isobench.bench.volumes.phantoms import get_phantom
+from isobench.methods.render import resample
+from isobench.methods.view import View
 
 
 def _inside_s(res, volume):

@@ -13,9 +13,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bench.phantoms import PHANTOMS, Phantom, get_phantom
-from methods.errors import InputError
-from methods.volume import Volume
+from isobench.bench.volumes.phantoms import PHANTOMS, Phantom, get_phantom
+from isobench.methods.errors import InputError
+from isobench.methods.volume import Volume
 
 NAMES = sorted(PHANTOMS)
 FD_STEP = 1e-5

@@ -1,4 +1,5 @@
-"""bench.animation, bench.scoring and the ``score`` / ``animate`` commands, end to end (the real
+"""bench.study.animation, bench.study.scoring and the ``score`` / ``animate`` commands,
+end to end (the real
 caster and the real Embree reference), and the paper's central claim (LaMar, Hamann & Joy 1999,
 Section 7 and Figs. 6-12): tricubic Catmull-Rom resampling and tracing leave less stripe artifact
 energy and less flicker than trilinear resampling and tracing.
@@ -11,13 +12,20 @@ import json
 import numpy as np
 import pytest
 
-from bench import cli_score
-from bench.animation import camera_path
-from bench.cli import main
-from bench.phantoms import get_phantom
-from bench.scoring import METRIC_KEYS, build_reference, compare, render_path, score, trace_path
-from methods.errors import InputError
-from methods.view import View
+from isobench.bench.cli import score as cli_score
+from isobench.bench.cli.main import main
+from isobench.bench.study.animation import camera_path
+from isobench.bench.study.scoring import (
+    METRIC_KEYS,
+    build_reference,
+    compare,
+    render_path,
+    score,
+    trace_path,
+)
+from isobench.bench.volumes.phantoms import get_phantom
+from isobench.methods.errors import InputError
+from isobench.methods.view import View
 
 # --- camera path ----------------------------------------------------------------------------
 

@@ -15,10 +15,15 @@ import numpy as np
 import pytest
 import SimpleITK as sitk
 
-import bench.volumes as volumes
-from bench.phantoms import PHANTOMS
-from bench.volumes import SUPPORTED_EXTENSIONS, data_root, list_sources, load_volume
-from methods.errors import InputError
+import isobench.bench.volumes.sources as volumes
+from isobench.bench.volumes.phantoms import PHANTOMS
+from isobench.bench.volumes.sources import (
+    SUPPORTED_EXTENSIONS,
+    data_root,
+    list_sources,
+    load_volume,
+)
+from isobench.methods.errors import InputError
 
 SHAPE = (5, 6, 7)
 SPACING = (1.5, 2.0, 3.2)            # (dz, dy, dx)

@@ -5,9 +5,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from methods.catmull_rom import BB_FROM_VALUES, M_C
-from methods.trace_tricubic import cell_bounds as cubic_bounds
-from methods.trace_trilinear import cell_bounds as linear_bounds
+from isobench.methods.catmull_rom import BB_FROM_VALUES, M_C
+from isobench.methods.tracers.tricubic import cell_bounds as cubic_bounds
+from isobench.methods.tracers.trilinear import cell_bounds as linear_bounds
 
 
 def _tricubic_patch_samples(t, k, j, i, n=6):
@@ -51,7 +51,7 @@ def test_trilinear_bounds_are_corner_extremes():
     lo, hi = linear_bounds(t)
     corners = np.stack([t[a:a + 3, b:b + 4, c:c + 5] for a in (0, 1) for b in (0, 1)
                         for c in (0, 1)])
-    tol = 2e-6 * np.abs(t).max()      # the outward widening of methods.bounds
+    tol = 2e-6 * np.abs(t).max()      # the outward widening of methods.casting.bounds
     np.testing.assert_allclose(lo, corners.min(0), atol=tol)
     np.testing.assert_allclose(hi, corners.max(0), atol=tol)
     assert (lo <= corners.min(0)).all() and (hi >= corners.max(0)).all()
@@ -62,7 +62,7 @@ def test_trilinear_bounds_are_corner_extremes():
        tail=st.integers(1, 9), tracer=st.sampled_from(["cubic", "linear"]))
 def test_prefix_bounds_finds_the_first_candidate_in_a_sliding_window(seed, capacity, chunk,
                                                                      tail, tracer):
-    from methods.bounds import prefix_bounds
+    from isobench.methods.casting.bounds import prefix_bounds
     bounds = cubic_bounds if tracer == "cubic" else linear_bounds
     rng = np.random.default_rng(seed)
     t = rng.uniform(0, 1, (5, 6, 48)).astype(np.float32) ** 6    # iso 0.5: sparse crossings

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from bench.phantoms import get_phantom
-from methods.render import cast, render, resample
-from methods.view import ImagePlane, View
+from isobench.bench.volumes.phantoms import get_phantom
+from isobench.methods.render import cast, render, resample
+from isobench.methods.view import ImagePlane, View
 
 COMBOS = [(r, t) for r in ("trilinear", "catmull-rom", "hardy") for t in ("trilinear", "tricubic")]
 # (max depth error in voxels, max normal error in degrees) on interior pixels of the sphere
@@ -80,7 +80,7 @@ def test_cardano_and_robust_agree_on_smooth_scene():
 def test_depth_is_measured_from_image_plane():
     # A slab f = z (world), iso at z = 10: at rotation 0 the depth is 10 + radius - centre_z.
     z = np.arange(21.0)[:, None, None] * np.ones((21, 21, 21))
-    from methods.volume import make_volume
+    from isobench.methods.volume import make_volume
     vol = make_volume(z)
     view = View(0, 0, 0, 16, 16)
     r = render(vol, 10.0, view, "catmull-rom", "tricubic")
@@ -96,9 +96,9 @@ def test_depth_is_measured_from_image_plane():
 def test_deep_surface_beyond_interval_capacity_renders_as_without_skipping(tracer):
     # a sphere of radius 8 at the centre of a 100^3 box, dense T at factor 2: a ray crosses at
     # least 2 * (50 - 8) = 84 non-background cells before the sphere, more than the interval
-    # storage holds (PREFIX_CAPACITY), so its window slides (methods.bounds.prefix_bounds)
-    from methods.bounds import PREFIX_CAPACITY
-    from methods.volume import make_volume
+    # storage holds (PREFIX_CAPACITY), so its window slides (methods.casting.bounds.prefix_bounds)
+    from isobench.methods.casting.bounds import PREFIX_CAPACITY
+    from isobench.methods.volume import make_volume
     assert PREFIX_CAPACITY < 84
     n = 100
     z, y, x = np.mgrid[:n, :n, :n].astype(np.float32) - (n - 1) / 2

@@ -4,7 +4,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from methods.catmull_rom import BB_FROM_VALUES, M_B, M_C, dweights, evaluate_1d, weights
+from isobench.methods.catmull_rom import BB_FROM_VALUES, M_B, M_C, dweights, evaluate_1d, weights
 
 finite = st.floats(-1e3, 1e3, allow_nan=False)
 

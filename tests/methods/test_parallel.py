@@ -4,7 +4,7 @@ import numba as nb
 import numpy as np
 import pytest
 
-from methods import parallel
+from isobench.methods import parallel
 
 
 @nb.njit(nogil=True, cache=True)

@@ -6,11 +6,11 @@ import textwrap
 import numpy as np
 import pytest
 
-from methods import registry
-from methods.errors import InputError
-from methods.render import render
-from methods.view import View
-from methods.volume import make_volume
+from isobench.methods import registry
+from isobench.methods.errors import InputError
+from isobench.methods.render import render
+from isobench.methods.view import View
+from isobench.methods.volume import make_volume
 
 
 def test_builtins_registered():
@@ -30,7 +30,7 @@ def test_third_party_resampler_through_entry_point(tmp_path, monkeypatch):
     # entry point: the plugin is one module plus one registration line.
     (tmp_path / "nearest_plugin.py").write_text(textwrap.dedent('''
         import numpy as np
-        from methods.registry import ResamplerSpec
+        from isobench.methods.registry import ResamplerSpec
 
         def resample_nearest(values, t_to_s, shape, background, dtype, world_scale):
             k, j, i = np.indices(shape)

@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from scipy.interpolate import RBFInterpolator
 
-from methods.catmull_rom import M_C
-from methods.render import resample
-from methods.resample_hardy import default_r2, hardy_matrix, stencil_sites
-from methods.tgrid import make_tgrid
-from methods.view import View
-from methods.volume import make_volume
+from isobench.methods.catmull_rom import M_C
+from isobench.methods.render import resample
+from isobench.methods.resamplers.hardy import default_r2, hardy_matrix, stencil_sites
+from isobench.methods.tgrid import make_tgrid
+from isobench.methods.view import View
+from isobench.methods.volume import make_volume
 
 RESAMPLERS = ["trilinear", "catmull-rom", "hardy"]
 
@@ -49,8 +49,9 @@ def _inside(vol, s):
 
 
 def _within_reach(vol, s, t_to_s):
-    # outside S but within the clamp reach: T holds the clamped extension (methods.resampling)
-    from methods.resampling import clamp_reach
+    # outside S but within the clamp reach: T holds the clamped extension
+    # (methods.resamplers.shared)
+    from isobench.methods.resamplers.shared import clamp_reach
     hi = np.array(vol.shape) - 1
     excess = np.maximum(-s, s - hi)
     return np.all(excess <= clamp_reach(t_to_s), axis=1)
@@ -127,7 +128,7 @@ def test_hardy_reproduces_stencil_values():
 
 
 def test_hardy_warns_when_ill_conditioned():
-    from methods.resample_hardy import HardyConditionWarning
+    from isobench.methods.resamplers.hardy import HardyConditionWarning
     vol = _volume((5, 5, 5))
     with pytest.warns(HardyConditionWarning):
         res = resample(vol, View(10, 0, 0), "hardy", 1.0, "float64", r2=1e4)
@@ -135,7 +136,7 @@ def test_hardy_warns_when_ill_conditioned():
 
 
 def test_background_is_outside_value():
-    # T's corners lie farther outside the rotated S than the clamp reach (methods.resampling)
+    # T's corners lie farther outside the rotated S than the clamp reach (methods.resamplers.shared)
     vol = _volume((30, 30, 30))
     res = resample(vol, View(45, 35, 0), "catmull-rom", 1.0, background=-7.0)
     assert res.values[0, 0, 0] == np.float32(-7.0)

@@ -16,8 +16,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from methods.errors import InputError
-from methods.roots import ROOT_SOLVERS, cardano_in, robust_in, solve_cubic
+from isobench.methods.casting.roots import ROOT_SOLVERS, cardano_in, robust_in, solve_cubic
+from isobench.methods.errors import InputError
 
 EPS = np.finfo(np.float64).eps
 

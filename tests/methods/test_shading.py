@@ -4,9 +4,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from methods.hits import HitBuffer
-from methods.render import normals_from_t_gradient
-from methods.shading import Material, shade
+from isobench.methods.hits import HitBuffer
+from isobench.methods.render import normals_from_t_gradient
+from isobench.methods.shading import Material, shade
 
 
 def _hits(mask, normal):

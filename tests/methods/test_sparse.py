@@ -1,11 +1,12 @@
-"""Sparse resampling (methods.sparse): the same images as dense, from far fewer T vertices."""
+"""Sparse resampling (methods.casting.sparse): the same images as dense, from far fewer T
+vertices."""
 
 import numpy as np
 import pytest
 
-from bench.phantoms import get_phantom
-from methods.render import render, resample
-from methods.view import View
+from isobench.bench.volumes.phantoms import get_phantom
+from isobench.methods.render import render, resample
+from isobench.methods.view import View
 
 CASES = [("skull", View(30, -70, 0, 112, 112), 2.0),
          ("marschner-lobb", View(23, 41, 7, 96, 96), 2.0),

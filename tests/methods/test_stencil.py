@@ -1,4 +1,5 @@
-"""The vector-load stencil sum (methods.stencil) against numpy's einsum on the same samples."""
+"""The vector-load stencil sum (methods.resamplers.stencil) against numpy's einsum on the same
+samples."""
 
 import numba as nb
 import numpy as np
@@ -6,9 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from methods.resample_catmull_rom import resample_catmull_rom
-from methods.resample_trilinear import resample_trilinear
-from methods.stencil import tensor_stencil
+from isobench.methods.resamplers.catmull_rom import resample_catmull_rom
+from isobench.methods.resamplers.stencil import tensor_stencil
+from isobench.methods.resamplers.trilinear import resample_trilinear
 
 
 @nb.njit(cache=True)

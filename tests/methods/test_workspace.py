@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from methods import workspace
+from isobench.methods import workspace
 
 
 def test_small_buffers_are_fresh_and_large_ones_reused_once_released():
@@ -30,9 +30,9 @@ def test_small_buffers_are_fresh_and_large_ones_reused_once_released():
 
 def test_consecutive_renders_with_a_held_result_do_not_share_t(monkeypatch):
     monkeypatch.setattr(workspace, "MIN_BYTES", 2**20)
-    from methods.render import resample
-    from methods.view import View
-    from methods.volume import make_volume
+    from isobench.methods.render import resample
+    from isobench.methods.view import View
+    from isobench.methods.volume import make_volume
     rng = np.random.default_rng(0)
     vol = make_volume(rng.uniform(0, 1, (30, 30, 30)), (1.0, 1.0, 1.0))
     a = resample(vol, View(10, 20, 0), "trilinear", 2.0)

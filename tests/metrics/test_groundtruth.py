@@ -6,11 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bench.phantoms import get_phantom
-from methods.errors import InputError
-from methods.view import ImagePlane, View
-from metrics.groundtruth import GroundTruth, ray_box
-from metrics.image import normal_angle
+from isobench.bench.volumes.phantoms import get_phantom
+from isobench.methods.errors import InputError
+from isobench.methods.view import ImagePlane, View
+from isobench.metrics.groundtruth import GroundTruth, ray_box
+from isobench.metrics.image import normal_angle
 
 
 def test_sphere_ground_truth_matches_closed_form():

@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy import ndimage as ndi
 
-from methods.errors import InputError
-from metrics import METRICS, metric
-from metrics.image import (
+from isobench.methods.errors import InputError
+from isobench.metrics import METRICS, metric
+from isobench.metrics.image import (
     coverage,
     delta_e_2000,
     depth_error,

@@ -26,13 +26,18 @@ import numpy as np
 import pytest
 from scipy import ndimage as ndi
 
-from bench.phantoms import get_phantom
-from methods.errors import InputError
-from methods.field import CatmullRomField
-from methods.view import View
-from metrics.groundtruth import GroundTruth
-from metrics.image import normal_angle
-from metrics.reference import ReferenceMesh, catmull_rom_fine_sampler, fine_shape, reference_for
+from isobench.bench.volumes.phantoms import get_phantom
+from isobench.methods.errors import InputError
+from isobench.methods.field import CatmullRomField
+from isobench.methods.view import View
+from isobench.metrics.groundtruth import GroundTruth
+from isobench.metrics.image import normal_angle
+from isobench.metrics.reference import (
+    ReferenceMesh,
+    catmull_rom_fine_sampler,
+    fine_shape,
+    reference_for,
+)
 
 VIEW = View(30.0, 20.0, 10.0, 160, 160)
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from methods.errors import InputError
-from metrics.temporal import flicker, flicker_free
+from isobench.methods.errors import InputError
+from isobench.metrics.temporal import flicker, flicker_free
 
 F, H, W = 5, 6, 7
 

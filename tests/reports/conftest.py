@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from bench.cli import main
+from isobench.bench.cli.main import main
 
 TINY = """
 name = "tiny-torus"
@@ -46,7 +46,7 @@ PERF_QUICK = Path(__file__).parent / "data" / "perf-quick.json"
 @pytest.fixture(scope="session")
 def perf_report(tiny, tmp_path_factory):
     """The tiny run again (from the cache) into a folder that already holds ``perf.json``, a
-    copy of a real ``python -m bench.perf --quick`` output: the report has its performance
+    copy of a real ``python -m isobench.bench.perf --quick`` output: the report has its performance
     section, as a user gets it by running the benchmark into the folder before the run."""
     out = tmp_path_factory.mktemp("perf") / "out"
     out.mkdir()

@@ -96,7 +96,7 @@ def test_performance_section_in_chromium(browser, perf_report, tmp_path):
     assert min(charts.evaluate_all("l => l.map(i => i.naturalWidth)")) > 300
     section = page.locator("#performance")
     assert section.is_visible()
-    from reports.perf import floors
+    from isobench.reports.perf import floors
     statuses = [f["status"] for f in floors(perf_report["perf"])]
     assert section.locator("ul.floors li").count() == len(statuses) == 5
     for status in ("met", "not met", "not measured"):

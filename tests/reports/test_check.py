@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from bench.cli import main
-from reports.check import (
+from isobench.bench.cli.main import main
+from isobench.reports.check import (
     TOLERANCES,
     check_orderings,
     compare,
@@ -15,7 +15,7 @@ from reports.check import (
     format_table,
     validate_baseline,
 )
-from reports.schema import SchemaError
+from isobench.reports.schema import SchemaError
 
 METRIC = "normal_err_deg_mean"
 

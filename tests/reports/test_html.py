@@ -2,8 +2,8 @@
 
 import re
 
-from reports.figures import pareto_front
-from reports.html import fmt, render_report
+from isobench.reports.figures import pareto_front
+from isobench.reports.html import fmt, render_report
 
 
 def test_report_is_self_contained(tiny):

@@ -1,4 +1,5 @@
-"""reports.perf: the performance section of the report, from the JSON of ``python -m bench.perf``
+"""reports.perf: the performance section of the report, from the JSON of ``python -m
+bench.perf``
 (a real ``--quick`` output in ``data/perf-quick.json``), its floors and its failure modes."""
 
 import copy
@@ -9,8 +10,15 @@ from pathlib import Path
 
 import pytest
 
-from reports.html import render_report
-from reports.perf import FLOOR_CUBIC, FLOOR_LINEAR, check_perf, floors, load_perf, perf_section
+from isobench.reports.html import render_report
+from isobench.reports.perf import (
+    FLOOR_CUBIC,
+    FLOOR_LINEAR,
+    check_perf,
+    floors,
+    load_perf,
+    perf_section,
+)
 
 FIGURES = ("perf-resampling.svg", "perf-frames.svg", "perf-scaling.svg", "perf-sparse.svg")
 
@@ -65,7 +73,7 @@ def test_section_from_the_quick_benchmark(perf_report):
     assert "catmull-rom/tricubic frame at 1024²: no frame measured at 1024²" in text
     assert "(floor: faster than the mesh: not measured)" in text
     # how to get the section, in the section's own words
-    assert "python -m bench.perf -o perf.json" in text
+    assert "python -m isobench.bench.perf -o perf.json" in text
 
 
 def test_no_perf_json_no_section(tiny):

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from reports.schema import (
+from isobench.reports.schema import (
     CSV_COLUMNS,
     METRIC_KEYS,
     SCHEMA_VERSION,
@@ -71,5 +71,5 @@ def test_json_safe_writes_null_for_nan():
 
 
 def test_every_metric_documented():
-    from bench.scoring import METRIC_KEYS as SCORED
+    from isobench.bench.study.scoring import METRIC_KEYS as SCORED
     assert tuple(SCORED) == METRIC_KEYS

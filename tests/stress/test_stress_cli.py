@@ -8,8 +8,8 @@ import re
 
 import pytest
 
-from bench.cli import main
-from reports.stability import render_stability
+from isobench.bench.cli.main import main
+from isobench.reports.stability import render_stability
 
 
 @pytest.fixture(scope="module")
@@ -70,12 +70,12 @@ def test_stress_into_an_empty_existing_folder(tmp_path):
 
 
 def test_stress_failure_leaves_nothing(tmp_path, monkeypatch, capsys):
-    import bench.cli_stress as cs
+    import isobench.bench.cli.stress as cs
 
     def broken(doc, standalone=True):
         raise RuntimeError("template exploded")
 
-    monkeypatch.setattr("reports.stability.render_stability", broken)
+    monkeypatch.setattr("isobench.reports.stability.render_stability", broken)
     rc = main(["stress", "--quick", "--sections", "hardy", "-o", str(tmp_path / "x")])
     assert rc == 1 and "template exploded" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []

@@ -15,10 +15,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bench.cli import main
-from bench.stress import hardy_suite, precision_suite
-from methods.errors import InputError
-from methods.resample_hardy import COND_WARN, hardy_inverse
+from isobench.bench.cli.main import main
+from isobench.bench.stress.suite import hardy_suite, precision_suite
+from isobench.methods.errors import InputError
+from isobench.methods.resamplers.hardy import COND_WARN, hardy_inverse
 
 
 @pytest.fixture(scope="module")

@@ -21,11 +21,11 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from methods import registry
-from methods.render import cast, resample
-from methods.resampling import ray_major
-from methods.view import View
-from methods.volume import make_volume
+from isobench.methods import registry
+from isobench.methods.render import cast, resample
+from isobench.methods.resamplers.shared import ray_major
+from isobench.methods.view import View
+from isobench.methods.volume import make_volume
 
 N = 7
 angles = st.floats(-180.0, 180.0, allow_nan=False)

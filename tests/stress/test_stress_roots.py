@@ -17,7 +17,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from bench.stress import (
+from isobench.bench.stress.suite import (
     COUNT_RADIUS,
     ROOT_TOL,
     SOLVERS,
@@ -27,7 +27,7 @@ from bench.stress import (
     root_error,
     score_roots,
 )
-from methods.roots import solve_cubic
+from isobench.methods.casting.roots import solve_cubic
 
 
 @pytest.fixture(scope="module")

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from bench.stress import (
+from isobench.bench.stress.suite import (
     SCENE_METHODS,
     method_label,
     ray_crossings,
@@ -100,8 +100,8 @@ def test_cardano_disagreements_are_recorded(results):
 
 
 def test_ray_crossings_agree_with_the_caster_on_a_ramp():
-    from methods.render import cast, resample
-    from methods.view import View
+    from isobench.methods.render import cast, resample
+    from isobench.methods.view import View
 
     vol, _ = SCENES["iso-grid-ramp"].build()
     res = resample(vol, View(0, 0, 0, 16, 16), "catmull-rom", 2.0)
@@ -115,7 +115,7 @@ def test_ray_crossings_agree_with_the_caster_on_a_ramp():
 
 
 def test_run_scene_reports_a_crash_as_a_finding(monkeypatch):
-    import methods.render as render_mod
+    import isobench.methods.render as render_mod
 
     def boom(*a, **k):
         raise RuntimeError("kaboom")

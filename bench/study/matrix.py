@@ -1,0 +1,327 @@
+"""The method-matrix runner: every scene x method, rendered, scored, cached and reported.
+
+``run_matrix(scenes, out_dir)`` is what ``isobench run`` does. The work is split into the
+independent tasks of :mod:`bench.study.tasks` (reference, frames, finish), run stage by stage
+through an :class:`bench.study.executors.Executor` (in this process by default), so another
+executor (a process pool, Dask) can run them without touching this module. Entries are cached
+by content (:mod:`bench.study.cache`).
+"""
+
+from __future__ import annotations
+
+import csv
+import datetime as _dt
+import io
+import json
+import os
+import re
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from isobench.bench.imageio import atomic_path
+from isobench.bench.study.cache import Cache, code_version, record_key
+from isobench.bench.study.executors import Executor, InProcessExecutor
+from isobench.bench.study.scenes import MESH_LABEL, Scene
+from isobench.bench.study.tasks import (
+    RECORD_ASSETS,
+    REFERENCE_ASSETS,
+    check_scene,
+    scene_volume,
+    task_finish,
+    task_frames,
+    task_reference,
+)
+from isobench.methods import registry
+from isobench.methods.errors import InputError
+
+PAPER = {"citation": "E. LaMar, B. Hamann, K. I. Joy. High-quality rendering of smooth "
+                     "isosurfaces. The Journal of Visualization and Computer Animation 10(2), "
+                     "79-90, 1999.",
+         "title": "High-quality rendering of smooth isosurfaces"}
+COMPETITORS = {
+    MESH_LABEL: {
+        "description": "marching cubes (scikit-image, Lewiner et al. 2003) of S itself "
+                       "(factor 1) or of S upsampled by the factor with the Catmull-Rom "
+                       "interpolant, vertex normals from the Catmull-Rom gradient, traced "
+                       "with Embree: the mesh a user would otherwise build once and render "
+                       "from any view",
+        "citation": "Lorensen & Cline 1987; Lewiner et al. 2003 (skimage.measure."
+                    "marching_cubes); Wald et al. 2014 (Embree)"}}
+
+
+# -- the runner ----------------------------------------------------------------------------
+
+def slug(text: str) -> str:
+    """A file-name-safe form of a label."""
+    return re.sub(r"[^A-Za-z0-9.+-]+", "_", text).strip("_")
+
+
+def environment() -> dict:
+    """:func:`bench.perf.timing.environment` plus platform, CPU affinity and package versions."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version
+
+    from isobench.bench.perf.timing import environment as base
+    env = base()
+    env["platform"] = platform.platform()
+    env["cpus_available"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
+        else os.cpu_count()
+    pkgs = {}
+    for name in ("isobench", "numpy", "numba", "scipy", "scikit-image", "colour-science",
+                 "OpenImageIO", "embreex", "flip-evaluator", "matplotlib", "jinja2", "pillow",
+                 "tqdm", "vtk"):
+        try:
+            pkgs[name] = version(name)
+        except PackageNotFoundError:
+            pkgs[name] = None
+    env["packages"] = pkgs
+    env["memory_measure"] = "tracemalloc peak per frame (Python allocators)"
+    return env
+
+
+def catalog() -> dict:
+    registry.load_entry_points()
+    return {"resamplers": {n: {"description": s.description, "citation": s.citation,
+                               "params": {k: float(v) for k, v in s.params.items()}}
+                           for n, s in registry.RESAMPLERS.items()},
+            "tracers": {n: {"description": s.description, "citation": s.citation}
+                        for n, s in registry.TRACERS.items()},
+            "competitors": COMPETITORS}
+
+
+def scene_info(scene: Scene, ref_stats: dict | None) -> dict:
+    vol = scene_volume(scene)
+    sweeps = {k: v for k, v in scene.sweeps.items()}
+    return {"name": scene.name, "description": scene.description, "volume": scene.volume,
+            "volume_name": vol.name, "shape": list(vol.shape),
+            "spacing": [float(s) for s in vol.spacing], "iso": float(scene.iso),
+            "camera": scene.camera(), "size": list(scene.size), "factor": scene.factor,
+            "reference": scene.reference, "ref_factor": scene.ref_factor,
+            "reference_stats": {"triangles": (ref_stats or {}).get("triangles"),
+                                "build_s": (ref_stats or {}).get("build_s")},
+            "methods": [m.label for m in scene.methods], "metrics": list(scene.metrics),
+            "sweeps": sweeps}
+
+
+def _batches(n: int, size: int | None) -> list[tuple[int, ...]]:
+    size = n if not size or size >= n else int(size)
+    return [tuple(range(a, min(n, a + size))) for a in range(0, n, size)]
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool):
+        self.bar = None
+        if enabled and total:
+            from tqdm import tqdm
+            self.bar = tqdm(total=total, unit="task", file=sys.stderr, dynamic_ncols=True,
+                            desc="isobench run")
+
+    def stage(self, name: str):
+        if self.bar is not None:
+            self.bar.set_postfix_str(name)
+
+    def tick(self, *_):
+        if self.bar is not None:
+            self.bar.update(1)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
+               cache_dir=None, use_cache: bool = True, progress: bool = True,
+               frame_batch: int | None = None, report: bool = True,
+               command: str = "") -> dict:
+    """Run every scene x method (module docstring); write ``out_dir``/results.json,
+    results.csv, index.html and the pictures; return the results document
+    (:mod:`reports.schema`).
+
+    ``cache_dir`` (default ``out_dir/.cache``) holds the cache; ``use_cache=False`` ignores
+    and does not fill it (intermediate files go to a temporary folder). ``frame_batch``
+    splits each method's frames into tasks of that many frames (default: one task per
+    method). Bad input (a scene's volume or isovalue) raises :class:`InputError` before
+    anything is written.
+    """
+    import tempfile
+
+    from isobench.reports.schema import validate
+
+    t_start = time.perf_counter()
+    out_dir = Path(out_dir)
+    for sc in scenes:
+        check_scene(sc)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"-o {out_dir}: exists and is not a folder")
+    if not out_dir.parent.exists():
+        raise InputError(f"-o {out_dir}: folder {out_dir.parent} does not exist")
+    out_dir.mkdir(exist_ok=True)
+    tmp_cache = None
+    if not use_cache:
+        tmp_cache = tempfile.mkdtemp(prefix=".isobench-", dir=out_dir)
+        cache_root = tmp_cache
+    else:
+        cache_root = str(Path(cache_dir) if cache_dir else out_dir / ".cache")
+    cache = Cache(cache_root)
+    executor = executor or InProcessExecutor()
+    try:
+        # which records are cached?
+        jobs = []          # (scene, method, record_dir, cached)
+        for sc in scenes:
+            for m in sc.methods:
+                d = cache.record_dir(sc, m)
+                jobs.append((sc, m, d, (d / "record.json").exists()))
+        todo = [j for j in jobs if not j[3]]
+        need_ref = {}
+        for sc in scenes:
+            if any(j[0] is sc for j in todo) or \
+                    not (cache.refframes_dir(sc) / "meta.json").exists():
+                need_ref[sc.name] = sc
+        frame_tasks = [(sc, m, b) for sc, m, _, _ in todo for b in _batches(sc.frames,
+                                                                             frame_batch)]
+        n_tasks = len(need_ref) + len(frame_tasks) + len(todo)
+        prog = _Progress(n_tasks, progress)
+        try:
+            prog.stage("reference")
+            refs = dict(zip(need_ref, executor.map(
+                task_reference, [(sc, cache_root) for sc in need_ref.values()], prog.tick)))
+            for sc in scenes:
+                if sc.name not in refs:
+                    refs[sc.name] = task_reference(sc, cache_root)     # cached: instant
+            prog.stage("render")
+            batch_results = executor.map(
+                task_frames, [(sc, m, b, refs[sc.name]["path"]) for sc, m, b in frame_tasks],
+                prog.tick)
+            grouped: dict[tuple, list] = {}
+            for (sc, m, _), res in zip(frame_tasks, batch_results):
+                grouped.setdefault((sc.name, m.label), []).append(res)
+            prog.stage("score")
+            finished = executor.map(
+                task_finish, [(sc, m, grouped[(sc.name, m.label)], refs[sc.name]["path"],
+                               str(d)) for sc, m, d, _ in todo], prog.tick)
+        finally:
+            prog.close()
+        for (sc, m, d, _), rec in zip(todo, finished):
+            rec["key"] = record_key(sc, m)
+            from isobench.reports.schema import json_safe
+            rec = json_safe(rec)
+            with atomic_path(d / "record.json") as tmp:
+                tmp.write_text(json.dumps(rec, indent=1, allow_nan=False))
+        records = [json.loads((d / "record.json").read_text()) for _, _, d, _ in jobs]
+        # pictures into out_dir/images
+        assets = {"scenes": {}}
+        for sc in scenes:
+            img_dir = out_dir / "images" / slug(sc.name)
+            img_dir.mkdir(parents=True, exist_ok=True)
+            ref_dir = Path(refs[sc.name]["path"])
+            entry = {"reference": {}, "methods": {},
+                     "scales": refs[sc.name]["stats"]["scales"]}
+            for name in REFERENCE_ASSETS:
+                entry["reference"][name.split(".")[0]] = _copy(ref_dir / name, img_dir / name,
+                                                               out_dir)
+            for s2, m, d, _ in jobs:
+                if s2 is not sc:
+                    continue
+                sub = img_dir / slug(m.label)
+                sub.mkdir(exist_ok=True)
+                entry["methods"][m.label] = {n.split(".")[0]: _copy(d / n, sub / n, out_dir)
+                                             for n in RECORD_ASSETS}
+            assets["scenes"][sc.name] = entry
+        results = {
+            "schema": "isobench.results", "schema_version": _schema_version(),
+            "generated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+            "isobench_version": _version(), "code_version": code_version(), "paper": PAPER,
+            "environment": environment(),
+            "run": {"wall_s": time.perf_counter() - t_start, "tasks": n_tasks,
+                    "cached_records": len(jobs) - len(todo), "computed_records": len(todo),
+                    "executor": executor.describe(), "command": command,
+                    "cache": cache_root if use_cache else None},
+            "scenes": [scene_info(sc, refs[sc.name]["stats"]) for sc in scenes],
+            "catalog": catalog(), "records": records}
+        from isobench.reports.schema import json_safe
+        results = json_safe(results)
+        validate(results)
+        write_results(out_dir, results)
+        if report:
+            from isobench.reports.html import render_report
+            render_report(results, assets, out_dir)
+        _publish(out_dir)
+        return results
+    finally:
+        if tmp_cache is not None:
+            shutil.rmtree(tmp_cache, ignore_errors=True)
+
+
+def _publish(out_dir: Path) -> None:
+    """Make the outputs readable like any file the user writes (the atomic writers' temporary
+    files are created private, mode 0600)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    mode = 0o666 & ~umask
+    for name in ("results.json", "results.csv", "index.html"):
+        if (out_dir / name).exists():
+            os.chmod(out_dir / name, mode)
+    for sub in ("images", "figures"):
+        for p in (out_dir / sub).rglob("*"):
+            if p.is_file():
+                os.chmod(p, mode)
+
+
+def _copy(src: Path, dst: Path, root: Path) -> str:
+    with atomic_path(dst) as tmp:
+        shutil.copyfile(src, tmp)
+    return dst.relative_to(root).as_posix()
+
+
+def _schema_version() -> int:
+    from isobench.reports.schema import SCHEMA_VERSION
+    return SCHEMA_VERSION
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("isobench")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+def write_results(out_dir, results: dict) -> None:
+    """results.json (null for NaN) and results.csv (:data:`reports.schema.CSV_COLUMNS`),
+    each written to a temporary name and renamed."""
+    from isobench.reports.schema import CSV_COLUMNS, csv_row
+    out_dir = Path(out_dir)
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(CSV_COLUMNS)
+    for rec in results["records"]:
+        w.writerow([repr(v) if isinstance(v, float) else v for v in csv_row(rec)])
+    with atomic_path(out_dir / "results.csv") as tmp:
+        tmp.write_text(buf.getvalue())
+    with atomic_path(out_dir / "results.json") as tmp:
+        tmp.write_text(json.dumps(results, indent=1, allow_nan=False))
+
+
+def summary_rows(results: dict) -> list[dict]:
+    """Rows for the end-of-run table: scene, method, a few metrics, ms per frame."""
+    rows = []
+    for rec in results["records"]:
+        m, t = rec["metrics"], rec["timings"]
+        rows.append({"scene": rec["scene"], "method": rec["label"],
+                     "sobel": m["sobel_energy"], "flicker": m["flicker"],
+                     "depth": m["depth_err_mean"], "normal": m["normal_err_deg_mean"],
+                     "dE": m["delta_e_mean"], "flip": m["flip_mean"],
+                     "ms": None if t["total_s"] is None else 1000.0 * t["total_s"],
+                     "mem": t["peak_mem_mb"]})
+    return rows
+
+
+SUMMARY_COLUMNS = [("scene", "scene", ""), ("method", "method", ""), ("sobel", "sobel", ".3f"),
+                   ("flicker", "flicker", ".3f"), ("depth", "depth", ".4f"),
+                   ("normal", "normal deg", ".2f"), ("dE", "dE2000", ".3f"),
+                   ("flip", "FLIP", ".4f"), ("ms", "ms/frame", ".1f"), ("mem", "MiB", ".1f")]
+
+
+

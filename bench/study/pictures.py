@@ -1,0 +1,81 @@
+"""The report's pictures: false-colour maps and looping animations, written atomically.
+
+The runner (:mod:`bench.study.matrix`) turns per-pixel arrays into files the HTML report shows;
+:mod:`reports` only receives their paths and the colour scales (DESIGN.md: ``reports/``
+imports nothing of ours but its schema). A *scale* is plain data,
+``{"cmap": matplotlib colormap name, "vmin", "vmax", "label"}``; the report draws its colour bar
+from the same numbers.
+
+* PNG through OpenImageIO (:func:`bench.imageio.write_srgb8_png`);
+* animated GIF through Pillow (``Image.save(save_all=True, loop=0)``; GIF is the format every
+  browser plays without a server; frames are quantised to an adaptive 256-colour palette).
+  Animations play forward and back (ping-pong), so a turntable of small steps loops smoothly.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from isobench.bench.imageio import atomic_path, to_srgb8, write_srgb8_png
+
+GIF_FRAME_MS = 140
+
+
+MAP_BACKGROUND = (232, 235, 238)
+
+
+def colormap(values: np.ndarray, scale: dict, mask: np.ndarray | None = None,
+             background=MAP_BACKGROUND) -> np.ndarray:
+    """8-bit RGB (H, W, 3) of ``values`` through ``scale`` (clipped to [vmin, vmax]); pixels
+    outside ``mask`` get ``background`` (a light grey, so the dark ends of the maps stand out
+    from it)."""
+    from matplotlib import colormaps
+
+    lo, hi = float(scale["vmin"]), float(scale["vmax"])
+    t = np.clip((np.nan_to_num(np.asarray(values, np.float64)) - lo) / max(hi - lo, 1e-30),
+                0.0, 1.0)
+    rgb = colormaps[scale["cmap"]](t)[..., :3]
+    out = np.round(rgb * 255.0).astype(np.uint8)
+    if mask is not None:
+        out[~np.asarray(mask, bool)] = np.asarray(background, np.uint8)
+    return out
+
+
+def write_map(path, values, scale, mask=None) -> str:
+    """Write ``values`` as a false-colour PNG (:func:`colormap`)."""
+    write_srgb8_png(path, colormap(values, scale, mask))
+    return str(path)
+
+
+def write_image(path, rgb_linear) -> str:
+    """Write a linear RGB image as an sRGB PNG."""
+    write_srgb8_png(path, to_srgb8(rgb_linear))
+    return str(path)
+
+
+def ping_pong(frames: list) -> list:
+    """``f0 .. fn-1`` then back ``fn-2 .. f1``: a loop without a jump."""
+    return list(frames) + list(frames[-2:0:-1])
+
+
+def write_gif(path, frames_srgb8: list[np.ndarray], frame_ms: int = GIF_FRAME_MS) -> str:
+    """Write 8-bit RGB frames as a looping animated GIF (ping-pong; atomically)."""
+    from PIL import Image
+
+    seq = ping_pong(frames_srgb8)
+    images = [Image.fromarray(np.ascontiguousarray(f, np.uint8), "RGB") for f in seq]
+    with atomic_path(path) as tmp:
+        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                       duration=frame_ms, loop=0, disposal=1, optimize=False)
+    return str(path)
+
+
+def nice_ceiling(x: float) -> float:
+    """The smallest of 1, 2, 2.5, 5 times a power of ten that is >= x (a clean bar end)."""
+    if not np.isfinite(x) or x <= 0:
+        return 1.0
+    p = 10.0 ** np.floor(np.log10(x))
+    for m in (1.0, 2.0, 2.5, 5.0, 10.0):
+        if m * p >= x * (1 - 1e-12):
+            return float(m * p)
+    return float(10 * p)

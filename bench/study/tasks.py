@@ -1,0 +1,364 @@
+"""The study's tasks: independent units of work with picklable inputs and outputs.
+
+:mod:`bench.study.matrix` runs them stage by stage through an executor
+(:mod:`bench.study.executors`):
+
+1. :func:`task_reference` (per scene): the reference mesh, traced over the scene's camera path;
+   writes the reference frames and pictures to the cache, returns their path.
+2. :func:`task_frames` (per scene x method x batch of frames): the method's renders of those
+   frames (hit buffers, linear RGB, per-stage timings, peak memory).
+3. :func:`task_finish` (per scene x method): the metrics over all frames
+   (:func:`bench.study.scoring.score_frames`) and the pictures (:mod:`bench.study.pictures`);
+   returns the record (:data:`reports.schema.RECORD_FIELDS`).
+
+The mesh competitor (``marching-cubes/embree@factor=F``) reuses the reference's machinery:
+:meth:`metrics.reference.ReferenceMesh.build` on S itself (F = 1) or on S upsampled F times with
+the Catmull-Rom interpolant (:func:`metrics.reference.catmull_rom_fine_sampler`), vertex normals
+from the Catmull-Rom gradient at the vertices, no Newton polishing, traced with Embree on the
+same views and scored with the same metrics.
+
+*Timings* are per-frame means of :func:`methods.render.render`'s stages, measured after a
+warm-up render (an 8 x 8 image with the same kernels) so no numba JIT load is counted. *Peak
+memory*: :mod:`tracemalloc` (Python's allocators: numpy arrays and Python objects, not numba's
+internal temporaries), the peak above the level at the start of each frame's render, the
+largest over frames. tracemalloc is on only while the method renders.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+import time
+import tracemalloc
+from pathlib import Path
+
+import numpy as np
+
+from isobench.bench.imageio import atomic_path
+from isobench.bench.study import pictures as _assets
+from isobench.bench.study.animation import camera_path
+from isobench.bench.study.cache import Cache, _save_npz
+from isobench.bench.study.scenes import MethodSpec, Scene
+from isobench.methods.hits import HitBuffer
+from isobench.methods.render import check_iso, render
+from isobench.methods.shading import Material, shade
+from isobench.methods.view import View
+
+SCALES = {
+    "delta_e": {"cmap": "magma", "vmin": 0.0, "vmax": 10.0, "label": "CIEDE2000"},
+    "l_error": {"cmap": "berlin", "vmin": -5.0, "vmax": 5.0,
+                "label": "L* error (method - reference)"},
+}
+WARMUP_SIZE = 8
+
+
+# -- volumes and fields --------------------------------------------------------------------
+
+@functools.lru_cache(maxsize=8)
+def _load(volume: str, shape, spacing, stamp=None):
+    from isobench.bench.volumes.phantoms import PHANTOMS
+    from isobench.bench.volumes.sources import load_volume
+    if volume in PHANTOMS:
+        return PHANTOMS[volume].volume(shape)
+    return load_volume(volume, spacing=spacing)
+
+
+def scene_volume(scene: Scene):
+    """S of the scene (memoised per process; a file's memo expires when it changes)."""
+    path = Path(scene.volume)
+    stamp = None
+    if path.is_file():
+        st = path.stat()
+        stamp = (st.st_mtime_ns, st.st_size)
+    return _load(scene.volume, scene.shape, scene.spacing, stamp)
+
+
+def scene_field(scene: Scene, volume):
+    """The reference's field: the phantom's analytic field or S's Catmull-Rom interpolant."""
+    if scene.reference == "analytic":
+        from isobench.bench.volumes.phantoms import PHANTOMS
+        return PHANTOMS[scene.volume].field(volume.shape)
+    from isobench.methods.field import CatmullRomField
+    return CatmullRomField(volume)
+
+
+def scene_views(scene: Scene) -> list[View]:
+    w, h = scene.size
+    base = View(*scene.rotate, width=w, height=h, zoom=scene.zoom)
+    return camera_path(base, scene.frames, scene.step, scene.axis)
+
+
+def check_scene(scene: Scene) -> None:
+    """Load the scene's volume and check its isovalue and that its frames fit in memory (bad
+    input fails before any work)."""
+    from isobench.bench.study.scoring import check_frames_memory
+    vol = scene_volume(scene)
+    check_iso(vol, scene.iso, f"scene {scene.name!r}: iso")
+    check_frames_memory(scene.size[0], scene.size[1], len(scene_views(scene)))
+
+
+# -- the reference -------------------------------------------------------------------------
+
+
+def _reference_mesh(scene: Scene, cache: Cache):
+    """The scene's ReferenceMesh, from the cache or built (and cached)."""
+    from isobench.bench.study.scoring import build_reference
+    from isobench.metrics.reference import DEFAULT_NEWTON_STEPS, ReferenceMesh
+    vol = scene_volume(scene)
+    fld = scene_field(scene, vol)
+    path = cache.mesh_path(scene)
+    if path.exists():
+        with np.load(path) as z:
+            stats = json.loads(str(z["stats"]))
+            mesh = ReferenceMesh.from_arrays(z["vertices"], z["triangles"], z["normals"], vol,
+                                             scene.iso, scene.ref_factor, fld,
+                                             DEFAULT_NEWTON_STEPS, z["cap"],
+                                             float(stats["build_s"]), stats)
+        return mesh, True
+    mesh = build_reference(vol, fld if scene.reference == "analytic" else None, scene.iso,
+                           scene.ref_factor)
+    stats = {k: (list(v) if isinstance(v, tuple) else v) for k, v in mesh.stats.items()}
+    _save_npz(path, vertices=mesh.vertices, triangles=mesh.triangles, normals=mesh.normals,
+              cap=mesh.cap, stats=json.dumps(stats))
+    return mesh, False
+
+
+def _lightness(rgb):
+    from isobench.metrics.image import lightness
+    return lightness(rgb)
+
+
+def task_reference(scene: Scene, cache_root: str) -> dict:
+    """Stage 1 (module docstring): the reference mesh, its frames and pictures; returns
+    ``{"path": folder, "stats": {...}}``. Idempotent (reuses the cache)."""
+    from isobench.metrics.image import eroded, sobel
+
+    cache = Cache(cache_root)
+    folder = cache.refframes_dir(scene)
+    meta_path = folder / "meta.json"
+    if meta_path.exists():
+        return {"path": str(folder), "stats": json.loads(meta_path.read_text())}
+    mesh, mesh_cached = _reference_mesh(scene, cache)
+    views = scene_views(scene)
+    hits = [mesh.trace(v) for v in views]
+    trace_s = [h.stats["trace_s"] for h in hits]
+    rgb = np.stack([shade(h) for h in hits])
+    mask = np.stack([h.mask for h in hits])
+    L = _lightness(rgb)
+    sob = sobel(L)
+    vals = sob[0][eroded(mask[0])]           # the metric's pixels: no silhouettes
+    vmax = _assets.nice_ceiling(float(np.percentile(vals, 98)) if vals.size else 1.0)
+    scales = dict(SCALES)
+    scales["sobel"] = {"cmap": "gray", "vmin": 0.0, "vmax": vmax,
+                       "label": "Sobel magnitude of L* (L* per pixel)"}
+    scales["sobel_diff"] = {"cmap": "berlin", "vmin": -vmax / 2, "vmax": vmax / 2,
+                            "label": "Sobel(method) - Sobel(reference)"}
+    folder.mkdir(parents=True, exist_ok=True)
+    _save_npz(folder / "frames.npz", mask=mask, depth=np.stack([h.depth for h in hits]),
+              normal=np.stack([h.normal for h in hits]), rgb=rgb, L=L, sobel=sob)
+    _assets.write_image(folder / "reference.png", rgb[0])
+    _assets.write_map(folder / "reference_sobel.png", sob[0], scales["sobel"], mask[0])
+    _assets.write_gif(folder / "reference_anim.gif", [_srgb8(x) for x in rgb])
+    stats = {"triangles": int(len(mesh.triangles)), "build_s": float(mesh.build_s),
+             "mesh_cached": bool(mesh_cached), "trace_s": float(np.mean(trace_s)),
+             "scales": scales}
+    with atomic_path(meta_path) as tmp:
+        tmp.write_text(json.dumps(stats))
+    return {"path": str(folder), "stats": stats}
+
+
+def _srgb8(rgb):
+    from isobench.bench.imageio import to_srgb8
+    return to_srgb8(rgb)
+
+
+@functools.lru_cache(maxsize=4)
+def _reference_frames(path: str) -> dict:
+    with np.load(Path(path) / "frames.npz") as z:
+        return {k: z[k] for k in z.files}
+
+
+# -- a method's frames ---------------------------------------------------------------------
+
+class _PeakMemory:
+    """tracemalloc's peak above the level at entry, in MiB (module docstring)."""
+
+    def __enter__(self):
+        self.started = not tracemalloc.is_tracing()
+        if self.started:
+            tracemalloc.start()
+        tracemalloc.reset_peak()
+        self.base = tracemalloc.get_traced_memory()[0]
+        return self
+
+    def __exit__(self, *exc):
+        self.peak_mb = max(0.0, (tracemalloc.get_traced_memory()[1] - self.base) / 2**20)
+        if self.started:
+            tracemalloc.stop()
+
+
+def _method_params(scene: Scene, method: MethodSpec) -> dict:
+    return {"r2": method.r2} if method.r2 is not None else {}
+
+
+def _build_mesh(scene: Scene, method: MethodSpec, vol):
+    from isobench.methods.field import CatmullRomField
+    from isobench.metrics.reference import ReferenceMesh, catmull_rom_fine_sampler
+    f = int(method.factor)
+    if f == 1:
+        def sampler(zi):
+            return np.asarray(vol.values[zi], np.float64)
+    else:
+        sampler = catmull_rom_fine_sampler(vol, f)
+    return ReferenceMesh.build(CatmullRomField(vol), vol, scene.iso, f, sampler=sampler,
+                               newton_steps=0)
+
+
+def _warm_mesh(vol, factor: int) -> None:
+    """Load the numba kernels the mesh build uses (so no JIT load is timed)."""
+    from isobench.methods.field import CatmullRomField
+    from isobench.metrics.reference import catmull_rom_fine_sampler
+    CatmullRomField(vol).gradient(np.zeros((1, 3)))
+    if factor > 1:
+        catmull_rom_fine_sampler(vol, factor)(np.arange(2))
+
+
+def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
+                ref_path: str) -> dict:
+    """Stage 2: render ``frames`` (indices into the camera path) with ``method``; returns the
+    stacked hit buffers, RGB and per-frame timings (picklable arrays and numbers)."""
+    vol = scene_volume(scene)
+    views = [scene_views(scene)[i] for i in frames]
+    material = Material()
+    out = {"frames": list(frames), "mask": [], "depth": [], "normal": [], "rgb": [],
+           "timings": [], "stats": {}}
+    if method.kind == "mesh":
+        _warm_mesh(vol, int(method.factor))
+        with _PeakMemory() as pm:
+            mesh = _build_mesh(scene, method, vol)
+        build_peak = pm.peak_mb
+        out["stats"].update(build_s=float(mesh.build_s), triangles=int(len(mesh.triangles)),
+                            vertices=int(len(mesh.vertices)))
+        for v in views:
+            with _PeakMemory() as pm:
+                t0 = time.perf_counter()
+                hits = mesh.trace(v, newton_steps=0)
+                t1 = time.perf_counter()
+                rgb = shade(hits, material)
+                t2 = time.perf_counter()
+            out["timings"].append({"resample_s": mesh.build_s / scene.frames, "bounds_s": 0.0,
+                                   "trace_s": t1 - t0, "shade_s": t2 - t1,
+                                   "total_s": mesh.build_s / scene.frames + (t2 - t0),
+                                   "peak_mem_mb": max(pm.peak_mb, build_peak)})
+            _append(out, hits, rgb)
+    else:
+        params = _method_params(scene, method)
+        warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
+        render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
+               scene.solver, scene.skip, scene.precision, material, **params)
+        tested = skipped = 0
+        for v in views:
+            with _PeakMemory() as pm:
+                r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
+                           scene.solver, scene.skip, scene.precision, material, **params)
+            t = dict(r.timings)
+            t["peak_mem_mb"] = pm.peak_mb
+            out["timings"].append(t)
+            tested += r.hits.stats["cells_tested"]
+            skipped += r.hits.stats["cells_skipped"]
+            out["stats"].setdefault("t_shape", list(r.grid.shape))   # of the batch's first frame
+            _append(out, r.hits, r.rgb)
+        out["stats"].update(cells_tested=int(tested), cells_skipped=int(skipped))
+    for k in ("mask", "depth", "normal", "rgb"):
+        out[k] = np.stack(out[k])
+    return out
+
+
+def _append(out, hits, rgb):
+    out["mask"].append(hits.mask)
+    out["depth"].append(hits.depth)
+    out["normal"].append(hits.normal)
+    out["rgb"].append(rgb)
+
+
+# -- scoring a method ----------------------------------------------------------------------
+
+def _resolved_params(scene: Scene, method: MethodSpec, vol) -> dict:
+    p = {"factor": float(method.factor), "r2": None, "solver": scene.solver,
+         "precision": scene.precision, "skip": scene.skip}
+    if method.resample == "hardy":
+        from isobench.methods.resamplers.hardy import default_r2
+        p["r2"] = float(method.r2 if method.r2 is not None else default_r2(vol.world_scale))
+    if method.kind == "mesh":
+        p.update(solver=None, precision="float64", skip=None,
+                 upsample="none" if method.factor == 1 else "catmull-rom",
+                 normals="catmull-rom gradient at the vertices")
+    return p
+
+
+def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path: str,
+                record_dir: str) -> dict:
+    """Stage 3: metrics over all frames and the pictures (into ``record_dir``); returns the
+    record (without its cache ``key``)."""
+    import colour
+
+    from isobench.bench.study.scoring import METRIC_KEYS, Frame, score_frames
+    from isobench.metrics.image import lightness, rgb_to_lab, sobel
+
+    vol = scene_volume(scene)
+    ref = _reference_frames(ref_path)
+    meta = json.loads((Path(ref_path) / "meta.json").read_text())
+    scales = meta["scales"]
+    batches = sorted(batches, key=lambda b: b["frames"][0])
+    cat = {k: np.concatenate([b[k] for b in batches]) for k in ("mask", "depth", "normal",
+                                                                   "rgb")}
+    timings = [t for b in batches for t in b["timings"]]
+    views = scene_views(scene)
+    L = lightness(cat["rgb"])
+    S = sobel(L)
+    frames = []
+    for t, v in enumerate(views):
+        hits = HitBuffer(cat["mask"][t], cat["depth"][t], cat["normal"][t])
+        rh = HitBuffer(ref["mask"][t], ref["depth"][t], ref["normal"][t])
+        frames.append(Frame(v, hits, cat["rgb"][t], rh, ref["rgb"][t], L[t], ref["L"][t],
+                            S[t], ref["sobel"][t]))
+    metrics, details = score_frames(frames)
+    metrics = {k: (metrics[k] if k in scene.metrics else None) for k in METRIC_KEYS}
+    mean_t = {k: float(np.mean([t[k] for t in timings]))
+              for k in ("resample_s", "bounds_s", "trace_s", "shade_s", "total_s")}
+    mean_t["build_s"] = float(batches[0]["stats"].get("build_s", 0.0))
+    mean_t["peak_mem_mb"] = float(max(t["peak_mem_mb"] for t in timings))
+    for b in batches[1:]:
+        for k, v in b["stats"].items():
+            if k.startswith("cells_"):
+                batches[0]["stats"][k] += v
+    details.update({k: v for k, v in batches[0]["stats"].items()})
+    details["reference_triangles"] = meta["triangles"]
+    # pictures
+    folder = Path(record_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    m0, r0 = cat["mask"][0], ref["mask"][0]
+    either = cat["mask"] | ref["mask"]
+    de = np.asarray(colour.delta_E(rgb_to_lab(cat["rgb"]), rgb_to_lab(ref["rgb"]),
+                                   method="CIE 2000"))
+    err = np.where(cat["mask"] & ref["mask"], L - ref["L"], 0.0)
+    _assets.write_image(folder / "image.png", cat["rgb"][0])
+    _assets.write_map(folder / "sobel.png", S[0], scales["sobel"], m0)
+    _assets.write_map(folder / "sobel_diff.png", S[0] - ref["sobel"][0], scales["sobel_diff"],
+                      m0 | r0)
+    _assets.write_map(folder / "delta_e.png", de[0], scales["delta_e"], either[0])
+    _assets.write_gif(folder / "anim.gif", [_srgb8(x) for x in cat["rgb"]])
+    _assets.write_gif(folder / "error.gif", [_assets.colormap(err[t], scales["l_error"],
+                                                               either[t])
+                                             for t in range(len(views))])
+    return {"scene": scene.name, "label": method.label, "resample": method.resample,
+            "trace": method.trace, "kind": method.kind, "series": list(method.series),
+            "params": _resolved_params(scene, method, vol), "frames": len(views),
+            "metrics": metrics, "timings": mean_t, "details": details, "key": ""}
+
+
+RECORD_ASSETS = ("image.png", "sobel.png", "sobel_diff.png", "delta_e.png", "anim.gif",
+                 "error.gif")
+REFERENCE_ASSETS = ("reference.png", "reference_sobel.png", "reference_anim.gif")
+
+

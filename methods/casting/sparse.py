@@ -1,0 +1,288 @@
+"""Model only what a scene requires: resample only the parts of T that can hold the surface.
+
+The paper computes every vertex of T and then skips empty cells (Sections 5-6). isobench can
+decide *before* resampling which T cells can hold the isosurface, from intervals of S itself,
+and then resample, bound and trace only those (cost grows with the surface, not the volume).
+
+Exactness. Let a resampler's value at a point of S cell c lie within c's interval
+[lo_c, hi_c] (true for Catmull-Rom, whose value lies in the hull of c's 64 Bernstein-Bezier
+coefficients, and for trilinear, whose value lies between c's 8 vertex values; not for Hardy's
+multiquadric, which has no such bound and stays dense). A T cell's tracer stencil (offsets
+``LO .. LO + N_TAPS - 1``) spans at most ``h sqrt(3) / factor`` world units, h = (N_TAPS-1)/2,
+from the cell's centre, hence only S cells within Chebyshev distance r = ceil(that) of the S cell
+holding the centre (S index units never exceed world units; the + 1 covers points on S's
+upper faces, which the resamplers clamp into the last cell). Over those, the union U of the
+intervals (with T's background for S cells outside S) holds all 64 (or 8) T values, so the T
+cell's interpolant lies within ``[mid(U) - W half(U), mid(U) + W half(U)]``, W the sum of the
+absolute Bernstein weights of the tracer ((4/3)^3 for tricubic, 1 for trilinear). A T cell whose
+range excludes the isovalue cannot hold a root, with or without skipping, so leaving it out
+changes no image (tested against dense resampling). S cells outside S (the padding) take the
+union of the nearest edge cell's interval and the background, as T there holds the clamped
+extension or the background; and cells within r of S's faces whose range reaches above the
+isovalue stay, since the caster closes the solid there with a cap.
+
+The plan gives, per ray-major row of T cells, the k range [start, stop) of cells that may hold
+the surface (one interval per row: the first to the last such cell), and per row of T vertices
+the k range the stencils of those cells read. T, the intervals and the caster touch nothing
+else; T's other entries are left unwritten (``np.empty``: the memory is never touched).
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from isobench.methods.parallel import run_rows
+
+#: resampler -> the tracer module whose cell intervals bound that resampler's values in S
+S_INTERVALS = {"catmull-rom": "isobench.methods.tracers.tricubic",
+               "trilinear": "isobench.methods.tracers.trilinear"}
+
+
+@dataclass
+class SparsePlan:
+    """Per-row ranges of the T cells and vertices to model (see module docstring)."""
+
+    cell_start: np.ndarray      # (nj-1, ni-1) int64
+    cell_stop: np.ndarray
+    vert_start: np.ndarray      # (nj, ni) int64
+    vert_stop: np.ndarray
+    active_s_cells: int
+    radius: int
+    tracer_module: str
+
+    @property
+    def cells(self) -> int:
+        return int((self.cell_stop - self.cell_start).sum())
+
+    @property
+    def vertices(self) -> int:
+        return int((self.vert_stop - self.vert_start).sum())
+
+
+def overshoot(n_taps: int) -> float:
+    """Sum of the absolute Bernstein weights of a tracer's 3-D patch: (4/3)^3 or 1."""
+    return (4.0 / 3.0) ** 3 if n_taps == 4 else 1.0
+
+
+@nb.njit(cache=True, nogil=True)
+def _padded_intervals(z0, z1, s_lo, s_hi, pad, bg, lo, hi):
+    # cell (z, y, x) of the padded grid is S cell (z, y, x) - pad: S's interval, or for the
+    # padding the nearest edge cell's united with the background
+    sz, sy, sx = s_lo.shape
+    for z in range(z0, z1):
+        zz = min(max(z - pad, 0), sz - 1)
+        for y in range(lo.shape[1]):
+            yy = min(max(y - pad, 0), sy - 1)
+            for x in range(lo.shape[2]):
+                xx = min(max(x - pad, 0), sx - 1)
+                a = s_lo[zz, yy, xx]
+                b = s_hi[zz, yy, xx]
+                if zz != z - pad or yy != y - pad or xx != x - pad:
+                    a = min(a, bg)
+                    b = max(b, bg)
+                lo[z, y, x] = a
+                hi[z, y, x] = b
+
+
+@nb.njit(cache=True, nogil=True)
+def _window_xy(z0, z1, lo, hi, r, lo2, hi2):
+    # planes z0..z1-1 of lo2 / hi2: min of lo / max of hi over the (2r+1)^2 window in (y, x),
+    # clamped to the array
+    nz, ny, nx = lo.shape
+    row_lo = np.empty(nx, lo.dtype)
+    row_hi = np.empty(nx, hi.dtype)
+    for z in range(z0, z1):
+        for y in range(ny):
+            for x in range(nx):
+                row_lo[x] = lo[z, y, x]
+                row_hi[x] = hi[z, y, x]
+            for w in range(max(y - r, 0), min(y + r, ny - 1) + 1):
+                for x in range(nx):
+                    row_lo[x] = row_lo[x] if row_lo[x] < lo[z, w, x] else lo[z, w, x]
+                    row_hi[x] = row_hi[x] if row_hi[x] > hi[z, w, x] else hi[z, w, x]
+            for x in range(nx):
+                a = row_lo[x]
+                b = row_hi[x]
+                for w in range(max(x - r, 0), min(x + r, nx - 1) + 1):
+                    a = a if a < row_lo[w] else row_lo[w]
+                    b = b if b > row_hi[w] else row_hi[w]
+                lo2[z, y, x] = a
+                hi2[z, y, x] = b
+
+
+@nb.njit(cache=True, nogil=True)
+def _window_z_and_test(z0, z1, lo2, hi2, r, pad, s_shape, iso, weight, active):
+    # the window along z, then the test of the module docstring per cell
+    nz, ny, nx = lo2.shape
+    sz, sy, sx = s_shape[0], s_shape[1], s_shape[2]
+    row_lo = np.empty(nx, lo2.dtype)
+    row_hi = np.empty(nx, hi2.dtype)
+    for z in range(z0, z1):
+        for y in range(ny):
+            for x in range(nx):
+                row_lo[x] = lo2[z, y, x]
+                row_hi[x] = hi2[z, y, x]
+            for w in range(max(z - r, 0), min(z + r, nz - 1) + 1):
+                for x in range(nx):
+                    row_lo[x] = row_lo[x] if row_lo[x] < lo2[w, y, x] else lo2[w, y, x]
+                    row_hi[x] = row_hi[x] if row_hi[x] > hi2[w, y, x] else hi2[w, y, x]
+            for x in range(nx):
+                u_lo = np.float64(row_lo[x])
+                u_hi = np.float64(row_hi[x])
+                mid = 0.5 * (u_lo + u_hi)
+                half = 0.5 * (u_hi - u_lo) * weight
+                margin = 1e-6 * max(abs(u_lo), abs(u_hi))
+                top = mid + half + margin
+                act = iso >= mid - half - margin and iso <= top
+                near = (z - pad < r or z - pad > sz - 1 - r or y - pad < r
+                        or y - pad > sy - 1 - r or x - pad < r or x - pad > sx - 1 - r)
+                active[z, y, x] = act or (near and top >= iso)
+
+
+def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
+    """The padded grid of S cells whose neighbourhood may hold the surface (module docstring).
+
+    Cell (z, y, x) of the grid is S cell (z, y, x) - pad. Its interval is S's (the nearest edge
+    cell's for the padding, united with the background ``bg`` there); U is the union over the
+    cells within Chebyshev distance r (scipy.ndimage's minimum / maximum filter of size 2r + 1,
+    mode "nearest", as separable passes); the cell is active where ``iso`` lies in
+    ``[mid(U) - weight half(U), mid(U) + weight half(U)]`` widened by 1e-6 of U's magnitude, or,
+    within r of S's faces, where that range reaches above ``iso`` (a cap).
+    """
+    shape = tuple(n + 2 * pad for n in s_lo.shape)
+    lo = np.empty(shape, np.float32)
+    hi = np.empty(shape, np.float32)
+    run_rows(_padded_intervals, shape[0], s_lo, s_hi, pad, bg, lo, hi)
+    lo2 = np.empty(shape, np.float32)
+    hi2 = np.empty(shape, np.float32)
+    run_rows(_window_xy, shape[0], lo, hi, r, lo2, hi2)
+    active = np.empty(shape, np.bool_)
+    run_rows(_window_z_and_test, shape[0], lo2, hi2, r, pad, np.array(s_lo.shape), float(iso),
+             float(weight), active)
+    return active
+
+
+@nb.njit(cache=True)
+def _active_cell(active, r, a, k, j, i):
+    # whether T cell (k, j, i) may hold the surface: its centre's S cell is active
+    z = a[0, 0] * (k + 0.5) + a[0, 1] * (j + 0.5) + a[0, 2] * (i + 0.5) + a[0, 3]
+    y = a[1, 0] * (k + 0.5) + a[1, 1] * (j + 0.5) + a[1, 2] * (i + 0.5) + a[1, 3]
+    x = a[2, 0] * (k + 0.5) + a[2, 1] * (j + 0.5) + a[2, 2] * (i + 0.5) + a[2, 3]
+    cz = int(np.floor(z)) + r
+    cy = int(np.floor(y)) + r
+    cx = int(np.floor(x)) + r
+    if cz < 0 or cy < 0 or cx < 0 or cz >= active.shape[0] or cy >= active.shape[1] \
+            or cx >= active.shape[2]:
+        return False
+    return active[cz, cy, cx]
+
+
+def _k_windows(shape, r, a, nk, nj, ni):
+    """Per row (j, i) of T cells, the k range [k0, k1) of cells whose centre may lie on the
+    padded grid of ``shape`` (S cell index + r in [0, shape)), one cell of slack each way:
+    cells outside it are not active, so :func:`_cell_ranges` need not test them."""
+    j = np.arange(nj - 1)[:, None] + 0.5
+    i = np.arange(ni - 1)[None, :] + 0.5
+    k0 = np.zeros((nj - 1, ni - 1))
+    k1 = np.full((nj - 1, ni - 1), nk - 1.0)
+    for ax in range(3):
+        base = a[ax, 0] * 0.5 + a[ax, 1] * j + a[ax, 2] * i + a[ax, 3]
+        lo = -r - base
+        hi = shape[ax] - r - base
+        d = a[ax, 0]
+        if d == 0.0:
+            outside = (lo > 0.0) | (hi <= 0.0)
+            k1 = np.where(outside, 0.0, k1)
+            continue
+        t0, t1 = (lo / d, hi / d) if d > 0.0 else (hi / d, lo / d)
+        k0 = np.maximum(k0, np.floor(t0) - 1.0)
+        k1 = np.minimum(k1, np.ceil(t1) + 1.0)
+    k0 = np.clip(k0, 0, nk - 1)
+    k1 = np.clip(k1, k0, nk - 1)
+    return k0.astype(np.int64), k1.astype(np.int64)
+
+
+@nb.njit(cache=True, nogil=True)
+def _cell_ranges(j0, j1, active, r, a, window0, window1, start, stop):
+    for j in range(j0, j1):
+        for i in range(start.shape[1]):
+            k0 = window0[j, i]
+            k1 = window1[j, i]
+            first = -1
+            for k in range(k0, k1):
+                if _active_cell(active, r, a, k, j, i):
+                    first = k
+                    break
+            if first < 0:
+                start[j, i] = 0
+                stop[j, i] = 0
+                continue
+            last = first
+            for k in range(k1 - 1, first, -1):
+                if _active_cell(active, r, a, k, j, i):
+                    last = k
+                    break
+            start[j, i] = first
+            stop[j, i] = last + 1
+
+
+@nb.njit(cache=True, nogil=True)
+def _vertex_ranges(j0, j1, cstart, cstop, lo_off, n_taps, nk, vstart, vstop):
+    ncj, nci = cstart.shape
+    for j in range(j0, j1):
+        for i in range(vstart.shape[1]):
+            s = nk
+            e = 0
+            for cj in range(max(j - lo_off - n_taps + 1, 0), min(j - lo_off, ncj - 1) + 1):
+                for ci in range(max(i - lo_off - n_taps + 1, 0), min(i - lo_off, nci - 1) + 1):
+                    if cstop[cj, ci] > cstart[cj, ci]:
+                        s = min(s, cstart[cj, ci] + lo_off)
+                        e = max(e, cstop[cj, ci] - 1 + lo_off + n_taps)
+            if e <= s:
+                vstart[j, i] = 0
+                vstop[j, i] = 0
+            else:
+                vstart[j, i] = max(s, 0)
+                vstop[j, i] = min(e, nk)
+
+
+def plan(volume, grid, resampler: str, tracer_module: str, iso: float,
+         background: float) -> SparsePlan | None:
+    """The sparse plan for one view, or None where the resampler has no S-side bound."""
+    if resampler not in S_INTERVALS:
+        return None
+    tracer = importlib.import_module(tracer_module)
+    s_bounds = importlib.import_module(S_INTERVALS[resampler]).cell_bounds
+    s_lo, s_hi = s_bounds(volume.values)
+    h = (tracer.N_TAPS - 1) / 2.0
+    # +1: the resamplers clamp a point on S's upper faces into the last cell
+    r = int(math.ceil(h * math.sqrt(3.0) / grid.factor - 1e-12)) + 1
+    pad = r + 1
+    # cells outside S hold T vertices of the clamped extension (the edge cells' values) or,
+    # farther out, the background (methods.resamplers.shared): their interval is the union of both
+    active = _active_s_cells(s_lo, s_hi, pad, r, np.float32(background), float(iso),
+                             overshoot(tracer.N_TAPS))
+    nk, nj, ni = grid.shape
+    cstart = np.empty((nj - 1, ni - 1), np.int64)
+    cstop = np.empty_like(cstart)
+    window0, window1 = _k_windows(active.shape, pad, grid.t_to_s, nk, nj, ni)
+    run_rows(_cell_ranges, nj - 1, active, pad, grid.t_to_s, window0, window1, cstart, cstop)
+    # a range that reaches within N_TAPS cells of T's ends is extended to the end, so that the
+    # caster's background cells (methods.casting.caster) read only computed cell intervals
+    near = tracer.N_TAPS
+    live = cstop > cstart
+    front = live & (cstart < near)
+    cstart[front] = 0
+    cstop[front] = np.maximum(cstop[front], min(near, nk - 1))
+    back = live & (cstop > nk - 1 - near)
+    cstop[back] = nk - 1
+    cstart[back] = np.minimum(cstart[back], max(nk - 1 - near, 0))
+    vstart = np.empty((nj, ni), np.int64)
+    vstop = np.empty_like(vstart)
+    run_rows(_vertex_ranges, nj, cstart, cstop, tracer.LO, tracer.N_TAPS, nk, vstart, vstop)
+    return SparsePlan(cstart, cstop, vstart, vstop, int(active.sum()), r, tracer_module)

@@ -1,0 +1,109 @@
+"""The tricubic tracer: T's tricubic Catmull-Rom interpolant along axis-aligned rays.
+
+LaMar, Hamann & Joy (1999), Sections 3-5: for a ray parallel to T's k axis through the fixed
+in-plane position (j, i), the bicubic weights in j and i are fixed, so the ray sees a 1-D profile
+``g_k = sum_{a,b} C_a(v) C_b(u) T[k, j0+a-1, i0+b-1]`` (16 multiply-adds per plane) and each cell
+is the Catmull-Rom segment through g_{k-1..k+2}: a cubic in t (eq. 5), solved analytically.
+The cell interval is the min and max of the 64 Bernstein-Bezier coefficients of the cell's
+tricubic patch (tensor product of ``M_B^-1 M_C`` per axis, Section 3), which contain the patch
+and hence every ray profile through the cell. Border indices are clamped.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from isobench.methods.casting.bounds import run_bounds, widen
+from isobench.methods.catmull_rom import (  # noqa: F401 - the tracer protocol's names
+    LO,
+    N_TAPS,
+    bernstein,
+    dweights,
+    segment,
+    weights,
+)
+from isobench.methods.resamplers.shared import clampi
+
+SIXTH = 1.0 / 6.0
+
+
+@nb.njit(cache=True)
+def _cell_row(e, i, im, ip, lo, hi):
+    """Fold the i-direction Bernstein coefficients of cell i of row e into [lo, hi]."""
+    e0 = e[im]
+    e1 = e[i]
+    e2 = e[i + 1]
+    e3 = e[ip]
+    b1 = e1 + (e2 - e0) * SIXTH
+    b2 = e2 - (e3 - e1) * SIXTH
+    return (min(lo, min(min(e1, e2), min(b1, b2))), max(hi, max(max(e1, e2), max(b1, b2))))
+
+
+@nb.njit(cache=True, nogil=True)
+def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
+    # Axes here are t's own (a, b, c), c fastest. For each row (a, b) of cells, e[m]
+    # (m = 4 p + q) holds, at every vertex of the row's window [v0, v1) along c, the (a, b)
+    # Bernstein coefficient (p, q) of the stencil column; the c direction is then converted
+    # per cell. Only cells in [start, stop) are computed. The loops over the window run from 0
+    # on local arrays, which LLVM vectorises.
+    na, nb_, nc = t.shape
+    for a in range(a0, a1):
+        g = np.empty((4, 4, nc))
+        e = np.empty((16, nc))
+        mn = np.empty(nc)
+        mx = np.empty(nc)
+        for b in range(nb_ - 1):
+            c0 = start[a, b]
+            c1 = stop[a, b]
+            if c1 <= c0:
+                continue
+            v0 = max(c0 - 1, 0)
+            n = min(c1 + 2, nc) - v0          # window length; local index x = c - v0
+            for p in range(4):
+                ap = clampi(a - 1 + p, na)
+                r0 = t[ap, clampi(b - 1, nb_), v0:]
+                r1 = t[ap, b, v0:]
+                r2 = t[ap, b + 1, v0:]
+                r3 = t[ap, clampi(b + 2, nb_), v0:]
+                for x in range(n):
+                    g[p, 0, x] = r1[x]
+                    g[p, 1, x] = r1[x] + (r2[x] - r0[x]) * SIXTH
+                    g[p, 2, x] = r2[x] - (r3[x] - r1[x]) * SIXTH
+                    g[p, 3, x] = r2[x]
+            for q in range(4):
+                for x in range(n):
+                    e[q, x] = g[1, q, x]
+                    e[4 + q, x] = g[1, q, x] + (g[2, q, x] - g[0, q, x]) * SIXTH
+                    e[8 + q, x] = g[2, q, x] - (g[3, q, x] - g[1, q, x]) * SIXTH
+                    e[12 + q, x] = g[2, q, x]
+            x0 = c0 - v0                       # first and last local cells
+            x1 = c1 - v0
+            for x in range(n):
+                mn[x] = np.inf
+                mx[x] = -np.inf
+            # interior cells need local vertices x-1 .. x+2; the window's ends are T's ends or
+            # hold the needed neighbours, so clamping to the window is clamping to T
+            for m in range(16):
+                em = e[m]
+                for x in range(1, n - 2):
+                    mn[x], mx[x] = _cell_row(em, x, x - 1, x + 2, mn[x], mx[x])
+                mn[0], mx[0] = _cell_row(em, 0, 0, min(2, n - 1), mn[0], mx[0])
+                if n > 2:
+                    mn[n - 2], mx[n - 2] = _cell_row(em, n - 2, n - 3, n - 1, mn[n - 2],
+                                                     mx[n - 2])
+            o = v0 - base[a, b]
+            for x in range(x0, x1):
+                lo[a, b, o + x], hi[a, b, o + x] = widen(mn[x], mx[x])
+
+
+def cell_bounds(t: np.ndarray, start=None, stop=None, lo=None, hi=None, base=None):
+    """Per T cell: float32 [lo, hi] of the tricubic patch's 64 Bernstein coefficients, widened.
+
+    ``t`` may be in any axis order (its last axis is processed contiguously). Only the cells in
+    ``[start, stop)`` along the last axis of each row are computed (default: all); the others
+    keep the values already in ``lo`` and ``hi`` (see :func:`methods.casting.bounds.active_ranges`);
+    cell c of row (a, b) is stored at ``[a, b, c - base[a, b]]`` (see
+    :func:`methods.casting.bounds.run_bounds`).
+    """
+    return run_bounds(_bounds_kernel, t, start, stop, lo, hi, base)
