@@ -15,7 +15,8 @@ import sys
 
 from isobench.methods.errors import InputError
 
-COMMAND_MODULES = [f"isobench.bench.cli.{name}" for name in ("render", "score", "run", "stress")]
+COMMAND_MODULES = [f"isobench.bench.cli.{name}" for name in ("render", "score", "run", "stress",
+                                                                "history")]
 
 
 class _Parser(argparse.ArgumentParser):

@@ -11,6 +11,13 @@ import tempfile
 import time
 from pathlib import Path
 
+from isobench.bench.cli.history import (
+    add_history_arguments,
+    format_trend,
+    history_path,
+    record,
+    trend_rows,
+)
 from isobench.bench.cli.render import add_view_arguments, finite_float, positive_float
 from isobench.bench.study.animation import check_frames
 from isobench.methods.errors import InputError
@@ -74,6 +81,7 @@ def _run_args(p) -> None:
     p.add_argument("--no-report", action="store_true", help="skip index.html")
     p.add_argument("-o", "--output", required=True, metavar="DIR",
                    help="output folder: results.json, results.csv, index.html, images/")
+    add_history_arguments(p, "default: history.sqlite in the cache folder")
 
 
 def overrides(args) -> dict:
@@ -152,6 +160,9 @@ def run_run(args) -> int:
                              command=shlex.join(["isobench", *sys.argv[1:]]))
     _print_summary(results)
     run = results["run"]
+    hist = history_path(args, run["cache"])
+    if record(results, hist, "run") is not None:
+        print(f"appended to the history {hist}")
     print(f"{len(results['records'])} records ({run['computed_records']} computed, "
           f"{run['cached_records']} from cache) in {time.perf_counter() - t0:.1f} s; wrote "
           f"{out / 'results.json'}, {out / 'results.csv'}"
@@ -172,6 +183,11 @@ def _check_args(p) -> None:
                    help="keep the run's results and report here (default: a temporary folder)")
     p.add_argument("--all", action="store_true", help="list every comparison, not only moves")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    add_history_arguments(p, "default: history.sqlite in --cache-dir, else in the user's "
+                             "cache; given explicitly, each metric is also checked against "
+                             "its recorded spread there")
+    p.add_argument("--window", type=_positive_int, default=10, metavar="N",
+                   help="with --history: the last N recorded runs define the spread (10)")
 
 
 def _load_baseline(path: Path) -> dict:
@@ -229,7 +245,17 @@ def run_check(args) -> int:
         return 0
     chk = compare(results, baseline)
     print(format_table(chk, all_rows=args.all))
-    return chk.exit_code
+    code = chk.exit_code
+    hist = history_path(args, args.cache_dir)
+    if args.history and hist.exists():
+        rows = trend_rows(results, hist, args.window, threshold=5.0)
+        print(format_trend(rows, all_rows=args.all))
+        if any(r["status"] == "worse" for r in rows):
+            code = max(code, 2)
+        elif any(r["status"] == "better" for r in rows):
+            code = max(code, 1)
+    record(results, hist, "check")
+    return code
 
 
 COMMANDS = [
