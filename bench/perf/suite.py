@@ -96,9 +96,22 @@ def _resampling_rows(n, repeat):
     return rows
 
 
+def plain_pipelines(vol, iso, view):
+    """The peers a user would pick (:mod:`bench.study.mesh_peers`): scikit-image's marching
+    cubes with its own normals and, where VTK is installed, ``vtkFlyingEdges3D``, each with an
+    Embree build and one trace. Yields (label, build seconds, trace seconds, mesh)."""
+    from isobench.bench.study.mesh_peers import skimage_mesh, vtk_flying_edges_mesh
+    builders = [skimage_mesh] + ([vtk_flying_edges_mesh] if vtk_available() else [])
+    for build in builders:
+        mesh = build(vol, iso)
+        hits = mesh.trace(view)
+        yield mesh.label, mesh.build_s, hits.stats["trace_s"], mesh
+
+
 def mesh_pipeline(vol, iso, view, factor):
-    """Marching cubes of S (``factor`` 1: S itself; 2: S upsampled with Catmull-Rom), Embree
-    build, one trace. Returns (build seconds, trace seconds, mesh)."""
+    """The reference renderer's pipeline as a peer (labelled apart from the plain ones):
+    marching cubes of S (``factor`` 1: S itself; 2: S upsampled with Catmull-Rom), normals from
+    the Catmull-Rom gradient, Embree build, one trace. Returns (build s, trace s, mesh)."""
     from isobench.metrics.reference import ReferenceMesh
     t0 = time.perf_counter()
     mesh = ReferenceMesh.build(CatmullRomField(vol), vol, iso, ref_factor=factor,
@@ -132,19 +145,92 @@ def frame_table(n, size, frames):
                      "first_ms": first * 1e3, "single_ms": single * 1e3,
                      "per_frame_ms": per * 1e3,
                      "build_ms": 0.0, "peak_mb": mem})
+    for label, build, trace, mesh in plain_pipelines(vol, iso, view):
+        rows.append(_mesh_row(n, size, f"mesh: {label}", build, trace, mesh, view, frames))
     for factor in ((1, 2) if n <= 128 else (1,)):     # x2 of 256^3 is 512^3 samples
         build, trace, mesh = mesh_pipeline(vol, iso, view, factor)
-        t0 = time.perf_counter()
-        for f in range(frames):
-            mesh.trace(view.rotated(d_yaw=0.5 * f))
-        per_trace = (time.perf_counter() - t0) / frames
         mem, _ = peak_mb(lambda fa=factor: mesh_pipeline(vol, iso, view, fa))
-        rows.append({"S": f"{n}^3", "size": size, "method": f"mesh (marching cubes x{factor})",
-                     "single_ms": (build + trace) * 1e3,
-                     "per_frame_ms": (build / frames + per_trace) * 1e3,
-                     "build_ms": build * 1e3, "peak_mb": mem,
-                     "triangles": int(len(mesh.triangles))})
+        rows.append(_mesh_row(n, size, f"mesh: reference pipeline x{factor} (Catmull-Rom "
+                              f"normals)", build, trace, mesh, view, frames, mem))
     return rows
+
+
+def _mesh_row(n, size, label, build, trace, mesh, view, frames, mem=None) -> dict:
+    """One mesh peer's row: one frame = build + trace; per frame of the animation = the build
+    amortised over the frames + one re-trace (the mean of the animation's traces)."""
+    t0 = time.perf_counter()
+    for f in range(frames):
+        mesh.trace(view.rotated(d_yaw=0.5 * f))
+    per_trace = (time.perf_counter() - t0) / frames
+    return {"S": f"{n}^3", "size": size, "method": label, "first_ms": (build + trace) * 1e3,
+            "single_ms": (build + trace) * 1e3,
+            "per_frame_ms": (build / frames + per_trace) * 1e3, "build_ms": build * 1e3,
+            "retrace_ms": per_trace * 1e3, "peak_mb": mem,
+            "triangles": int(len(mesh.triangles))}
+
+
+EXPONENT_SNIPPET = """
+import json, sys, time
+from isobench.bench.volumes.phantoms import get_phantom
+from isobench.methods.render import render
+from isobench.methods.view import View
+n, size, repeats = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+ph = get_phantom("marschner-lobb")
+vol = ph.volume((n, n, n))
+view = View(30, 20, 0, size, size)
+render(vol, ph.default_iso, View(30, 20, 0, 8, 8))
+t = []
+for _ in range(repeats):
+    t0 = time.perf_counter()
+    r = render(vol, ph.default_iso, view)
+    t.append(time.perf_counter() - t0)
+hwm = [int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM")]
+print(json.dumps({"seconds": t, "resample_s": r.timings["resample_s"],
+                  "pixels_hit": int(r.hits.mask.sum()), "rss_mb": hwm[0] / 1024}))
+"""
+
+
+def _timed_frame(n: int, size: int, repeats: int) -> dict:
+    """One catmull-rom/tricubic frame of Marschner-Lobb n^3 at size^2 in a fresh process (its
+    own peak RSS; kernels loaded by a warm-up frame): median, min and max of ``repeats``."""
+    import json
+    import subprocess
+
+    import numpy as np
+    p = subprocess.run([sys.executable, "-c", EXPONENT_SNIPPET, str(n), str(size),
+                        str(repeats)], capture_output=True, text=True)
+    if p.returncode != 0:
+        return {"n": n, "size": size, "error": (p.stderr.strip().splitlines() or ["?"])[-1]}
+    d = json.loads(p.stdout.strip().splitlines()[-1])
+    t = np.asarray(d["seconds"])
+    return {"n": n, "size": size, "median_ms": float(np.median(t)) * 1e3,
+            "min_ms": float(t.min()) * 1e3, "max_ms": float(t.max()) * 1e3,
+            "resample_ms": d["resample_s"] * 1e3, "rss_mb": d["rss_mb"],
+            "pixels_hit": d["pixels_hit"]}
+
+
+def fit_exponent(xs, ys) -> float:
+    """The least-squares slope of log(y) against log(x): the exponent of y ~ x^p."""
+    import numpy as np
+    return float(np.polyfit(np.log(xs), np.log(ys), 1)[0])
+
+
+def exponent_tables(volumes, images, fixed_size, fixed_n, repeats, fit_from=128):
+    """Frame time against the volume edge n (image fixed) and against the image side (volume
+    fixed), with the fitted exponents: a frame should cost ~n^2 (the surface) and ~pixels.
+    The volume fit uses n >= ``fit_from``."""
+    by_n = [_timed_frame(n, fixed_size, repeats) for n in volumes]
+    by_image = [_timed_frame(fixed_n, s, repeats) for s in images]
+    ok_n = [r for r in by_n if "median_ms" in r and r["n"] >= fit_from]
+    ok_i = [r for r in by_image if "median_ms" in r]
+    fits = {"volume_exponent": fit_exponent([r["n"] for r in ok_n],
+                                            [r["median_ms"] for r in ok_n])
+            if len(ok_n) >= 2 else None,
+            "volume_fit_range": [ok_n[0]["n"], ok_n[-1]["n"]] if ok_n else None,
+            "pixel_exponent": fit_exponent([r["size"] ** 2 for r in ok_i],
+                                           [r["median_ms"] for r in ok_i])
+            if len(ok_i) >= 2 else None}
+    return by_n, by_image, fits
 
 
 def scaling_table(sizes, images):
@@ -251,6 +337,21 @@ def main(argv=None) -> int:
                                  ("resample_s", "resample", ".1f"), ("bounds_s", "bounds", ".1f"),
                                  ("trace_s", "trace", ".1f"), ("shade_s", "shade", ".1f"),
                                  ("total_s", "total", ".1f")])
+    print("\n== cost against the volume and the image (catmull-rom/tricubic, fresh process each)")
+    vols = [32, 48, 64] if args.quick else [n for n in (64, 96, 128, 192, 256, 384, 512)
+                                             if n <= max(args.max_size, 512)]
+    imgs = [64, 128] if args.quick else [256, 512, 1024, 2048]
+    by_n, by_image, fits = exponent_tables(vols, imgs, 128 if args.quick else 512,
+                                           32 if args.quick else 128, 3,
+                                           fit_from=32 if args.quick else 128)
+    out["exponents"] = {"by_volume": by_n, "by_image": by_image, "fits": fits}
+    cols = [("n", "S edge", ""), ("size", "image", ""), ("median_ms", "median ms", ".1f"),
+            ("min_ms", "min ms", ".1f"), ("max_ms", "max ms", ".1f"),
+            ("resample_ms", "resample ms", ".1f"), ("rss_mb", "peak RSS MiB", ".0f"),
+            ("error", "refused", "")]
+    print_table(by_n + by_image, cols)
+    print(f"fitted: frame time ~ n^{fits['volume_exponent']} over n in "
+          f"{fits['volume_fit_range']}, ~ pixels^{fits['pixel_exponent']}")
     print("\n== model only what the scene requires: dense against sparse T (catmull-rom/tricubic)")
     out["sparse"] = sparse_table(args.quick)
     print_table(out["sparse"], [("volume", "volume", ""), ("mode", "mode", ""),

@@ -78,7 +78,8 @@ def _synthetic_history(path, n=14, step_at=9):
             res = _results({("ml", "catmull-rom/tricubic"): {"sobel_energy": cr},
                             ("ml", "trilinear/trilinear"): {"sobel_energy": tl}},
                            spread={"median": 0.1, "min": 0.09, "max": 0.12})
-            h.append(res, when=f"2026-01-{i + 1:02d}T00:00:00Z", commit=(f"{i:02d}" + "a" * 38, False))
+            h.append(res, when=f"2026-01-{i + 1:02d}T00:00:00Z",
+                     commit=(f"{i:02d}" + "a" * 38, False))
 
 
 def test_history_command_flags_the_step_at_the_right_commit(tmp_path, capsys):
