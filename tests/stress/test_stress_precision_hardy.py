@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from isobench.bench.cli.main import main
-from isobench.bench.stress.suite import hardy_suite, precision_suite
+from isobench.bench.stress.hardy import hardy_suite
+from isobench.bench.stress.precision import precision_suite
 from isobench.methods.errors import InputError
 from isobench.methods.resamplers.hardy import COND_WARN, hardy_inverse
 

@@ -17,11 +17,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from isobench.bench.stress.suite import (
+from isobench.bench.stress.cubics import cubic_cases
+from isobench.bench.stress.roots import (
     COUNT_RADIUS,
     ROOT_TOL,
     SOLVERS,
-    cubic_cases,
     cubic_suite,
     mp_roots,
     root_error,

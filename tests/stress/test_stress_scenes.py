@@ -14,10 +14,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from isobench.bench.stress.suite import (
+from isobench.bench.stress.crossings import ray_crossings
+from isobench.bench.stress.scenes import (
     SCENE_METHODS,
     method_label,
-    ray_crossings,
     run_scene,
     scene_suite,
     stress_scenes,
