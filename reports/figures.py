@@ -119,7 +119,6 @@ def pareto_figure(records: list[dict], path, title: str = "",
     """Write the speed / accuracy small multiples of one scene's ``records`` as SVG (module
     docstring); returns the path."""
     from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
 
     metrics = [m for m in metrics if any(_finite(r["metrics"].get(m)) for r in records)] \
         or list(metrics[:1])
@@ -171,19 +170,38 @@ def pareto_figure(records: list[dict], path, title: str = "",
             if id(r) in on_front:
                 ax.scatter([x], [y], s=110, marker="o", facecolor="none", edgecolor="#222",
                            linewidth=0.9, zorder=4)
-        xs = [p[0] for p in pts]
-        if max(xs) / max(min(xs), 1e-9) > 4:
-            ax.set_xscale("log")
-            _plain_log_ticks(ax.xaxis)
-        ys = [p[1] for p in pts]
-        if min(ys) > 0 and max(ys) / min(ys) > 20:
-            ax.set_yscale("log")
-            _plain_log_ticks(ax.yaxis)
-        ax.set_title(METRIC_LABELS.get(metric, metric), fontsize=10)
-        ax.set_xlabel("time per frame (ms)", fontsize=8.5)
-        ax.tick_params(labelsize=7.5)
-        ax.grid(True, lw=0.4, alpha=0.4)
-        ax.spines[["top", "right"]].set_visible(False)
+        _style_pareto_axes(ax, pts, metric)
+    handles = _pareto_legend(records)
+    fig.legend(handles=handles, loc="outside lower center", ncols=min(6, len(handles)),
+               fontsize=8, frameon=False)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    return _save_svg(fig, Path(path))
+
+
+def _style_pareto_axes(ax, pts, metric: str) -> None:
+    """One panel's scales (log where the points span more than 4x in time or 20x in the
+    metric), title, labels and grid."""
+    xs = [p[0] for p in pts]
+    if max(xs) / max(min(xs), 1e-9) > 4:
+        ax.set_xscale("log")
+        _plain_log_ticks(ax.xaxis)
+    ys = [p[1] for p in pts]
+    if min(ys) > 0 and max(ys) / min(ys) > 20:
+        ax.set_yscale("log")
+        _plain_log_ticks(ax.yaxis)
+    ax.set_title(METRIC_LABELS.get(metric, metric), fontsize=10)
+    ax.set_xlabel("time per frame (ms)", fontsize=8.5)
+    ax.tick_params(labelsize=7.5)
+    ax.grid(True, lw=0.4, alpha=0.4)
+    ax.spines[["top", "right"]].set_visible(False)
+
+
+def _pareto_legend(records: list[dict]) -> list:
+    """The legend's handles: resamplers (colour), tracers (marker), the sweeps drawn, the
+    Pareto front."""
+    from matplotlib.lines import Line2D
+
     handles = []
     for name in dict.fromkeys(r["resample"] for r in records):
         handles.append(Line2D([], [], ls="", marker="o", color=_colour(name), label=name))
@@ -195,11 +213,7 @@ def pareto_figure(records: list[dict], path, title: str = "",
             handles.append(Line2D([], [], ls=ls, color="#666", label=f"sweep: {text}"))
     handles.append(Line2D([], [], ls="-", marker="o", mfc="none", color="#222",
                           label="Pareto front"))
-    fig.legend(handles=handles, loc="outside lower center", ncols=min(6, len(handles)),
-               fontsize=8, frameon=False)
-    if title:
-        fig.suptitle(title, fontsize=11)
-    return _save_svg(fig, Path(path))
+    return handles
 
 
 def colorbar_figure(scale: dict, path) -> str:

@@ -141,7 +141,7 @@ def _output_dir(text: str) -> Path:
 
 def run_run(args) -> int:
     from isobench.bench.study.matrix import run_matrix
-    from isobench.bench.study.scenes import resolve
+    from isobench.bench.study.scene_files import resolve
     t0 = time.perf_counter()
     out = _output_dir(args.output)
     scenes = resolve(args.scenes, overrides(args))
@@ -192,12 +192,8 @@ def _load_baseline(path: Path) -> dict:
 def run_check(args) -> int:
     from isobench.bench.imageio import atomic_path
     from isobench.bench.study.matrix import run_matrix
-    from isobench.bench.study.scenes import (
-        builtin_scenes,
-        load_scenes,
-        scene_from_dict,
-        scene_to_dict,
-    )
+    from isobench.bench.study.scene_files import builtin_scenes, load_scenes
+    from isobench.bench.study.scenes import scene_from_dict, scene_to_dict
     from isobench.reports.check import compare, format_table, make_baseline
     path = Path(args.baseline)
     if args.update:

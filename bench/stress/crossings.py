@@ -15,6 +15,17 @@ import numpy as np
 DOUBLE_HIT_GAP = 1e-9
 
 
+def _taps(mod, f: float, n: int, w):
+    """The (clipped) indices of the tracer's taps for the pixel coordinate ``f`` on an axis of
+    ``n`` T planes, with their weights written into ``w``; None when ``f`` is outside
+    [0, n - 1]."""
+    if not 0.0 <= f <= n - 1.0:
+        return None
+    f0 = min(int(np.floor(f)), n - 2)
+    mod.weights(f - f0, w)
+    return np.clip(f0 + mod.LO + np.arange(mod.N_TAPS), 0, n - 1)
+
+
 def _snapped_profile(t, jidx, wj, iidx, wi, iso: float):
     """The profile along one pixel ray of T (ray-major, float64) at every T plane, summed in the
     caster's order, with values within :data:`methods.casting.caster.PROFILE_SNAP` of ``iso``
@@ -86,29 +97,22 @@ def ray_crossings(res, iso: float, tracer: str = "tricubic", solver: str = "robu
     mod = importlib.import_module(registry.get_tracer(tracer).module)
     solve = {**ROOT_SOLVERS, **ROOT_SOLVERS32}[solver]
     t = ray_major(res.values).astype(np.float64)
-    nj, ni, nk = t.shape
+    nj, ni, _ = t.shape
     jrow, icol = res.grid.pixel_t_coords()
     rows = range(len(jrow)) if rows is None else rows
     cols = range(len(icol)) if cols is None else cols
-    n_taps, lo = mod.N_TAPS, mod.LO
-    wj = np.empty(n_taps)
-    wi = np.empty(n_taps)
+    wj = np.empty(mod.N_TAPS)
+    wi = np.empty(mod.N_TAPS)
     per_ray = {}
     counts = {"boundary": 0, "cracks": 0, "double_hits": 0, "shared": 0}
     for r in rows:
-        jf = jrow[r]
-        if not 0.0 <= jf <= nj - 1.0:
+        jidx = _taps(mod, jrow[r], nj, wj)
+        if jidx is None:
             continue
-        j0 = min(int(np.floor(jf)), nj - 2)
-        mod.weights(jf - j0, wj)
-        jidx = np.clip(j0 + lo + np.arange(n_taps), 0, nj - 1)
         for c in cols:
-            fi = icol[c]
-            if not 0.0 <= fi <= ni - 1.0:
+            iidx = _taps(mod, icol[c], ni, wi)
+            if iidx is None:
                 continue
-            i0 = min(int(np.floor(fi)), ni - 2)
-            mod.weights(fi - i0, wi)
-            iidx = np.clip(i0 + lo + np.arange(n_taps), 0, ni - 1)
             prof = _snapped_profile(t, jidx, wj, iidx, wi, iso)
             found = _cell_roots(mod, solve, prof, iso)
             per_ray[(r, c)] = sorted(k + tt for k, tt in found)

@@ -1,8 +1,8 @@
 """Scenes: declarative descriptions of what to render and score (DESIGN.md, "The house").
 
-A scene is data, a TOML file (parsed with :mod:`tomllib`) or a dict with the same keys, in the
-manner of Mitsuba 3's ``load_dict``: names map to registered plugins. Keys (all but ``volume``
-optional):
+A scene is data, a TOML file (read by :mod:`bench.study.scene_files`) or a dict with the same
+keys, in the manner of Mitsuba 3's ``load_dict``: names map to registered plugins. Keys (all but
+``volume`` optional):
 
 ==================  ==============================================================================
 key                 meaning (default)
@@ -48,9 +48,7 @@ defaults of ``isobench run``).
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, replace
-from importlib import resources
 from pathlib import Path
 
 from isobench.bench.study.animation import AXES, check_frames
@@ -431,76 +429,6 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
                  solver=solver, precision=precision, skip=skip, rotate=rotate, frames=frames,
                  step=step, axis=axis, zoom=zoom, sweeps=sweeps,
                  method_strings=tuple([items] if isinstance(items, str) else items))
-
-
-def read_toml(path) -> dict:
-    """Parse a TOML file; a syntax error becomes one :class:`InputError` line."""
-    path = Path(path)
-    try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError(f"scene {str(path)!r}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"scene {str(path)!r}: is a directory, expected a .toml file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"scene {str(path)!r}: invalid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise InputError(f"scene {str(path)!r}: invalid TOML: not UTF-8 text") from None
-
-
-def load_scenes(path, overrides: dict | None = None) -> list[Scene]:
-    """The scenes of a TOML file: one (top-level keys) or several (``[[scene]]``)."""
-    path = Path(path)
-    data = read_toml(path)
-    src = str(path)
-    if "scene" in data:
-        if set(data) != {"scene"} or not isinstance(data["scene"], list):
-            raise InputError(f"{src}: expected either top-level scene keys or [[scene]] tables "
-                             f"only")
-        return [scene_from_dict(d, None, path.parent, f"{src} [[scene]] #{i + 1}", overrides)
-                for i, d in enumerate(data["scene"])]
-    return [scene_from_dict(data, path.stem, path.parent, src, overrides)]
-
-
-def builtin_scene_dir():
-    return resources.files("isobench.bench") / "scenes"
-
-
-def builtin_scenes() -> dict[str, Path]:
-    """Name -> path of the built-in scene files (``bench/scenes/*.toml``)."""
-    folder = Path(str(builtin_scene_dir()))
-    return {p.stem: p for p in sorted(folder.glob("*.toml"))}
-
-
-def resolve(items, overrides: dict | None = None) -> list[Scene]:
-    """The scenes named by the ``isobench run`` arguments ``items``: each a ``.toml`` file, a
-    built-in scene name, or a volume (phantom, known name or file: a scene of its own with the
-    CLI's ``overrides``). No items: the default scenes (:data:`DEFAULT_SCENES`). Scene names
-    must be unique."""
-    from isobench.bench.volumes.phantoms import PHANTOMS
-    from isobench.bench.volumes.sources import KNOWN_VOLUMES
-
-    builtins = builtin_scenes()
-    items = list(items) or list(DEFAULT_SCENES)
-    scenes: list[Scene] = []
-    for item in items:
-        if item.lower().endswith(".toml"):
-            scenes += load_scenes(item, overrides)
-        elif item in builtins:
-            scenes += load_scenes(builtins[item], overrides)
-        elif item in PHANTOMS or item in KNOWN_VOLUMES or Path(item).expanduser().exists():
-            scenes.append(scene_from_dict({"volume": item}, None, None, item, overrides))
-        else:
-            raise InputError(f"scene {item!r}: not a .toml file, a built-in scene "
-                             f"({', '.join(builtins)}), a phantom ({', '.join(PHANTOMS)}), a "
-                             f"known volume ({', '.join(KNOWN_VOLUMES)}) or an existing file")
-    names = [s.name for s in scenes]
-    dup = next((n for n in names if names.count(n) > 1), None)
-    if dup:
-        raise InputError(f"scenes: the name {dup!r} is used twice; give one of them another "
-                         f"name (name = ... in its TOML)")
-    return scenes
 
 
 def scene_to_dict(scene: Scene) -> dict:

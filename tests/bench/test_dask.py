@@ -15,7 +15,7 @@ import pytest
 from isobench.bench.cli.main import main
 from isobench.bench.study.executors import TaskError, get_executor
 from isobench.bench.study.matrix import run_matrix
-from isobench.bench.study.scenes import load_scenes
+from isobench.bench.study.scene_files import load_scenes
 from isobench.methods.errors import InputError
 from isobench.methods.parallel import threads as kernel_threads
 

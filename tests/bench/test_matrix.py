@@ -10,12 +10,11 @@ import pytest
 
 from isobench.bench.cli.main import main
 from isobench.bench.study.executors import InProcessExecutor, ProcessExecutor, get_executor
+from isobench.bench.study.scene_files import load_scenes, resolve
 from isobench.bench.study.scenes import (
     MethodSpec,
     expand_methods,
-    load_scenes,
     parse_method,
-    resolve,
     scene_from_dict,
     scene_to_dict,
 )
