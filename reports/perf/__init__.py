@@ -23,7 +23,7 @@ null) has the keys:
   starts with ``"ratio "`` (``"ratio catmull-rom / vtk cubic"``) hold a throughput ratio in
   ``mvox_s`` and null ``seconds``;
 * ``frames``: rows ``{S, size, method, single_ms, per_frame_ms, build_ms, peak_mb}`` (and
-  ``triangles`` for the mesh rows ``"mesh (marching cubes xF)"``, optional ``first_ms``: the
+  ``triangles`` for the mesh rows ``"mesh: ..."``, optional ``first_ms``: the
   combination's first frame in the process): one frame, and the mean per frame of an
   animation, of each resampler/tracer against the mesh pipeline;
 * ``limits`` (optional): rows ``{kernel, case, ns_per_vertex, mvox_s}`` of
@@ -41,8 +41,9 @@ numbers as sortable tables, the machine, and the performance floors of the proje
 * catmull-rom resampling at least :data:`FLOOR_CUBIC` times VTK cubic's throughput and
   trilinear at least :data:`FLOOR_LINEAR` times VTK linear's (the ratio rows, per S size);
 * one catmull-rom/tricubic frame of the largest S measured at :data:`FLOOR_FRAME_SIZE` squared
-  (1024²) pixels faster than the mesh pipeline's (``"mesh (marching cubes x1)"``: marching
-  cubes of S, Embree build and one trace), ``single_ms`` against ``single_ms``.
+  (1024²) pixels faster than the plain mesh pipeline's (``"mesh: skimage marching_cubes +
+  embree"``: scikit-image's marching cubes of S with its own normals, Embree build and one
+  trace), ``single_ms`` against ``single_ms``.
 
 The package, by job: :mod:`.document` reads and checks the document, :mod:`.floor_status` evaluates
 the floors, :mod:`.charts` draws the charts, :mod:`.tables` lays out the tables and the machine

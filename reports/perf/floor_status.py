@@ -11,7 +11,8 @@ FLOOR_CUBIC = 2.0
 FLOOR_LINEAR = 1.5
 FLOOR_FRAME_SIZE = 1024
 FRAME_METHOD = "catmull-rom/tricubic"
-MESH_METHOD = "mesh (marching cubes x1)"
+#: The plain pipeline a user would pick (bench.study.mesh_peers): the floors' peer.
+MESH_METHOD = "mesh: skimage marching_cubes + embree"
 RATIO_FLOORS = (("catmull-rom", "vtk cubic", FLOOR_CUBIC, "VTK cubic"),
                 ("trilinear", "vtk linear", FLOOR_LINEAR, "VTK linear"))
 
@@ -78,7 +79,7 @@ def _frame_floor(rows: list[dict]) -> dict:
     rel = f"{times_text(speed)} faster" if speed >= 1 else f"{times_text(1 / speed)} slower"
     return {**base, "status": status, "value": speed,
             "text": f"{FRAME_METHOD} frame at {size_text(s)}, {n}²: {ms_text(cr)} ms against the "
-                    f"mesh pipeline's {ms_text(mesh)} ms ({MESH_METHOD[6:-1]}: build and "
+                    f"mesh pipeline's {ms_text(mesh)} ms ({MESH_METHOD[6:]}: build and "
                     f"trace), {rel} (floor: faster than the mesh: {status})"}
 
 

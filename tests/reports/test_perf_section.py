@@ -14,6 +14,7 @@ from isobench.reports.html import render_report
 from isobench.reports.perf import (
     FLOOR_CUBIC,
     FLOOR_LINEAR,
+    MESH_METHOD,
     check_perf,
     floors,
     load_perf,
@@ -110,13 +111,13 @@ def test_floors_on_a_doctored_document(quick):
     base = {"per_frame_ms": 1.0, "build_ms": 0.0, "peak_mb": 1.0}
     doc["frames"] += [
         {"S": "64^3", "size": 1024, "method": "catmull-rom/tricubic", "single_ms": 9999.0, **base},
-        {"S": "64^3", "size": 1024, "method": "mesh (marching cubes x1)", "single_ms": 1.0,
+        {"S": "64^3", "size": 1024, "method": MESH_METHOD, "single_ms": 1.0,
          **base},
         {"S": "128^3", "size": 1024, "method": "catmull-rom/tricubic", "single_ms": 800.0,
          **base},
-        {"S": "128^3", "size": 1024, "method": "mesh (marching cubes x1)", "single_ms": 1000.0,
+        {"S": "128^3", "size": 1024, "method": MESH_METHOD, "single_ms": 1000.0,
          **base},
-        {"S": "128^3", "size": 512, "method": "mesh (marching cubes x1)", "single_ms": 1.0,
+        {"S": "128^3", "size": 512, "method": MESH_METHOD, "single_ms": 1.0,
          **base}]
     doc = check_perf(doc)
     fl = floors(doc)
