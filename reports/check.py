@@ -8,18 +8,29 @@ tolerances of :data:`TOLERANCES` (per metric; they live in the code, not in the 
 baseline cannot loosen them). All metrics are lower-is-better, so
 
 * ``fail``: worse than the baseline beyond the fail level, a metric that became null (or stopped
-  being null), or a baseline record the run does not have;
+  being null), a baseline record or metric the run does not have, a record or metric of the
+  run the baseline does not have, or fewer values compared than the baseline holds (the gate
+  cannot be emptied: every value of the baseline is compared, or the check fails);
 * ``warn``: worse beyond the warn level; *better* beyond the fail level (``improved``: update
-  the baseline to lock the gain in); a record the baseline does not have (``new``);
+  the baseline to lock the gain in);
 * ``pass`` otherwise.
 
 A baseline that claims results far better than the code gives therefore fails.
 
 On top, the paper's orderings (:data:`ORDERINGS`; LaMar, Hamann & Joy 1999, Figs. 6-12:
 tricubic resampling with tricubic tracing nearly removes trilinear resampling's stripes and
-their rippling): in every scene that has both methods, the better one must have strictly lower
-values of the listed metrics than the worse one, else the check fails. Timings are not compared
-(they depend on the machine).
+their rippling): in every scene whose truth is independent of the methods
+(:func:`independent_truth`: the analytic field of a phantom, or finer data), the better method
+must have strictly lower values of the listed metrics than the worse one, else the check fails.
+Such a scene that lacks one of the two methods, or measures one of the metrics as null, fails
+("cannot be tested"), and so does a baseline with no such scene. A scene whose reference is
+built from one of the methods being ordered (``catmull-rom``: S's Catmull-Rom interpolant) is
+never used for an ordering. Timings are not compared (they depend on the machine).
+
+Every field of a baseline is honoured or rejected: ``scenes`` are re-run, ``records`` compared,
+``schema`` / ``baseline_version`` checked, ``generated`` / ``code_version`` /
+``isobench_version`` / ``environment`` printed as the check's provenance line; any other field
+(``tolerances`` among them: they live in the code) is rejected with one line.
 
 The baseline file (``reports/baselines/*.json``)::
 
@@ -58,6 +69,23 @@ TOLERANCES: dict[str, dict[str, tuple[float, float]]] = {
 #: (better method, worse method, metrics): the paper's findings the code must reproduce.
 ORDERINGS = (("catmull-rom/tricubic", "trilinear/trilinear", ("sobel_energy", "flicker")),)
 
+#: Scene ``reference`` kinds whose truth is independent of every method being ordered: the
+#: phantom's analytic field, or finer data decimated to make S. Anything else (``catmull-rom``:
+#: S's own interpolant; ``neutral``) is not, and no ordering is asserted on it.
+INDEPENDENT_TRUTH = frozenset({"analytic", "decimated"})
+
+#: The baseline's fields and what the check does with each (module docstring).
+BASELINE_FIELDS = {"schema": "checked", "baseline_version": "checked", "scenes": "re-run",
+                   "records": "compared", "generated": "printed", "code_version": "printed",
+                   "isobench_version": "printed", "environment": "printed"}
+RECORD_FIELDS = ("scene", "label", "metrics")
+
+
+def independent_truth(reference) -> bool:
+    """Whether a scene's ``reference`` kind is truth independent of the methods
+    (:data:`INDEPENDENT_TRUTH`): only such scenes test the paper's orderings."""
+    return reference in INDEPENDENT_TRUTH
+
 
 @dataclass
 class Row:
@@ -87,6 +115,8 @@ class Row:
 class CheckResult:
     rows: list[Row] = field(default_factory=list)
     orderings: list[Row] = field(default_factory=list)
+    expected: int = 0            # values the baseline holds
+    compared: int = 0            # values this check compared
 
     @property
     def status(self) -> str:
@@ -124,31 +154,87 @@ def compare_metric(b, c, tol: dict) -> tuple[str, str]:
 
 
 def validate_baseline(baseline) -> dict:
-    """Check a baseline document's shape; raise :class:`reports.schema.SchemaError`."""
+    """Check a baseline document's shape; raise :class:`reports.schema.SchemaError`.
+
+    Every field must be one of :data:`BASELINE_FIELDS`; every record holds exactly the
+    fields :data:`RECORD_FIELDS` and every metric of :data:`reports.schema.METRIC_KEYS` (null
+    where not measured), names a scene of ``scenes`` and a method of that scene, once; every
+    (scene, method) of ``scenes`` has its record."""
     if not isinstance(baseline, dict) or baseline.get("schema") != BASELINE_SCHEMA:
         raise SchemaError(f"baseline: expected a JSON object with schema "
                           f"{BASELINE_SCHEMA!r}")
+    for k in baseline:
+        if k not in BASELINE_FIELDS:
+            why = (" (tolerances live in the code, reports.check.TOLERANCES, so a baseline "
+                   "cannot loosen them)" if k == "tolerances" else "")
+            raise SchemaError(f"baseline.{k}: not a baseline field; expected only "
+                              f"{', '.join(BASELINE_FIELDS)}{why}")
     if baseline.get("baseline_version") != BASELINE_VERSION:
         raise SchemaError(f"baseline: expected baseline_version {BASELINE_VERSION}, got "
                           f"{baseline.get('baseline_version')!r}")
-    if not isinstance(baseline.get("scenes"), list) or not baseline["scenes"]:
+    for k in ("generated", "code_version", "isobench_version"):
+        if k in baseline and not isinstance(baseline[k], str):
+            raise SchemaError(f"baseline.{k}: expected a string")
+    if "environment" in baseline and not isinstance(baseline["environment"], dict):
+        raise SchemaError("baseline.environment: expected an object")
+    scenes = baseline.get("scenes")
+    if not isinstance(scenes, list) or not scenes or \
+            not all(isinstance(sc, dict) for sc in scenes):
         raise SchemaError("baseline.scenes: expected a non-empty list of scene definitions")
     recs = baseline.get("records")
     if not isinstance(recs, list) or not recs:
         raise SchemaError("baseline.records: expected a non-empty list")
+    seen = set()
     for i, r in enumerate(recs):
-        where = f"baseline.records[{i}]"
-        if not isinstance(r, dict) or not isinstance(r.get("scene"), str) or \
-                not isinstance(r.get("label"), str) or not isinstance(r.get("metrics"), dict):
-            raise SchemaError(f"{where}: expected {{'scene', 'label', 'metrics'}}")
-        for k, v in r["metrics"].items():
-            if k not in METRIC_KEYS:
-                raise SchemaError(f"{where}.metrics: unknown metric {k!r}")
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
-                                  or not math.isfinite(v)):
-                raise SchemaError(f"{where}.metrics.{k}: expected a finite number or null, "
-                                  f"got {v!r}")
+        seen.add(_validate_record(r, f"baseline.records[{i}]", seen))
+    _check_records_cover_scenes(scenes, seen)
     return baseline
+
+
+def _validate_record(r, where: str, seen: set) -> tuple[str, str]:
+    if not isinstance(r, dict) or not isinstance(r.get("scene"), str) or \
+            not isinstance(r.get("label"), str) or not isinstance(r.get("metrics"), dict):
+        raise SchemaError(f"{where}: expected {{'scene', 'label', 'metrics'}}")
+    extra = sorted(set(r) - set(RECORD_FIELDS))
+    if extra:
+        raise SchemaError(f"{where}.{extra[0]}: not a record field; expected only "
+                          f"{', '.join(RECORD_FIELDS)}")
+    key = (r["scene"], r["label"])
+    if key in seen:
+        raise SchemaError(f"{where}: a second record of scene {key[0]!r}, method {key[1]!r}")
+    for k, v in r["metrics"].items():
+        if k not in METRIC_KEYS:
+            raise SchemaError(f"{where}.metrics: unknown metric {k!r}")
+        if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))
+                              or not math.isfinite(v)):
+            raise SchemaError(f"{where}.metrics.{k}: expected a finite number or null, "
+                              f"got {v!r}")
+    missing = [k for k in METRIC_KEYS if k not in r["metrics"]]
+    if missing:
+        raise SchemaError(f"{where}.metrics: missing {', '.join(missing)} (expected every "
+                          f"metric, null where not measured)")
+    return key
+
+
+def _check_records_cover_scenes(scenes: list[dict], keys: set) -> None:
+    """Every record names a baseline scene and one of its methods, and vice versa."""
+    declared = set()
+    names = set()
+    for sc in scenes:
+        name, methods = sc.get("name"), sc.get("methods")
+        if not isinstance(name, str) or not isinstance(methods, list):
+            continue            # the scene parser names what is wrong (scene_from_dict)
+        names.add(name)
+        declared.update((name, str(m)) for m in methods)
+    if not names:
+        return
+    for scene, label in sorted(keys - declared):
+        what = "scene" if scene not in names else "method of scene"
+        raise SchemaError(f"baseline.records: scene {scene!r}, method {label!r}: not a "
+                          f"{what} of baseline.scenes")
+    for scene, label in sorted(declared - keys):
+        raise SchemaError(f"baseline.records: no record of scene {scene!r}, method "
+                          f"{label!r} (in baseline.scenes)")
 
 
 def make_baseline(results: dict, scene_definitions: list[dict]) -> dict:
@@ -165,20 +251,34 @@ def make_baseline(results: dict, scene_definitions: list[dict]) -> dict:
 
 
 def check_orderings(results: dict, orderings=ORDERINGS) -> list[Row]:
-    """One row per (scene, ordering, metric) the run can test (module docstring)."""
+    """One row per (scene, ordering, metric) on every scene with independent truth (module
+    docstring); a scene that cannot test an ordering, or a run with no such scene, gives a
+    failing row."""
     rows = []
     by = {(r["scene"], r["label"]): r for r in results["records"]}
-    for sc in results["scenes"]:
-        for better, worse, metrics in orderings:
+    truth = [sc for sc in results["scenes"] if independent_truth(sc.get("reference"))]
+    for better, worse, metrics in orderings:
+        label = f"{better} < {worse}"
+        if not truth:
+            rows.append(Row("*", label, "*", None, None, "fail",
+                            "cannot be tested: no scene with independent truth (reference "
+                            f"{' or '.join(sorted(INDEPENDENT_TRUTH))})"))
+        for sc in truth:
             a, b = by.get((sc["name"], better)), by.get((sc["name"], worse))
             if a is None or b is None:
+                lacking = [m for m, r in ((better, a), (worse, b)) if r is None]
+                rows.append(Row(sc["name"], label, "*", None, None, "fail",
+                                f"cannot be tested: the scene lacks {', '.join(lacking)}"))
                 continue
             for m in metrics:
                 x, y = a["metrics"].get(m), b["metrics"].get(m)
-                ok = x is not None and y is not None and x < y
+                if x is None or y is None:
+                    rows.append(Row(sc["name"], label, m, y, x, "fail",
+                                    "cannot be tested: null metric"))
+                    continue
+                ok = x < y
                 # baseline / current hold the worse / better method's value
-                rows.append(Row(sc["name"], f"{better} < {worse}", m, y, x,
-                                "pass" if ok else "fail",
+                rows.append(Row(sc["name"], label, m, y, x, "pass" if ok else "fail",
                                 "paper ordering" + ("" if ok else " violated")))
     return rows
 
@@ -196,18 +296,46 @@ def compare(results: dict, baseline: dict, tolerances=None, orderings=ORDERINGS
     for br in baseline["records"]:
         key = (br["scene"], br["label"])
         base_keys.add(key)
+        out.expected += len(br["metrics"])
         cr = cur.get(key)
         if cr is None:
             out.rows.append(Row(*key, "*", None, None, "fail", "missing from this run"))
             continue
         for m, b in br["metrics"].items():
-            status, note = compare_metric(b, cr["metrics"].get(m), tol[m])
-            out.rows.append(Row(*key, m, b, cr["metrics"].get(m), status, note))
+            if m not in cr["metrics"]:
+                out.rows.append(Row(*key, m, b, None, "fail", "metric missing from this run"))
+                continue
+            status, note = compare_metric(b, cr["metrics"][m], tol[m])
+            out.rows.append(Row(*key, m, b, cr["metrics"][m], status, note))
+            out.compared += 1
+        for m in cr["metrics"]:
+            if m not in br["metrics"]:
+                out.rows.append(Row(*key, m, None, cr["metrics"][m], "fail",
+                                    "metric not in the baseline"))
     for key in cur:
         if key not in base_keys:
-            out.rows.append(Row(*key, "*", None, None, "warn", "new: not in the baseline"))
+            out.rows.append(Row(*key, "*", None, None, "fail", "not in the baseline"))
+    if out.compared < out.expected or out.expected == 0:
+        out.rows.append(Row("*", "*", "*", out.expected, out.compared, "fail",
+                            f"compared {out.compared} of the baseline's {out.expected} "
+                            f"values"))
     out.orderings = check_orderings(results, orderings)
     return out
+
+
+def provenance(baseline: dict, results: dict | None = None) -> str:
+    """One line: the baseline's ``generated``, ``code_version``, ``isobench_version`` and
+    ``environment`` (python, platform), against this run's where given."""
+    env = baseline.get("environment") or {}
+    b = {k: baseline.get(k, "?") for k in ("generated", "code_version", "isobench_version")}
+    line = (f"baseline: generated {b['generated']}, code {b['code_version']}, isobench "
+            f"{b['isobench_version']}, python {env.get('python', '?')} on "
+            f"{env.get('platform', '?')}")
+    if results is not None:
+        same = results.get("code_version") == baseline.get("code_version")
+        line += f"; this run: code {results.get('code_version')}" + \
+            (" (same)" if same else " (differs)")
+    return line
 
 
 def _f(v) -> str:
@@ -239,11 +367,13 @@ def format_table(check: CheckResult, all_rows: bool = False) -> str:
         cells = [("status", "scene", "paper ordering", "metric", "better", "worse", "note")]
         for r in check.orderings:
             cells.append((r.status.upper(), r.scene, r.label, r.metric, _f(r.current),
-                          _f(r.baseline), "" if r.status == "pass" else "violated"))
+                          _f(r.baseline),
+                          "" if r.status == "pass" else r.note.replace("paper ordering ", "")))
         lines += [""] if lines else []
         lines += _table(cells)
     counts = check.counts()
-    lines.append(f"check: {len(check.rows)} metric comparisons, {len(check.orderings)} "
-                 f"ordering tests; " + ", ".join(f"{counts.get(k, 0)} {k}" for k in LEVELS)
+    lines.append(f"check: {check.compared} of {check.expected} baseline values compared, "
+                 f"{len(check.orderings)} ordering tests; "
+                 + ", ".join(f"{counts.get(k, 0)} {k}" for k in LEVELS)
                  + f" -> {check.status.upper()}")
     return "\n".join(lines)

@@ -198,7 +198,7 @@ def run_check(args) -> int:
         scene_from_dict,
         scene_to_dict,
     )
-    from isobench.reports.check import compare, format_table, make_baseline
+    from isobench.reports.check import compare, format_table, make_baseline, provenance
     path = Path(args.baseline)
     if args.update:
         if not path.parent.exists():
@@ -228,6 +228,7 @@ def run_check(args) -> int:
         print(f"wrote {path} ({len(base['records'])} records)")
         return 0
     chk = compare(results, baseline)
+    print(provenance(baseline, results))
     print(format_table(chk, all_rows=args.all))
     return chk.exit_code
 

@@ -15,7 +15,8 @@ description = "a small torus for the report tests"
 volume = "torus"
 shape = [24, 24, 24]
 size = [48, 48]
-methods = ["trilinear/trilinear", "catmull-rom/trilinear", "marching-cubes/embree@factor=1"]
+methods = ["trilinear/trilinear", "catmull-rom/trilinear", "catmull-rom/tricubic",
+           "marching-cubes/embree@factor=1"]
 ref_factor = 2
 sweeps = false
 [camera]

@@ -13,9 +13,10 @@ from isobench.reports.check import (
     compare,
     compare_metric,
     format_table,
+    independent_truth,
     validate_baseline,
 )
-from isobench.reports.schema import SchemaError
+from isobench.reports.schema import METRIC_KEYS, SchemaError
 
 METRIC = "normal_err_deg_mean"
 
@@ -45,6 +46,9 @@ def test_unchanged_baseline_passes(tiny, capsys):
     rc, out = _check(tiny, tiny["baseline"], capsys)
     assert rc == 0, out
     assert "-> PASS" in out
+    n = 4 * len(METRIC_KEYS)
+    assert f"check: {n} of {n} baseline values compared, 2 ordering tests" in out
+    assert out.startswith("baseline: generated ") and "(same)" in out.splitlines()[0]
 
 
 def test_small_drift_passes(tiny, tmp_path, capsys):
@@ -76,13 +80,108 @@ def test_far_worse_baseline_warns_as_improved(tiny, tmp_path, capsys):
     assert "improved" in out
 
 
-def test_missing_record_fails(tiny, tmp_path, capsys):
+def _base_of(res):
+    return {"schema": "isobench.baseline", "baseline_version": 1,
+            "scenes": [{"name": sc["name"], "methods": list(sc["methods"])}
+                       for sc in res["scenes"]],
+            "records": [{"scene": r["scene"], "label": r["label"], "metrics": r["metrics"]}
+                        for r in res["records"]]}
+
+
+def _drop_record(res, label):
+    res["records"] = [r for r in res["records"] if r["label"] != label]
+    for sc in res["scenes"]:
+        sc["methods"] = [m for m in sc["methods"] if m != label]
+
+
+def test_missing_record_fails(tiny):
+    """A baseline record the run does not have fails, and so does comparing fewer values than
+    the baseline holds."""
+    base = _base_of(tiny["results"])
+    res = copy.deepcopy(tiny["results"])
+    _drop_record(res, "catmull-rom/trilinear")
+    chk = compare(res, base)
+    notes = {r.note for r in chk.rows if r.status == "fail"}
+    assert chk.exit_code == 2
+    assert "missing from this run" in notes
+    n = len(base["records"]) * len(METRIC_KEYS)
+    assert chk.expected == n and chk.compared == n - len(METRIC_KEYS)
+    assert f"compared {n - len(METRIC_KEYS)} of the baseline's {n} values" in notes
+
+
+def test_record_new_to_the_baseline_fails(tiny):
+    base = _base_of(tiny["results"])
+    _drop_record(base, "catmull-rom/trilinear")
+    chk = compare(tiny["results"], base)
+    assert chk.exit_code == 2
+    assert [(r.label, r.note) for r in chk.rows if r.status == "fail"] == \
+        [("catmull-rom/trilinear", "not in the baseline")]
+
+
+def test_baseline_records_must_match_its_scenes(tiny, tmp_path, capsys):
     def extra(base):
         rec = copy.deepcopy(base["records"][0])
         rec["label"] = "hardy/tricubic"
         base["records"].append(rec)
-    rc, out = _check(tiny, _doctor(tiny, tmp_path, extra), capsys)
-    assert rc == 2 and "missing from this run" in out
+    assert main(["check", "--baseline", str(_doctor(tiny, tmp_path, extra)), "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "'hardy/tricubic': not a method of scene of baseline.scenes" in err, err
+    assert err.count("\n") == 0
+
+
+@pytest.mark.parametrize("doctor, needle", [
+    (lambda b: [r.update(metrics={}) for r in b["records"]], "metrics: missing sobel_energy"),
+    (lambda b: b["records"][1]["metrics"].pop("flicker"), "records[1].metrics: missing flicker"),
+    (lambda b: b.update(tolerances={"flicker": {"fail": [9, 9]}}),
+     "baseline.tolerances: not a baseline field"),
+    (lambda b: b.update(orderings=[]), "baseline.orderings: not a baseline field"),
+    (lambda b: b["records"][0].update(note="x"), "records[0].note: not a record field"),
+    (lambda b: b["records"].append(copy.deepcopy(b["records"][0])), "a second record"),
+    (lambda b: b["records"].pop(), "no record of scene 'tiny-torus'"),
+])
+def test_emptied_or_loosened_baseline_is_rejected(tiny, tmp_path, capsys, doctor, needle):
+    """The gate cannot be emptied (no metrics, a metric dropped, a record dropped) nor loosened
+    (a ``tolerances`` field): one line, exit 2 (check's fail code), before any work."""
+    path = _doctor(tiny, tmp_path, doctor)
+    assert main(["check", "--baseline", str(path), "-q"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and err.count("\n") == 0, err
+
+
+def test_baseline_without_an_ordered_method_fails(tiny, tmp_path, capsys):
+    """A baseline whose scenes lack trilinear cannot test the paper's ordering: it fails."""
+    def no_trilinear(base):
+        for sc in base["scenes"]:
+            sc["methods"].remove("trilinear/trilinear")
+        base["records"] = [r for r in base["records"] if r["label"] != "trilinear/trilinear"]
+    rc, out = _check(tiny, _doctor(tiny, tmp_path, no_trilinear), capsys)
+    assert rc == 2, out
+    assert "cannot be tested: the scene lacks trilinear/trilinear" in out and "-> FAIL" in out
+
+
+@pytest.mark.parametrize("reference, asserted", [("analytic", True), ("decimated", True),
+                                                 ("catmull-rom", False), ("neutral", False)])
+def test_orderings_only_on_independent_truth(tiny, reference, asserted):
+    res = copy.deepcopy(tiny["results"])
+    res["scenes"][0]["reference"] = reference
+    rows = check_orderings(res)
+    assert independent_truth(reference) is asserted
+    if asserted:
+        assert {r.metric for r in rows} == {"sobel_energy", "flicker"}
+        assert all(r.scene == "tiny-torus" for r in rows)
+    else:       # never against a reference built from a method being ordered
+        assert [(r.scene, r.status) for r in rows] == [("*", "fail")]
+        assert "no scene with independent truth" in rows[0].note
+
+
+def test_null_ordered_metric_cannot_be_tested(tiny):
+    res = copy.deepcopy(tiny["results"])
+    for r in res["records"]:
+        if r["label"] == "trilinear/trilinear":
+            r["metrics"]["flicker"] = None
+    rows = {r.metric: r for r in check_orderings(res)}
+    assert rows["flicker"].status == "fail" and "null" in rows["flicker"].note
+    assert rows["sobel_energy"].status == "pass"
 
 
 @pytest.mark.parametrize("text, needle", [("{", "not a JSON baseline"),
@@ -121,10 +220,7 @@ def test_paper_orderings(tiny):
     rows = check_orderings(res)
     assert {(r.metric, r.status) for r in rows} == {("sobel_energy", "pass"),
                                                      ("flicker", "fail")}
-    base = {"schema": "isobench.baseline", "baseline_version": 1, "scenes": [{}],
-            "records": [{"scene": r["scene"], "label": r["label"], "metrics": r["metrics"]}
-                        for r in res["records"]]}
-    chk = compare(res, base)
+    chk = compare(res, _base_of(res))
     text = format_table(chk)
     assert chk.exit_code == 2 and "violated" in text and "-> FAIL" in text
 
