@@ -1,15 +1,15 @@
 """Image files through OpenImageIO: sRGB PNG, multi-channel EXR, atomic writes.
 
 Every writer writes to a temporary name in the target folder and renames it into place, so a
-failure never leaves a half-written file (DESIGN.md, "Errors").
+failure never leaves a half-written file (DESIGN.md, "Errors"); the one atomic writer is
+:mod:`reports.files` (re-exported here as :func:`atomic_path` and :func:`atomic_dir`).
+
+Pixels are (H, W) (one channel), (H, W, 1) or (H, W, C), row 0 at the top. Files are
+reproducible: identical pixels give identical bytes (no ``DateTime`` header in EXR or PNG).
 """
 
 from __future__ import annotations
 
-import contextlib
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import colour
@@ -17,48 +17,10 @@ import numpy as np
 import OpenImageIO as oiio
 
 from isobench.methods.errors import InputError
+from isobench.reports.files import OutputError, atomic_dir, atomic_path
 
-
-@contextlib.contextmanager
-def atomic_path(path):
-    """Yield a temporary path beside ``path`` (same suffix); rename it to ``path`` on success."""
-    path = Path(path)
-    if not path.parent.exists():
-        raise InputError(f"output {path}: folder {path.parent} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix="".join(path.suffixes) or ".tmp",
-                               dir=path.parent)
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        os.chmod(tmp, 0o666 & ~_umask())   # mkstemp makes 0600; give the usual permissions
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-
-
-@contextlib.contextmanager
-def atomic_dir(out):
-    """Yield a temporary folder beside ``out`` (which must be new or empty); on success it is
-    renamed to ``out`` with the usual permissions, on failure removed, so no half-written
-    folder is left."""
-    out = Path(out)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        yield tmp
-        os.chmod(tmp, 0o777 & ~_umask())   # mkdtemp's folder is private (0700)
-        if out.exists():
-            out.rmdir()
-        os.rename(tmp, out)
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+__all__ = ["atomic_dir", "atomic_path", "read_image", "to_srgb8", "write_exr", "write_png",
+           "write_float_exr", "write_srgb8_png"]
 
 
 def to_srgb8(rgb_linear: np.ndarray) -> np.ndarray:
@@ -68,9 +30,14 @@ def to_srgb8(rgb_linear: np.ndarray) -> np.ndarray:
 
 
 def _write(path: Path, pixels: np.ndarray, fmt, channelnames=None):
-    h, w = pixels.shape[:2]
-    nch = 1 if pixels.ndim == 2 else pixels.shape[2]
+    if pixels.ndim == 2:        # OpenImageIO reads a 2-D array as (H, W * C): give it C = 1
+        pixels = pixels[..., None]
+    if pixels.ndim != 3:
+        raise ValueError(f"image {path}: expected (H, W) or (H, W, C) pixels, got shape "
+                         f"{pixels.shape}")
+    h, w, nch = pixels.shape
     spec = oiio.ImageSpec(w, h, nch, fmt)
+    spec.attribute("DateTime", "")     # an empty DateTime is omitted: same pixels, same bytes
     if channelnames:
         spec.channelnames = tuple(channelnames)
     out = oiio.ImageOutput.create(str(path))
@@ -79,7 +46,7 @@ def _write(path: Path, pixels: np.ndarray, fmt, channelnames=None):
                          f"({oiio.geterror()})")
     try:
         if not out.open(str(path), spec) or not out.write_image(np.ascontiguousarray(pixels)):
-            raise InputError(f"output {path}: {out.geterror()}")
+            raise OutputError(path, out.geterror() or "OpenImageIO could not write it")
     finally:
         out.close()
 
@@ -98,6 +65,13 @@ def write_srgb8_png(path, srgb8: np.ndarray) -> Path:
     return Path(path)
 
 
+def write_float_exr(path, pixels: np.ndarray, channelnames=None) -> Path:
+    """Write float pixels ((H, W) or (H, W, C)) as one float32 OpenEXR file (atomically)."""
+    with atomic_path(path) as tmp:
+        _write(tmp, np.asarray(pixels, np.float32), oiio.FLOAT, channelnames)
+    return Path(path)
+
+
 def write_exr(path, rgb_linear: np.ndarray, hits) -> Path:
     """Write RGB (linear), A (hit mask), Z (depth, S voxel units; +inf on misses) and
     N.X, N.Y, N.Z (eye-space normal) as one float32 OpenEXR file (atomically)."""
@@ -106,9 +80,7 @@ def write_exr(path, rgb_linear: np.ndarray, hits) -> Path:
                              hits.mask[..., None].astype(np.float32),
                              depth[..., None].astype(np.float32),
                              hits.normal.astype(np.float32)], axis=-1)
-    with atomic_path(path) as tmp:
-        _write(tmp, planes, oiio.FLOAT, ["R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z"])
-    return Path(path)
+    return write_float_exr(path, planes, ["R", "G", "B", "A", "Z", "N.X", "N.Y", "N.Z"])
 
 
 def read_image(path) -> tuple[np.ndarray, list[str]]:

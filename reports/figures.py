@@ -16,9 +16,9 @@ from __future__ import annotations
 
 import io
 import math
-import os
-import tempfile
 from pathlib import Path
+
+from isobench.reports.files import atomic_write
 
 PARETO_METRICS = ("sobel_energy", "flicker", "depth_err_mean", "normal_err_deg_mean",
                   "delta_e_mean", "flip_mean")
@@ -102,16 +102,11 @@ def _save_svg(fig, path: Path) -> str:
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` (its folders created) atomically, with the user's file mode
+    (:func:`reports.files.atomic_write`)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+    atomic_write(path, data)
 
 
 def pareto_figure(records: list[dict], path, title: str = "",

@@ -247,26 +247,10 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
         if report:
             from isobench.reports.html import render_report
             render_report(results, assets, out_dir)
-        _publish(out_dir)
         return results
     finally:
         if tmp_cache is not None:
             shutil.rmtree(tmp_cache, ignore_errors=True)
-
-
-def _publish(out_dir: Path) -> None:
-    """Make the outputs readable like any file the user writes (the atomic writers' temporary
-    files are created private, mode 0600)."""
-    umask = os.umask(0)
-    os.umask(umask)
-    mode = 0o666 & ~umask
-    for name in ("results.json", "results.csv", "index.html"):
-        if (out_dir / name).exists():
-            os.chmod(out_dir / name, mode)
-    for sub in ("images", "figures"):
-        for p in (out_dir / sub).rglob("*"):
-            if p.is_file():
-                os.chmod(p, mode)
 
 
 def _copy(src: Path, dst: Path, root: Path) -> str:
