@@ -3,7 +3,13 @@
 Each command lives in a module of its own that exposes ``COMMANDS``: a list of
 ``(name, help, add_arguments(parser), run(args) -> int)``. Bad input anywhere is an
 :class:`methods.errors.InputError` (or an argparse error): one line on stderr, exit code 2, no
-traceback, no partial output. Set ``ISOBENCH_DEBUG=1`` to see tracebacks.
+traceback, no partial output. An output that cannot be written (a read-only or missing
+folder, a full disk, a file size limit: :class:`reports.files.OutputError`, or any ``OSError``
+naming a path) is one line naming the path and the reason, also exit code 2; commands check
+that their output can be written before they start the work. Exit codes (README, "Exit
+codes"): 0 success (``check``: pass), 1 an internal error (a bug; ``check``: warn), 2 bad input
+or an unwritable output (``check``: fail), 130 interrupted. Set ``ISOBENCH_DEBUG=1`` to see
+tracebacks.
 """
 
 from __future__ import annotations
@@ -51,15 +57,32 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("isobench: interrupted", file=sys.stderr)
         return 130
+    except OSError as exc:
+        if exc.filename is None or os.environ.get("ISOBENCH_DEBUG"):
+            return _internal(exc)
+        print(f"isobench: error: {_os_error_line(exc)}", file=sys.stderr)
+        return 2
     except MemoryError:
         print("isobench: error: out of memory; use a smaller --size or --factor", file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: BLE001 - the CLI never shows a traceback by default
-        if os.environ.get("ISOBENCH_DEBUG"):
-            raise
-        print(f"isobench: internal error: {type(exc).__name__}: {exc} "
-              f"(set ISOBENCH_DEBUG=1 for a traceback)", file=sys.stderr)
-        return 1
+        return _internal(exc)
+
+
+def _os_error_line(exc: OSError) -> str:
+    """``output PATH: cannot write (reason)`` for an OutputError; ``PATH: reason`` else."""
+    from isobench.reports.files import OutputError
+    if isinstance(exc, OutputError):
+        return str(exc)
+    return f"{exc.filename}: {exc.strerror or type(exc).__name__}"
+
+
+def _internal(exc: BaseException) -> int:
+    if os.environ.get("ISOBENCH_DEBUG"):
+        raise exc
+    print(f"isobench: internal error: {type(exc).__name__}: {exc} "
+          f"(set ISOBENCH_DEBUG=1 for a traceback)", file=sys.stderr)
+    return 1
 
 
 if __name__ == "__main__":

@@ -5,13 +5,17 @@ Writes ``DIR/stability.json`` (the document of :func:`bench.stress.run_stress`, 
 section of the report, :func:`reports.stability.render_stability`), and prints the summary, one
 line per finding. DIR must not exist or be empty; both files are written into a temporary
 folder beside it that is renamed to DIR at the end, so a failure leaves no partial output.
-The exit code is 0 when the suite ran (its findings are in the files), 2 for bad input.
+The exit code is 0 when the suite ran and every root solver handled every case it claims to
+handle (:mod:`bench.stress.claims`; documented limits and the comparison solvers' wrong cubics
+are findings, reported with ``note``), 1 when a solver failed a case it claims, 2 for bad input
+or an unwritable output.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from isobench.bench.cli.render import output_dir
@@ -75,13 +79,47 @@ def run_stress_command(args) -> int:
     out = output_dir(args.output)
     doc = run_stress(quick=args.quick, size=args.size, sections=args.sections or SECTIONS,
                      progress=lambda msg: print(f"stress: {msg}", flush=True))
+    failures = apply_claims(doc)
     write_outputs(doc, out)
     for line in doc["summary"]["lines"]:
-        print(f"{'ok  ' if line['ok'] else 'FAIL'} {line['section']:<6} {line['item']:<28} "
-              f"{line['text']}")
+        mark = "ok  " if line["ok"] else ("FAIL" if line.get("claimed", True) else "note")
+        print(f"{mark} {line['section']:<6} {line['item']:<28} {line['text']}")
     print(f"wrote {out / 'stability.json'} and {out / 'stability.html'} in "
           f"{doc['timings']['total_s']:.1f} s")
+    if failures:
+        print(f"stress: {failures} cubic(s) wrong that their solver claims to handle "
+              f"(bench.stress.claims)", file=sys.stderr)
+        return 1
     return 0
+
+
+def apply_claims(doc: dict) -> int:
+    """Mark each root solver's summary line by :mod:`bench.stress.claims` (``ok``: no failure
+    of a claimed case; documented limits and unclaimed cases counted apart); returns the
+    number of failures (the exit status is 1 when there is any)."""
+    from isobench.bench.stress.claims import classify
+    if not doc.get("roots"):
+        return 0
+    verdict = classify(doc["roots"])
+    n = 0
+    for line in doc["summary"]["lines"]:
+        c = verdict.get(line["item"]) if line["section"] == "roots" else None
+        if c is None:
+            continue
+        n += len(c["failures"])
+        line["ok"] = not c["failures"] and not c["unclaimed"]
+        line["claimed"] = not c["unclaimed"]
+        parts = [f"{c['limits']} within documented limits"] if c["limits"] else []
+        if c["unclaimed"]:
+            parts.append(f"{c['unclaimed']} not claimed (a comparison solver)")
+        if c["failures"]:
+            parts.append(f"{len(c['failures'])} FAILURES of claimed cases: "
+                         + "; ".join(c["failures"][:5]))
+        if parts:
+            line["text"] += " [" + ", ".join(parts) + "]"
+    doc["summary"]["ok"] = all(x["ok"] for x in doc["summary"]["lines"])
+    doc["summary"]["claim_failures"] = n
+    return n
 
 
 COMMANDS = [

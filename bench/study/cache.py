@@ -7,13 +7,26 @@ pictures) under that plus the method and its parameters and the metrics. The *co
 a hash of the source of ``methods/``, ``metrics/`` and the parts of ``bench/`` that shape
 results, so any code change recomputes. A volume's identity is the phantom's name and shape,
 or the SHA-256 of the file's bytes.
+
+*Verified entries.* Every entry the runner reads back (a record's ``record.json``, the reference
+mesh ``.npz``, the reference frames' ``meta.json`` and ``frames.npz``) is written with a sidecar
+``NAME.sha256`` holding the SHA-256 of its bytes, both under an exclusive ``fcntl.flock`` on
+``NAME.lock`` (so two runs sharing a cache never interleave an entry and its checksum), each
+file atomically (temporary name + rename). A read takes the shared lock, checks the checksum
+and parses the payload; a missing sidecar, a checksum mismatch (a truncated or flipped file) or
+a payload that does not parse removes the entry with one warning line on stderr, and the caller
+recomputes it (:func:`read_entry`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import functools
 import hashlib
+import io
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -114,9 +127,91 @@ class Cache:
 
 
 
-def _save_npz(path: Path, **arrays) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
+# -- verified entries ----------------------------------------------------------------------
 
+def _sidecar(path: Path) -> Path:
+    return path.with_name(path.name + ".sha256")
+
+
+@contextlib.contextmanager
+def entry_lock(path: Path, exclusive: bool):
+    """``fcntl.flock`` on ``NAME.lock`` beside the entry: exclusive to write, shared to read."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(path.name + ".lock"), "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+def write_entry(path, data: bytes) -> None:
+    """Write an entry and its checksum sidecar (module docstring)."""
+    path = Path(path)
+    with entry_lock(path, exclusive=True):
+        with atomic_path(path) as tmp:
+            tmp.write_bytes(data)
+        with atomic_path(_sidecar(path)) as tmp:
+            tmp.write_text(hashlib.sha256(data).hexdigest() + "\n")
+
+
+def _discard(path: Path, why: str) -> None:
+    print(f"isobench: warning: cache entry {path} is corrupt ({why}); recomputing it",
+          file=sys.stderr)
+    for p in (path, _sidecar(path)):
+        p.unlink(missing_ok=True)
+
+
+def read_entry(path, parse):
+    """``parse(bytes)`` of a verified entry, or None when it is absent or bad (a bad one is
+    removed with one warning line; the caller recomputes it)."""
+    path = Path(path)
+    if not path.exists():
+        return None
+    with entry_lock(path, exclusive=True):      # exclusive: a bad entry is removed under it
+        try:
+            data = path.read_bytes()
+        except FileNotFoundError:
+            return None
+        try:
+            want = _sidecar(path).read_text().strip()
+        except (FileNotFoundError, UnicodeDecodeError):
+            _discard(path, "no checksum")
+            return None
+        if hashlib.sha256(data).hexdigest() != want:
+            _discard(path, "checksum mismatch")
+            return None
+        try:
+            return parse(data)
+        except Exception as exc:  # noqa: BLE001 - any parse failure means a bad entry
+            _discard(path, f"{type(exc).__name__}: {exc}")
+            return None
+
+
+def write_json_entry(path, obj) -> None:
+    write_entry(path, json.dumps(obj, indent=1, allow_nan=False).encode())
+
+
+def read_json_entry(path):
+    """The JSON object of a verified entry, or None (:func:`read_entry`)."""
+    def parse(data):
+        obj = json.loads(data)
+        if not isinstance(obj, dict):
+            raise ValueError("not a JSON object")
+        return obj
+    return read_entry(path, parse)
+
+
+def read_npz_entry(path) -> dict | None:
+    """The arrays of a verified ``.npz`` entry, or None (:func:`read_entry`)."""
+    def parse(data):
+        with np.load(io.BytesIO(data), allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    return read_entry(path, parse)
+
+
+def _save_npz(path: Path, **arrays) -> None:
+    """Write arrays as a verified ``.npz`` entry."""
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    write_entry(Path(path), buf.getvalue())

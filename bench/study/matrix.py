@@ -21,13 +21,21 @@ import time
 from pathlib import Path
 
 from isobench.bench.imageio import atomic_path
-from isobench.bench.study.cache import Cache, code_version, record_key
+from isobench.bench.study.cache import (
+    Cache,
+    code_version,
+    read_json_entry,
+    record_key,
+    write_json_entry,
+)
 from isobench.bench.study.executors import Executor, InProcessExecutor
+from isobench.bench.study.lock import folder_lock
 from isobench.bench.study.scenes import MESH_LABEL, Scene
 from isobench.bench.study.tasks import (
     RECORD_ASSETS,
     REFERENCE_ASSETS,
     check_scene,
+    reference_cached,
     scene_volume,
     task_finish,
     task_frames,
@@ -35,6 +43,7 @@ from isobench.bench.study.tasks import (
 )
 from isobench.methods import registry
 from isobench.methods.errors import InputError
+from isobench.reports.files import check_writable, output_errors
 
 PAPER = {"citation": "E. LaMar, B. Hamann, K. I. Joy. High-quality rendering of smooth "
                      "isosurfaces. The Journal of Visualization and Computer Animation 10(2), "
@@ -143,12 +152,11 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
     and does not fill it (intermediate files go to a temporary folder). ``frame_batch``
     splits each method's frames into tasks of that many frames (default: one task per
     method). Bad input (a scene's volume or isovalue) raises :class:`InputError` before
-    anything is written.
+    anything is written; an output folder (or cache folder) that cannot be written raises
+    :class:`reports.files.OutputError` before any work; the output folder is locked for the
+    run (:func:`bench.study.lock.folder_lock`: a second run into it is an
+    :class:`InputError` naming the process that holds it).
     """
-    import tempfile
-
-    from isobench.reports.schema import validate
-
     t_start = time.perf_counter()
     out_dir = Path(out_dir)
     for sc in scenes:
@@ -157,7 +165,29 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
         raise InputError(f"-o {out_dir}: exists and is not a folder")
     if not out_dir.parent.exists():
         raise InputError(f"-o {out_dir}: folder {out_dir.parent} does not exist")
-    out_dir.mkdir(exist_ok=True)
+    check_writable(out_dir, "-o")
+    if use_cache and cache_dir:
+        with output_errors(cache_dir):
+            Path(cache_dir).mkdir(parents=True, exist_ok=True)
+        check_writable(cache_dir, "--cache-dir")
+    with folder_lock(out_dir):
+        return _run_locked(scenes, out_dir, executor, cache_dir, use_cache, progress,
+                           frame_batch, report, command, t_start)
+
+
+def _cached_record(record_dir: Path) -> dict | None:
+    """A verified cached record whose pictures are all there, or None (recompute)."""
+    rec = read_json_entry(record_dir / "record.json")
+    if rec is not None and all((record_dir / n).is_file() for n in RECORD_ASSETS):
+        return rec
+    return None
+
+
+def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress, frame_batch,
+                report, command, t_start) -> dict:
+    import tempfile
+
+    from isobench.reports.schema import validate
     tmp_cache = None
     if not use_cache:
         tmp_cache = tempfile.mkdtemp(prefix=".isobench-", dir=out_dir)
@@ -168,16 +198,16 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
     executor = executor or InProcessExecutor()
     try:
         # which records are cached?
-        jobs = []          # (scene, method, record_dir, cached)
+        jobs = []          # (scene, method, record_dir, cached record or None)
         for sc in scenes:
             for m in sc.methods:
                 d = cache.record_dir(sc, m)
-                jobs.append((sc, m, d, (d / "record.json").exists()))
-        todo = [j for j in jobs if not j[3]]
+                jobs.append((sc, m, d, _cached_record(d)))
+        todo = [j for j in jobs if j[3] is None]
         need_ref = {}
         for sc in scenes:
             if any(j[0] is sc for j in todo) or \
-                    not (cache.refframes_dir(sc) / "meta.json").exists():
+                    reference_cached(cache.refframes_dir(sc)) is None:
                 need_ref[sc.name] = sc
         frame_tasks = [(sc, m, b) for sc, m, _, _ in todo for b in _batches(sc.frames,
                                                                              frame_batch)]
@@ -203,13 +233,13 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
                                str(d)) for sc, m, d, _ in todo], prog.tick)
         finally:
             prog.close()
+        computed = {}
         for (sc, m, d, _), rec in zip(todo, finished):
             rec["key"] = record_key(sc, m)
             from isobench.reports.schema import json_safe
-            rec = json_safe(rec)
-            with atomic_path(d / "record.json") as tmp:
-                tmp.write_text(json.dumps(rec, indent=1, allow_nan=False))
-        records = [json.loads((d / "record.json").read_text()) for _, _, d, _ in jobs]
+            computed[str(d)] = json_safe(rec)
+            write_json_entry(d / "record.json", computed[str(d)])
+        records = [rec if rec is not None else computed[str(d)] for _, _, d, rec in jobs]
         # pictures into out_dir/images
         assets = {"scenes": {}}
         for sc in scenes:

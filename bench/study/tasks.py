@@ -34,10 +34,15 @@ from pathlib import Path
 
 import numpy as np
 
-from isobench.bench.imageio import atomic_path
 from isobench.bench.study import pictures as _assets
 from isobench.bench.study.animation import camera_path
-from isobench.bench.study.cache import Cache, _save_npz
+from isobench.bench.study.cache import (
+    Cache,
+    _save_npz,
+    read_json_entry,
+    read_npz_entry,
+    write_json_entry,
+)
 from isobench.bench.study.scenes import MethodSpec, Scene
 from isobench.methods.hits import HitBuffer
 from isobench.methods.render import check_iso, render
@@ -107,13 +112,13 @@ def _reference_mesh(scene: Scene, cache: Cache):
     vol = scene_volume(scene)
     fld = scene_field(scene, vol)
     path = cache.mesh_path(scene)
-    if path.exists():
-        with np.load(path) as z:
-            stats = json.loads(str(z["stats"]))
-            mesh = ReferenceMesh.from_arrays(z["vertices"], z["triangles"], z["normals"], vol,
-                                             scene.iso, scene.ref_factor, fld,
-                                             DEFAULT_NEWTON_STEPS, z["cap"],
-                                             float(stats["build_s"]), stats)
+    z = read_npz_entry(path)           # verified: a bad entry is None (and rebuilt)
+    if z is not None:
+        stats = json.loads(str(z["stats"]))
+        mesh = ReferenceMesh.from_arrays(z["vertices"], z["triangles"], z["normals"], vol,
+                                         scene.iso, scene.ref_factor, fld,
+                                         DEFAULT_NEWTON_STEPS, z["cap"],
+                                         float(stats["build_s"]), stats)
         return mesh, True
     mesh = build_reference(vol, fld if scene.reference == "analytic" else None, scene.iso,
                            scene.ref_factor)
@@ -136,8 +141,9 @@ def task_reference(scene: Scene, cache_root: str) -> dict:
     cache = Cache(cache_root)
     folder = cache.refframes_dir(scene)
     meta_path = folder / "meta.json"
-    if meta_path.exists():
-        return {"path": str(folder), "stats": json.loads(meta_path.read_text())}
+    meta = reference_cached(folder)
+    if meta is not None:
+        return {"path": str(folder), "stats": meta}
     mesh, mesh_cached = _reference_mesh(scene, cache)
     views = scene_views(scene)
     hits = [mesh.trace(v) for v in views]
@@ -162,9 +168,18 @@ def task_reference(scene: Scene, cache_root: str) -> dict:
     stats = {"triangles": int(len(mesh.triangles)), "build_s": float(mesh.build_s),
              "mesh_cached": bool(mesh_cached), "trace_s": float(np.mean(trace_s)),
              "scales": scales}
-    with atomic_path(meta_path) as tmp:
-        tmp.write_text(json.dumps(stats))
+    write_json_entry(meta_path, stats)        # last: the folder's entry is complete
     return {"path": str(folder), "stats": stats}
+
+
+def reference_cached(folder) -> dict | None:
+    """The reference frames' ``meta.json`` if it and ``frames.npz`` are verified entries
+    (:func:`bench.study.cache.read_entry`; a bad one is removed), else None."""
+    folder = Path(folder)
+    meta = read_json_entry(folder / "meta.json")
+    if meta is None or read_npz_entry(folder / "frames.npz") is None:
+        return None
+    return meta
 
 
 def _srgb8(rgb):
@@ -172,10 +187,11 @@ def _srgb8(rgb):
     return to_srgb8(rgb)
 
 
-@functools.lru_cache(maxsize=4)
 def _reference_frames(path: str) -> dict:
-    with np.load(Path(path) / "frames.npz") as z:
-        return {k: z[k] for k in z.files}
+    frames = read_npz_entry(Path(path) / "frames.npz")
+    if frames is None:
+        raise RuntimeError(f"cache entry {path}/frames.npz vanished or went bad during the run")
+    return frames
 
 
 # -- a method's frames ---------------------------------------------------------------------
@@ -307,7 +323,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
 
     vol = scene_volume(scene)
     ref = _reference_frames(ref_path)
-    meta = json.loads((Path(ref_path) / "meta.json").read_text())
+    meta = read_json_entry(Path(ref_path) / "meta.json")
+    if meta is None:
+        raise RuntimeError(f"cache entry {ref_path}/meta.json vanished or went bad during the "
+                           f"run")
     scales = meta["scales"]
     batches = sorted(batches, key=lambda b: b["frames"][0])
     cat = {k: np.concatenate([b[k] for b in batches]) for k in ("mask", "depth", "normal",
