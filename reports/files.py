@@ -26,11 +26,12 @@ from pathlib import Path
 class OutputError(OSError):
     """An output cannot be written: ``filename`` is the path, ``strerror`` the reason."""
 
-    def __init__(self, path, reason: str, err: int | None = None):
+    def __init__(self, path, reason: str, err: int | None = None, what: str = "output"):
         super().__init__(err if err is not None else errno.EIO, reason, str(path))
+        self.what = what
 
     def __str__(self) -> str:
-        return f"output {self.filename}: cannot write ({self.strerror})"
+        return f"{self.what} {self.filename}: cannot write ({self.strerror})"
 
 
 def umask() -> int:
@@ -121,7 +122,7 @@ def check_writable(folder, what: str = "output") -> Path:
         if not folder.exists():
             if not folder.parent.is_dir():
                 raise OutputError(folder, f"folder {folder.parent} does not exist",
-                                  errno.ENOENT)
+                                  errno.ENOENT, what)
             folder.mkdir()
         fd, tmp = tempfile.mkstemp(prefix=".isobench-probe-", dir=folder)
         os.close(fd)
@@ -129,6 +130,6 @@ def check_writable(folder, what: str = "output") -> Path:
     except OutputError:
         raise
     except OSError as exc:
-        raise OutputError(folder, f"{what} folder is not writable: {_reason(exc)}",
-                          exc.errno) from exc
+        raise OutputError(folder, f"cannot create files in it: {_reason(exc)}", exc.errno,
+                          what) from exc
     return folder

@@ -13,6 +13,7 @@ from isobench.methods.errors import InputError
 from isobench.methods.render import SOLVERS, check_iso, render, resample
 from isobench.methods.tgrid import DEFAULT_FACTOR
 from isobench.methods.view import View, parse_size, parse_triplet
+from isobench.reports.files import check_writable
 
 
 def positive_float(text: str) -> float:
@@ -86,6 +87,7 @@ def output_path(text: str, suffixes: tuple[str, ...], what: str = "-o") -> Path:
         raise InputError(f"{what} {text}: expected a file name ending in {' or '.join(suffixes)}")
     if not path.parent.exists():
         raise InputError(f"{what} {text}: folder {path.parent} does not exist")
+    check_writable(path.parent, what)          # before any work
     return path
 
 
@@ -96,6 +98,7 @@ def output_dir(text: str, what: str = "-o") -> Path:
         raise InputError(f"{what} {text}: folder {out.parent} does not exist")
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise InputError(f"{what} {text}: expected a new or empty folder")
+    check_writable(out.parent, what)           # before any work (DIR is made beside it)
     return out
 
 

@@ -15,6 +15,7 @@ from isobench.bench.cli.render import add_view_arguments, finite_float, positive
 from isobench.bench.study.animation import check_frames
 from isobench.methods.errors import InputError
 from isobench.methods.view import parse_size, parse_triplet
+from isobench.reports.files import check_writable
 
 
 def _positive_int(text: str) -> int:
@@ -203,6 +204,7 @@ def run_check(args) -> int:
     if args.update:
         if not path.parent.exists():
             raise InputError(f"--baseline {path}: folder {path.parent} does not exist")
+        check_writable(path.parent, "--baseline")
         files = args.scenes or [builtin_scenes()["ci"]]
         scenes = [s for f in files for s in load_scenes(f)]
     else:
