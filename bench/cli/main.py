@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import re
 import sys
 
 from isobench.methods.errors import InputError
@@ -47,7 +48,33 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: A number or a comma-separated list of numbers that starts with a minus sign: ``-30,0,0``,
+#: ``-1e3``, ``-.5``. argparse takes such a token for an option, not for a value.
+_NEGATIVE_NUMBERS = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+                               r"(,\s*[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?)*$")
+
+
+def join_negative_values(argv: list[str]) -> list[str]:
+    """``--opt -30,0,0`` as ``--opt=-30,0,0``: a long option (without ``=``) followed by a
+    token that reads as negative numbers takes it as its value, as users type it."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok == "--":
+            return out + list(argv[i:])
+        if tok.startswith("--") and "=" not in tok and i + 1 < len(argv) and \
+                _NEGATIVE_NUMBERS.match(argv[i + 1]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
 def main(argv=None) -> int:
+    argv = join_negative_values(list(sys.argv[1:] if argv is None else argv))
     try:
         args = build_parser().parse_args(argv)
         return int(args._run(args) or 0)

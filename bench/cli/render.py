@@ -123,7 +123,11 @@ def run_render(args) -> int:
                args.factor, args.solver, not args.no_skip, args.precision,
                sparse=not args.dense, **method_params(args))
     write_png(out, r.rgb)
-    write_exr(out.with_suffix(".exr"), r.rgb, r.hits)
+    try:
+        write_exr(out.with_suffix(".exr"), r.rgb, r.hits)
+    except BaseException:
+        out.unlink(missing_ok=True)            # both files or neither
+        raise
     s = r.hits.stats
     t = r.timings
     print(f"{vol.name} {vol.shape} -> T {r.grid.shape}, {args.resample}/{args.trace}, "

@@ -195,8 +195,47 @@ def _read_nifti(path: Path):
     return data, spacing
 
 
+#: MetaImage ``ElementType`` -> bytes per element (MetaIO's MET_ValueTypeSize).
+_MET_BYTES = {"MET_CHAR": 1, "MET_UCHAR": 1, "MET_SHORT": 2, "MET_USHORT": 2, "MET_INT": 4,
+              "MET_UINT": 4, "MET_LONG": 4, "MET_ULONG": 4, "MET_LONG_LONG": 8,
+              "MET_ULONG_LONG": 8, "MET_FLOAT": 4, "MET_DOUBLE": 8}
+
+
+def _check_mhd_data(path: Path) -> None:
+    """A ``.mhd`` whose uncompressed data file is shorter than its header says: name the data
+    file and by how many bytes it is short (SimpleITK only says "No such file or directory")."""
+    try:
+        fields = dict(line.split("=", 1) for line in path.read_text(errors="replace")
+                      .splitlines() if "=" in line)
+    except OSError:
+        return
+    fields = {k.strip(): v.strip() for k, v in fields.items()}
+    data_file = fields.get("ElementDataFile", "")
+    if fields.get("CompressedData", "False").lower() == "true" or \
+            data_file in ("", "LOCAL", "LIST") or "%" in data_file:
+        return
+    try:
+        dims = [int(x) for x in fields["DimSize"].split()]
+        size = _MET_BYTES[fields["ElementType"]] * int(fields.get("ElementNumberOfChannels", 1))
+        header = int(fields.get("HeaderSize", 0))
+    except (KeyError, ValueError):
+        return                      # SimpleITK names what is wrong with the header
+    raw = path.parent / data_file
+    need = int(np.prod(dims)) * size + max(header, 0)
+    if not raw.is_file():
+        raise InputError(f"{path}: its data file {raw} (ElementDataFile) does not exist")
+    have = raw.stat().st_size
+    if have < need:
+        raise InputError(f"{path}: its data file {raw} is short: {have} bytes, expected "
+                         f"{need} (DimSize {' x '.join(map(str, dims))} of "
+                         f"{fields['ElementType']}); {need - have} bytes missing")
+
+
 def _read_itk(path: Path):
     import SimpleITK as sitk
+
+    if path.suffix.lower() == ".mhd":
+        _check_mhd_data(path)
 
     reader = sitk.ImageFileReader()
     reader.SetFileName(str(path))
