@@ -15,10 +15,11 @@ A metric that cannot be measured is ``null``: ``flicker`` with fewer than 2 fram
 statistic over an empty pixel set.
 
 ``animate -o DIR`` writes, for frame t = 000, 001, ...: ``method_t.png`` and
-``reference_t.png`` (the shaded images, sRGB), ``error_t.png`` (L*_method - L*_ref on the common
-hits in a diverging map, blue -ERROR_SCALE .. white 0 .. red +ERROR_SCALE L*; green: only the
-method hits, magenta: only the reference hits; black: neither) and ``sobel_t.png`` (the Sobel
-magnitude of the method's L*, the paper's Fig. 6c/d, black 0 .. white SOBEL_SCALE L*/pixel), the
+``reference_t.png`` (the shaded images, sRGB), ``error_t.png`` (L*_method - L*_ref on the
+common hits through the study's ``l_error`` scale, -5 .. +5 L*; green: only the method hits,
+magenta: only the reference hits; grey: neither) and ``sobel_t.png`` (the Sobel magnitude of
+the method's L*, the paper's Fig. 6c/d, black 0 .. white 10 L*/pixel), drawn by the study's
+picture pipeline (:mod:`bench.study.pictures`: the report's scales and writers); the
 animations ``method``, ``reference``, ``error`` and ``sobel`` as ``.gif`` and lossless ``.webp``,
 and ``score.json`` (as ``score --json``). DIR must not exist or be empty; everything is written
 into a temporary folder beside it that is renamed to DIR at the end, so a failure leaves no
@@ -44,15 +45,15 @@ from isobench.bench.cli.render import (
     positive_float,
 )
 from isobench.bench.imageio import atomic_dir, atomic_path, to_srgb8, write_png, write_srgb8_png
+from isobench.bench.study import pictures
 from isobench.bench.study.animation import AXES, check_frames
+from isobench.bench.study.pictures import SCALES, colormap, error_map
 from isobench.methods import registry
 from isobench.methods.errors import InputError
 from isobench.methods.render import check_iso
 from isobench.methods.view import View, parse_size, parse_triplet
 from isobench.metrics.reference import DEFAULT_REF_FACTOR
 
-ERROR_SCALE = 5.0       # L* units at the ends of the error colour map
-SOBEL_SCALE = 10.0      # L* per pixel shown as white in the Sobel maps
 MAX_REF_FACTOR = 16
 FRAME_MS = 80
 
@@ -191,37 +192,20 @@ def run_score(args) -> int:
 
 
 def error_image(frame) -> np.ndarray:
-    """The 8-bit sRGB error image of a :class:`bench.study.scoring.Frame` (module docstring)."""
-    from matplotlib import colormaps
-
-    m, r = frame.hits.mask, frame.ref_hits.mask
-    diff = np.clip((frame.L - frame.ref_L) / ERROR_SCALE, -1.0, 1.0)
-    rgb = np.asarray(colormaps["RdBu_r"](0.5 + 0.5 * np.nan_to_num(diff)))[..., :3]
-    rgb = np.where((m & r)[..., None], rgb, 0.0)
-    rgb = np.where((m & ~r)[..., None], np.array([0.0, 0.8, 0.0]), rgb)
-    rgb = np.where((~m & r)[..., None], np.array([0.8, 0.0, 0.8]), rgb)
-    return np.round(rgb * 255.0).astype(np.uint8)
+    """The 8-bit RGB error map of a :class:`bench.study.scoring.Frame`
+    (:func:`bench.study.pictures.error_map`)."""
+    return error_map(frame.L, frame.ref_L, frame.hits.mask, frame.ref_hits.mask)
 
 
 def sobel_image(frame) -> np.ndarray:
-    """The 8-bit grey Sobel map of the method's L* (module docstring)."""
-    return np.round(np.clip(frame.sobel / SOBEL_SCALE, 0.0, 1.0) * 255.0).astype(np.uint8)
+    """The 8-bit RGB Sobel map of the method's L* (``SCALES["sobel_fixed"]``, everywhere)."""
+    return colormap(frame.sobel, SCALES["sobel_fixed"])
 
 
 def write_animation(path: Path, frames_8bit: list[np.ndarray]) -> Path:
-    """Write 8-bit frames (grey or RGB) as an animated GIF or lossless WebP (by suffix),
-    looping, FRAME_MS per frame (atomically)."""
-    from PIL import Image
-
-    images = [Image.fromarray(np.ascontiguousarray(f)).convert("RGB") for f in frames_8bit]
-    with atomic_path(path) as tmp:
-        if path.suffix == ".gif":
-            images = [im.quantize(256, dither=Image.Dither.NONE) for im in images]
-            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                           duration=FRAME_MS, loop=0)
-        else:
-            images[0].save(tmp, format="WEBP", save_all=True, append_images=images[1:],
-                           duration=FRAME_MS, loop=0, lossless=True)
+    """Write 8-bit frames as an animated GIF or lossless WebP (by suffix), looping, FRAME_MS
+    per frame (atomically; :func:`bench.study.pictures.write_animation`)."""
+    pictures.write_animation(path, frames_8bit, FRAME_MS)
     return path
 
 

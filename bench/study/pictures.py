@@ -7,9 +7,14 @@ imports nothing of ours but its schema). A *scale* is plain data,
 from the same numbers.
 
 * PNG through OpenImageIO (:func:`bench.imageio.write_srgb8_png`);
-* animated GIF through Pillow (``Image.save(save_all=True, loop=0)``; GIF is the format every
-  browser plays without a server; frames are quantised to an adaptive 256-colour palette).
-  Animations play forward and back (ping-pong), so a turntable of small steps loops smoothly.
+* animations through Pillow (:func:`write_animation`): GIF (``Image.save(save_all=True,
+  loop=0)``; the format every browser plays without a server; frames quantised to an adaptive
+  256-colour palette) or lossless WebP. The report's animations play forward and back
+  (ping-pong, :func:`write_gif`), so a turntable of small steps loops smoothly.
+
+This is the project's one picture pipeline: the study's pictures (:mod:`bench.study.tasks`)
+and ``isobench animate`` (:mod:`bench.cli.score`) draw their maps with the same
+:data:`SCALES` through :func:`colormap` and write them with the same writers.
 """
 
 from __future__ import annotations
@@ -19,9 +24,18 @@ import numpy as np
 from isobench.bench.imageio import atomic_path, to_srgb8, write_srgb8_png
 
 GIF_FRAME_MS = 140
-
-
 MAP_BACKGROUND = (232, 235, 238)
+#: Colours of the pixels only the method (green) or only the reference (magenta) hits.
+ONLY_METHOD, ONLY_REFERENCE = (0, 204, 0), (204, 0, 204)
+
+#: The fixed colour scales of the pictures (a per-scene ``sobel`` scale is added by the study).
+SCALES = {
+    "delta_e": {"cmap": "magma", "vmin": 0.0, "vmax": 10.0, "label": "CIEDE2000"},
+    "l_error": {"cmap": "berlin", "vmin": -5.0, "vmax": 5.0,
+                "label": "L* error (method - reference)"},
+    "sobel_fixed": {"cmap": "gray", "vmin": 0.0, "vmax": 10.0,
+                    "label": "Sobel magnitude of L* (L* per pixel)"},
+}
 
 
 def colormap(values: np.ndarray, scale: dict, mask: np.ndarray | None = None,
@@ -38,6 +52,17 @@ def colormap(values: np.ndarray, scale: dict, mask: np.ndarray | None = None,
     out = np.round(rgb * 255.0).astype(np.uint8)
     if mask is not None:
         out[~np.asarray(mask, bool)] = np.asarray(background, np.uint8)
+    return out
+
+
+def error_map(l_method, l_reference, mask, ref_mask) -> np.ndarray:
+    """8-bit RGB of L*_method - L*_reference through ``SCALES["l_error"]`` on the common hits;
+    :data:`ONLY_METHOD` / :data:`ONLY_REFERENCE` where one of them hits; the background where
+    neither does."""
+    m, r = np.asarray(mask, bool), np.asarray(ref_mask, bool)
+    out = colormap(np.where(m & r, l_method - l_reference, 0.0), SCALES["l_error"], m | r)
+    out[m & ~r] = ONLY_METHOD
+    out[~m & r] = ONLY_REFERENCE
     return out
 
 
@@ -58,16 +83,28 @@ def ping_pong(frames: list) -> list:
     return list(frames) + list(frames[-2:0:-1])
 
 
-def write_gif(path, frames_srgb8: list[np.ndarray], frame_ms: int = GIF_FRAME_MS) -> str:
-    """Write 8-bit RGB frames as a looping animated GIF (ping-pong; atomically)."""
+def write_animation(path, frames_srgb8: list[np.ndarray], frame_ms: int = GIF_FRAME_MS
+                    ) -> str:
+    """Write 8-bit frames ((H, W) grey or (H, W, 3) RGB) as a looping animation, GIF or
+    lossless WebP by the suffix of ``path`` (atomically)."""
     from PIL import Image
 
-    seq = ping_pong(frames_srgb8)
-    images = [Image.fromarray(np.ascontiguousarray(f, np.uint8), "RGB") for f in seq]
+    images = [Image.fromarray(np.ascontiguousarray(f, np.uint8)).convert("RGB")
+              for f in frames_srgb8]
     with atomic_path(path) as tmp:
-        images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
-                       duration=frame_ms, loop=0, disposal=1, optimize=False)
+        if str(path).endswith(".webp"):
+            images[0].save(tmp, format="WEBP", save_all=True, append_images=images[1:],
+                           duration=frame_ms, loop=0, lossless=True)
+        else:
+            images = [im.quantize(256, dither=Image.Dither.NONE) for im in images]
+            images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:],
+                           duration=frame_ms, loop=0, disposal=1, optimize=False)
     return str(path)
+
+
+def write_gif(path, frames_srgb8: list[np.ndarray], frame_ms: int = GIF_FRAME_MS) -> str:
+    """Write 8-bit RGB frames as a looping animated GIF, forward and back (ping-pong)."""
+    return write_animation(path, ping_pong(frames_srgb8), frame_ms)
 
 
 def nice_ceiling(x: float) -> float:

@@ -49,11 +49,7 @@ from isobench.methods.render import check_iso, render
 from isobench.methods.shading import Material, shade
 from isobench.methods.view import View
 
-SCALES = {
-    "delta_e": {"cmap": "magma", "vmin": 0.0, "vmax": 10.0, "label": "CIEDE2000"},
-    "l_error": {"cmap": "berlin", "vmin": -5.0, "vmax": 5.0,
-                "label": "L* error (method - reference)"},
-}
+SCALES = {k: v for k, v in _assets.SCALES.items() if k != "sobel_fixed"}
 WARMUP_SIZE = 8
 
 
@@ -360,15 +356,14 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     either = cat["mask"] | ref["mask"]
     de = np.asarray(colour.delta_E(rgb_to_lab(cat["rgb"]), rgb_to_lab(ref["rgb"]),
                                    method="CIE 2000"))
-    err = np.where(cat["mask"] & ref["mask"], L - ref["L"], 0.0)
     _assets.write_image(folder / "image.png", cat["rgb"][0])
     _assets.write_map(folder / "sobel.png", S[0], scales["sobel"], m0)
     _assets.write_map(folder / "sobel_diff.png", S[0] - ref["sobel"][0], scales["sobel_diff"],
                       m0 | r0)
     _assets.write_map(folder / "delta_e.png", de[0], scales["delta_e"], either[0])
     _assets.write_gif(folder / "anim.gif", [_srgb8(x) for x in cat["rgb"]])
-    _assets.write_gif(folder / "error.gif", [_assets.colormap(err[t], scales["l_error"],
-                                                               either[t])
+    _assets.write_gif(folder / "error.gif", [_assets.error_map(L[t], ref["L"][t],
+                                                               cat["mask"][t], ref["mask"][t])
                                              for t in range(len(views))])
     return {"scene": scene.name, "label": method.label, "resample": method.resample,
             "trace": method.trace, "kind": method.kind, "series": list(method.series),
