@@ -47,7 +47,7 @@ def file_mode() -> int:
 
 
 def _reason(exc: OSError) -> str:
-    return exc.strerror or type(exc).__name__
+    return exc.strerror or str(exc) or type(exc).__name__
 
 
 @contextlib.contextmanager
@@ -102,8 +102,8 @@ def atomic_dir(out):
     with output_errors(out):
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
-        yield tmp
-        with output_errors(out):
+        with output_errors(out):         # also an OSError while the caller writes into it
+            yield tmp
             os.chmod(tmp, 0o777 & ~umask())   # mkdtemp's folder is private (0700)
             if out.exists():
                 out.rmdir()

@@ -5,6 +5,7 @@ import json
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -75,6 +76,40 @@ def test_second_run_into_a_locked_folder_exits_2(scene, tmp_path):
     # the holder is gone (SIGKILL): the kernel released its lock, a run goes through
     assert main(["run", str(scene), "-q", "--no-report", "-o", str(out)]) == 0
     assert (out / "results.json").is_file()
+
+
+SLOW = TINY.replace("size = [40, 40]", "size = [96, 96]").replace("frames = 2", "frames = 8")
+
+
+def test_two_isobench_runs_into_one_folder(tmp_path):
+    """The issue's case: ``run`` at one iso and at another into the same ``-o``. While the
+    first holds the folder, the second exits 2 naming it and the first's pid; the first's
+    results survive."""
+    scene = tmp_path / "slow.toml"
+    scene.write_text(SLOW)
+    out = tmp_path / "out"
+    first = subprocess.Popen(_isobench("run", scene, "-q", "--no-report", "--iso", "0.3",
+                                       "-o", out), stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=_env())
+    lock = out / ".isobench.lock"
+    deadline = time.monotonic() + 240
+    while not (lock.is_file() and lock.read_text().strip() == str(first.pid)):
+        assert first.poll() is None, first.communicate()
+        assert time.monotonic() < deadline, "the first run never took the lock"
+        time.sleep(0.05)
+    second = subprocess.run(_isobench("run", scene, "-q", "--no-report", "--iso", "0.5",
+                                      "-o", out), capture_output=True, text=True, env=_env(),
+                            timeout=300)
+    still_running = first.poll() is None
+    _, err1 = first.communicate(timeout=600)
+    assert still_running, "the first run ended before the second: make SLOW slower"
+    assert first.returncode == 0, err1
+    lines = second.stderr.strip().splitlines()
+    assert second.returncode == 2, second.stderr
+    assert len(lines) == 1 and f"-o {out}: in use" in lines[0] and \
+        f"process {first.pid}" in lines[0], second.stderr
+    res = json.loads((out / "results.json").read_text())
+    assert res["scenes"][0]["iso"] == 0.3
 
 
 def test_two_concurrent_runs_share_one_cache(scene, tmp_path):
