@@ -52,8 +52,8 @@ def test_report_in_chromium(browser, tiny, tmp_path):
     assert len(images) > 10
     assert [i["src"] for i in images if not i["ok"]] == []
     # the tables and the chart
-    assert page.locator("table.metrics tbody tr").count() == 3
-    assert page.locator("table.timings tbody tr").count() == 3
+    assert page.locator("table.metrics tbody tr").count() == len(tiny["results"]["records"]) == 4
+    assert page.locator("table.timings tbody tr").count() == 4
     pareto = page.locator("img.pareto")
     assert pareto.count() == 1 and pareto.evaluate("i => i.naturalWidth") > 100
     # sorting: click the ms/frame header twice, the order flips
