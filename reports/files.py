@@ -51,14 +51,21 @@ def _reason(exc: OSError) -> str:
 
 
 @contextlib.contextmanager
-def output_errors(path):
-    """Turn an ``OSError`` raised inside into an :class:`OutputError` naming ``path``."""
+def output_errors(path, tmp=None):
+    """Turn an ``OSError`` raised inside into an :class:`OutputError` naming ``path`` (also
+    where it names ``tmp``, the temporary file that stands for ``path``)."""
     try:
         yield
-    except OutputError:
-        raise
     except OSError as exc:
-        raise OutputError(exc.filename or path, _reason(exc), exc.errno) from exc
+        name = exc.filename
+        if isinstance(exc, OutputError) and (tmp is None or name != str(tmp)):
+            raise
+        reason = _reason(exc)
+        if tmp is not None:
+            reason = reason.replace(str(tmp), str(path))
+        if name is None or (tmp is not None and name == str(tmp)):
+            name = path
+        raise OutputError(name, reason, exc.errno) from exc
 
 
 @contextlib.contextmanager
@@ -69,18 +76,17 @@ def atomic_path(path):
     path = Path(path)
     if not path.parent.is_dir():
         raise OutputError(path, f"folder {path.parent} does not exist", errno.ENOENT)
-    tmp = None
+    with output_errors(path):
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.",
+                                   suffix="".join(path.suffixes) or ".tmp", dir=path.parent)
+        os.close(fd)
     try:
-        with output_errors(path):
-            fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.",
-                                       suffix="".join(path.suffixes) or ".tmp",
-                                       dir=path.parent)
-            os.close(fd)
+        with output_errors(path, tmp):
             yield Path(tmp)
             os.chmod(tmp, file_mode())
             os.replace(tmp, path)
     finally:
-        if tmp is not None and os.path.exists(tmp):
+        if os.path.exists(tmp):
             os.unlink(tmp)
 
 

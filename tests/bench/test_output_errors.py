@@ -72,7 +72,9 @@ def test_full_disk_leaves_no_half_written_file(tmp_path):
     lines = p.stderr.strip().splitlines()
     assert p.returncode == 2, p.stderr
     assert lines and lines[-1].startswith("isobench: error: output "), p.stderr
-    assert str(out) in lines[-1] and "Traceback" not in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr, p.stderr
+    assert lines[-1].startswith(f"isobench: error: output {out / 'a.'}"), p.stderr
+    assert f"{out}/." not in lines[-1], p.stderr     # the file's name, not the temporary's
     assert list(out.iterdir()) == []                     # nothing, not half a file
 
 
