@@ -13,6 +13,7 @@ from isobench.methods.errors import InputError
 from isobench.methods.render import SOLVERS, check_iso, render, resample
 from isobench.methods.tgrid import DEFAULT_FACTOR
 from isobench.methods.view import View, parse_size, parse_triplet
+from isobench.reports.files import check_writable
 
 
 def positive_float(text: str) -> float:
@@ -86,6 +87,7 @@ def output_path(text: str, suffixes: tuple[str, ...], what: str = "-o") -> Path:
         raise InputError(f"{what} {text}: expected a file name ending in {' or '.join(suffixes)}")
     if not path.parent.exists():
         raise InputError(f"{what} {text}: folder {path.parent} does not exist")
+    check_writable(path.parent, what)          # before any work
     return path
 
 
@@ -96,6 +98,7 @@ def output_dir(text: str, what: str = "-o") -> Path:
         raise InputError(f"{what} {text}: folder {out.parent} does not exist")
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise InputError(f"{what} {text}: expected a new or empty folder")
+    check_writable(out.parent, what)           # before any work (DIR is made beside it)
     return out
 
 
@@ -120,7 +123,11 @@ def run_render(args) -> int:
                args.factor, args.solver, not args.no_skip, args.precision,
                sparse=not args.dense, **method_params(args))
     write_png(out, r.rgb)
-    write_exr(out.with_suffix(".exr"), r.rgb, r.hits)
+    try:
+        write_exr(out.with_suffix(".exr"), r.rgb, r.hits)
+    except BaseException:
+        out.unlink(missing_ok=True)            # both files or neither
+        raise
     s = r.hits.stats
     t = r.timings
     print(f"{vol.name} {vol.shape} -> T {r.grid.shape}, {args.resample}/{args.trace}, "

@@ -22,6 +22,7 @@ from isobench.bench.cli.render import add_view_arguments, finite_float, positive
 from isobench.bench.study.animation import check_frames
 from isobench.methods.errors import InputError
 from isobench.methods.view import parse_size, parse_triplet
+from isobench.reports.files import check_writable
 
 
 def _positive_int(text: str) -> int:
@@ -210,11 +211,12 @@ def run_check(args) -> int:
     from isobench.bench.study.matrix import run_matrix
     from isobench.bench.study.scene_files import builtin_scenes, load_scenes
     from isobench.bench.study.scenes import scene_from_dict, scene_to_dict
-    from isobench.reports.check import compare, format_table, make_baseline
+    from isobench.reports.check import compare, format_table, make_baseline, provenance
     path = Path(args.baseline)
     if args.update:
         if not path.parent.exists():
             raise InputError(f"--baseline {path}: folder {path.parent} does not exist")
+        check_writable(path.parent, "--baseline")
         files = args.scenes or [builtin_scenes()["ci"]]
         scenes = [s for f in files for s in load_scenes(f)]
     else:
@@ -240,6 +242,7 @@ def run_check(args) -> int:
         print(f"wrote {path} ({len(base['records'])} records)")
         return 0
     chk = compare(results, baseline)
+    print(provenance(baseline, results))
     print(format_table(chk, all_rows=args.all))
     code = chk.exit_code
     hist = history_path(args, args.cache_dir)

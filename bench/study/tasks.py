@@ -34,21 +34,22 @@ from pathlib import Path
 
 import numpy as np
 
-from isobench.bench.imageio import atomic_path
 from isobench.bench.study import pictures as _assets
 from isobench.bench.study.animation import camera_path
-from isobench.bench.study.cache import Cache, _save_npz
+from isobench.bench.study.cache import (
+    Cache,
+    _save_npz,
+    read_json_entry,
+    read_npz_entry,
+    write_json_entry,
+)
 from isobench.bench.study.scenes import MethodSpec, Scene
 from isobench.methods.hits import HitBuffer
 from isobench.methods.render import check_iso, render
 from isobench.methods.shading import Material, shade
 from isobench.methods.view import View
 
-SCALES = {
-    "delta_e": {"cmap": "magma", "vmin": 0.0, "vmax": 10.0, "label": "CIEDE2000"},
-    "l_error": {"cmap": "berlin", "vmin": -5.0, "vmax": 5.0,
-                "label": "L* error (method - reference)"},
-}
+SCALES = {k: v for k, v in _assets.SCALES.items() if k != "sobel_fixed"}
 WARMUP_SIZE = 8
 
 
@@ -107,13 +108,13 @@ def _reference_mesh(scene: Scene, cache: Cache):
     vol = scene_volume(scene)
     fld = scene_field(scene, vol)
     path = cache.mesh_path(scene)
-    if path.exists():
-        with np.load(path) as z:
-            stats = json.loads(str(z["stats"]))
-            mesh = ReferenceMesh.from_arrays(z["vertices"], z["triangles"], z["normals"], vol,
-                                             scene.iso, scene.ref_factor, fld,
-                                             DEFAULT_NEWTON_STEPS, z["cap"],
-                                             float(stats["build_s"]), stats)
+    z = read_npz_entry(path)           # verified: a bad entry is None (and rebuilt)
+    if z is not None:
+        stats = json.loads(str(z["stats"]))
+        mesh = ReferenceMesh.from_arrays(z["vertices"], z["triangles"], z["normals"], vol,
+                                         scene.iso, scene.ref_factor, fld,
+                                         DEFAULT_NEWTON_STEPS, z["cap"],
+                                         float(stats["build_s"]), stats)
         return mesh, True
     mesh = build_reference(vol, fld if scene.reference == "analytic" else None, scene.iso,
                            scene.ref_factor)
@@ -136,8 +137,9 @@ def task_reference(scene: Scene, cache_root: str) -> dict:
     cache = Cache(cache_root)
     folder = cache.refframes_dir(scene)
     meta_path = folder / "meta.json"
-    if meta_path.exists():
-        return {"path": str(folder), "stats": json.loads(meta_path.read_text())}
+    meta = reference_cached(folder)
+    if meta is not None:
+        return {"path": str(folder), "stats": meta}
     mesh, mesh_cached = _reference_mesh(scene, cache)
     views = scene_views(scene)
     hits = [mesh.trace(v) for v in views]
@@ -162,9 +164,18 @@ def task_reference(scene: Scene, cache_root: str) -> dict:
     stats = {"triangles": int(len(mesh.triangles)), "build_s": float(mesh.build_s),
              "mesh_cached": bool(mesh_cached), "trace_s": float(np.mean(trace_s)),
              "scales": scales}
-    with atomic_path(meta_path) as tmp:
-        tmp.write_text(json.dumps(stats))
+    write_json_entry(meta_path, stats)        # last: the folder's entry is complete
     return {"path": str(folder), "stats": stats}
+
+
+def reference_cached(folder) -> dict | None:
+    """The reference frames' ``meta.json`` if it and ``frames.npz`` are verified entries
+    (:func:`bench.study.cache.read_entry`; a bad one is removed), else None."""
+    folder = Path(folder)
+    meta = read_json_entry(folder / "meta.json")
+    if meta is None or read_npz_entry(folder / "frames.npz") is None:
+        return None
+    return meta
 
 
 def _srgb8(rgb):
@@ -172,10 +183,11 @@ def _srgb8(rgb):
     return to_srgb8(rgb)
 
 
-@functools.lru_cache(maxsize=4)
 def _reference_frames(path: str) -> dict:
-    with np.load(Path(path) / "frames.npz") as z:
-        return {k: z[k] for k in z.files}
+    frames = read_npz_entry(Path(path) / "frames.npz")
+    if frames is None:
+        raise RuntimeError(f"cache entry {path}/frames.npz vanished or went bad during the run")
+    return frames
 
 
 # -- a method's frames ---------------------------------------------------------------------
@@ -307,7 +319,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
 
     vol = scene_volume(scene)
     ref = _reference_frames(ref_path)
-    meta = json.loads((Path(ref_path) / "meta.json").read_text())
+    meta = read_json_entry(Path(ref_path) / "meta.json")
+    if meta is None:
+        raise RuntimeError(f"cache entry {ref_path}/meta.json vanished or went bad during the "
+                           f"run")
     scales = meta["scales"]
     batches = sorted(batches, key=lambda b: b["frames"][0])
     cat = {k: np.concatenate([b[k] for b in batches]) for k in ("mask", "depth", "normal",
@@ -341,15 +356,14 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     either = cat["mask"] | ref["mask"]
     de = np.asarray(colour.delta_E(rgb_to_lab(cat["rgb"]), rgb_to_lab(ref["rgb"]),
                                    method="CIE 2000"))
-    err = np.where(cat["mask"] & ref["mask"], L - ref["L"], 0.0)
     _assets.write_image(folder / "image.png", cat["rgb"][0])
     _assets.write_map(folder / "sobel.png", S[0], scales["sobel"], m0)
     _assets.write_map(folder / "sobel_diff.png", S[0] - ref["sobel"][0], scales["sobel_diff"],
                       m0 | r0)
     _assets.write_map(folder / "delta_e.png", de[0], scales["delta_e"], either[0])
     _assets.write_gif(folder / "anim.gif", [_srgb8(x) for x in cat["rgb"]])
-    _assets.write_gif(folder / "error.gif", [_assets.colormap(err[t], scales["l_error"],
-                                                               either[t])
+    _assets.write_gif(folder / "error.gif", [_assets.error_map(L[t], ref["L"][t],
+                                                               cat["mask"][t], ref["mask"][t])
                                              for t in range(len(views))])
     return {"scene": scene.name, "label": method.label, "resample": method.resample,
             "trace": method.trace, "kind": method.kind, "series": list(method.series),
