@@ -39,9 +39,10 @@ def record(results: dict, path: Path | None, kind: str) -> int | None:
 
 
 def trend_rows(results: dict, path: Path, window: int, threshold: float) -> list[dict]:
-    """Every metric of ``results`` against the last ``window`` recorded values of the same
-    scene, method and metric (:func:`reports.trend.check_latest`). Timings are compared only
-    with runs of the same machine."""
+    """Every metric and timing of ``results`` against the last ``window`` recorded values of
+    the same scene, method and quantity (:func:`reports.trend.check_latest`): status ``worse`` /
+    ``better`` (metrics) or ``slower`` / ``faster`` (timings, compared only with runs of the same
+    machine, and reported, not gated: they depend on the machine's load), else ``steady``."""
     from isobench.bench.study.history import History, machine_name, record_points
     from isobench.reports.trend import check_latest
     rows = []
@@ -55,12 +56,13 @@ def trend_rows(results: dict, path: Path, window: int, threshold: float) -> list
                 res = check_latest([p.value for p in pts], value, window, threshold)
                 if res is None:
                     continue
-                worse = res.flagged and value > res.median     # every quantity: lower is better
+                up = value > res.median                       # every quantity: lower is better
+                moved = (("slower" if up else "faster") if timing else
+                         ("worse" if up else "better"))
                 rows.append({"scene": rec["scene"], "method": rec["label"],
                              "quantity": quantity, "value": value, "median": res.median,
                              "sigma": res.sigma, "runs": res.n, "z": res.z,
-                             "status": ("worse" if worse else "better") if res.flagged
-                             else "steady"})
+                             "status": moved if res.flagged else "steady"})
     return rows
 
 
@@ -68,7 +70,9 @@ def format_trend(rows: list[dict], all_rows: bool = False) -> str:
     shown = [r for r in rows if all_rows or r["status"] != "steady"]
     lines = [f"history: {len(rows)} values against their recorded spread, "
              f"{sum(r['status'] == 'worse' for r in rows)} worse, "
-             f"{sum(r['status'] == 'better' for r in rows)} better beyond it"]
+             f"{sum(r['status'] == 'better' for r in rows)} better beyond it; timings: "
+             f"{sum(r['status'] == 'slower' for r in rows)} slower, "
+             f"{sum(r['status'] == 'faster' for r in rows)} faster (not gated)"]
     for r in shown:
         lines.append(f"  {r['status']:6}  {r['scene']}  {r['method']}  {r['quantity']}: "
                      f"{r['value']:.6g} against median {r['median']:.6g} of {r['runs']} runs "

@@ -193,9 +193,11 @@ def test_runs_and_checks_are_recorded(tmp_path, capsys):
     res = json.loads((tmp_path / "o2" / "results.json").read_text())
     rows = trend_rows(res, hist, window=10, threshold=5.0)
     assert rows and all(r["status"] == "steady" for r in rows if "timings" not in r["quantity"])
+    assert {r["status"] for r in rows if "timings" in r["quantity"]} <= {"steady", "slower",
+                                                                         "faster"}
     # a metric that got worse beyond the spread is flagged
     res["records"][0]["metrics"]["sobel_energy"] *= 1.5
-    worse = [r for r in trend_rows(res, hist, 10, 5.0) if r["status"] == "worse"]
+    worse = [r for r in trend_rows(res, hist, 10, 5.0) if r["status"] == "worse"]   # metrics
     assert [(r["method"], r["quantity"]) for r in worse] == \
         [(res["records"][0]["label"], "sobel_energy")]
     capsys.readouterr()
