@@ -220,6 +220,8 @@ class Render:
     rgb: np.ndarray
     grid: TGrid
     timings: dict = field(default_factory=dict)
+    #: T itself; its values are valid only until the next resampling reuses T's buffer
+    resampled: Resampled | None = None
 
 
 def check_iso(volume: Volume, iso, what: str = "--iso") -> float:
@@ -257,4 +259,4 @@ def render(volume: Volume, iso: float, view: View, resample_method: str = "catmu
     t2 = time.perf_counter()
     timings = {"resample_s": res.seconds, "bounds_s": hits.stats["bounds_s"],
                "trace_s": hits.stats["trace_s"], "shade_s": t2 - t1, "total_s": t2 - t0}
-    return Render(hits, rgb, res.grid, timings)
+    return Render(hits, rgb, res.grid, timings, res)

@@ -1,0 +1,374 @@
+"""The resampling error: how far the field the tracer sees is from the field before resampling.
+
+LaMar, Hamann & Joy (1999), Section 8 (future work): "error metrics to characterize and
+quantify the error introduced during the rotation-resampling phase". DESIGN.md, "Metric
+definitions", *resampling error*.
+
+Definitions. For a render with resampler R at T factor F and tracer P:
+
+* the *tracer's field* ``g`` is T's interpolant of the tracer: trilinear over T (tracer
+  ``trilinear``) or tensor Catmull-Rom over T (``tricubic``; clamped borders), evaluated at
+  fractional T index (k, j, i). At a T vertex it is T's stored value.
+* a *reference field* ``f`` is one of
+
+  - ``scheme``: S's own interpolant of R's scheme: trilinear (:class:`TrilinearField`),
+    Catmull-Rom (:class:`methods.field.CatmullRomField`) or Hardy's multiquadric over the same
+    64-point stencils with the same R^2 (:class:`HardyField`; cheap: one 64 x 64 product per
+    point). A resampler without a registered point interpolant gets None (n/a).
+  - ``truth``: the scene's reference field (the phantom's analytic field, or for data whatever
+    field the scene's reference is built from), any :class:`methods.field.Field`.
+
+* sample points, all at least ``inset`` S index steps inside S's box on every axis (so the caps
+  where S's box cuts the solid, and the boundary cells where every interpolant is clamped, are
+  left out):
+
+  - ``vertices``: up to ``vertex_samples`` T vertices (uniform without replacement, fixed
+    ``seed``) among those T holds: all of T when it was resampled densely, only those of a
+    sparse plan (:mod:`methods.casting.sparse`: the vertices near the isosurface, the only ones
+    the tracer reads) otherwise.
+  - ``hits``: the render's hit points ``x = o + depth d`` (pixel ray origin ``o`` on the image
+    plane, unit view direction ``d``, :meth:`methods.view.ImagePlane.rays_world`), all of them
+    or a fixed-seed subset of ``hit_samples``.
+
+* errors ``e = g(x) - f(x)``: RMS and max of ``|e|`` per sample set and reference; the
+  relative variants divide by S's data range ``max S - min S``.
+* depth shift at a hit: the signed distance ``s`` along ``d`` from the tracer's root ``x`` to
+  the reference field's root near it, ``f(x + s d) = iso``, by ``newton_steps`` Newton steps
+  from ``s = 0`` (as :mod:`metrics.reference` polishes depth). A hit counts only when it is not
+  grazing (``|grad f . d| >= GRAZING |grad f|`` at x), ``|s| <= MAX_SHIFT`` S voxels and the
+  final residual is at most 1 % of the starting one (or below 1e-9 of the data range); the
+  others are counted as dropped. Reported: mean and max of ``|s|`` over counted hits.
+
+Per frame :func:`measure` returns *moments* (counts, sums of squares, maxima; picklable), which
+:func:`pooled` pools over frames into the metric values. At hits, ``g(x)`` equals the isovalue
+up to the root solver's tolerance: ``hit_residual_max = max |g(x) - iso|`` is kept as a check.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from isobench.methods.errors import InputError
+from isobench.methods.field import CatmullRomField, _catmull_rom_points
+from isobench.methods.parallel import run_rows
+from isobench.methods.resamplers.hardy import default_r2, hardy_inverse, stencil_sites
+
+VERTEX_SAMPLES = 20000
+HIT_SAMPLES = 65536
+SEED = 0
+INSET = 1.0
+NEWTON_STEPS = 3
+GRAZING = 0.1
+MAX_SHIFT = 2.0
+SETS = ("vertices", "hits")
+REFERENCES = ("scheme", "truth")
+
+
+# -- point interpolants of S ---------------------------------------------------------------
+
+def _cells(idx: np.ndarray, shape) -> tuple[np.ndarray, np.ndarray]:
+    """Per axis, the cell c in [0, n-2] and fraction t in [0, 1] of clamped fractional indices
+    (as :func:`methods.resamplers.shared.cell_and_fraction`)."""
+    n = np.asarray(shape, np.float64)
+    s = np.clip(idx, 0.0, n - 1.0)
+    c = np.minimum(np.floor(s), n - 2.0).astype(np.int64)
+    return c, s - c
+
+
+def trilinear_points(values: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Trilinear interpolant of ``values`` (z, y, x) at fractional indices ``idx`` (N, 3):
+    values (N,) and the gradient d/d index (N, 3). Indices are clamped to the grid (VTK's border
+    rule, :mod:`methods.resamplers.shared`). LaMar et al. (1999), Section 4, eq. (3)."""
+    idx = np.asarray(idx, np.float64).reshape(-1, 3)
+    c, t = _cells(idx, values.shape)
+    val = np.zeros(len(idx))
+    grad = np.zeros((len(idx), 3))
+    for a in (0, 1):
+        for b in (0, 1):
+            for d in (0, 1):
+                f = np.asarray(values[c[:, 0] + a, c[:, 1] + b, c[:, 2] + d], np.float64)
+                wz = t[:, 0] if a else 1.0 - t[:, 0]
+                wy = t[:, 1] if b else 1.0 - t[:, 1]
+                wx = t[:, 2] if d else 1.0 - t[:, 2]
+                val += wz * wy * wx * f
+                grad[:, 0] += (1.0 if a else -1.0) * wy * wx * f
+                grad[:, 1] += (1.0 if b else -1.0) * wz * wx * f
+                grad[:, 2] += (1.0 if d else -1.0) * wz * wy * f
+    return val, grad
+
+
+def catmull_rom_points(values: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tensor Catmull-Rom interpolant of ``values`` at fractional indices (N, 3): values and
+    gradient d/d index (clamped borders; the kernel of :class:`methods.field.CatmullRomField`)."""
+    idx = np.ascontiguousarray(np.asarray(idx, np.float64).reshape(-1, 3))
+    val = np.empty(len(idx))
+    grad = np.empty((len(idx), 3))
+    run_rows(_catmull_rom_points, len(idx), np.ascontiguousarray(values), idx, val, grad)
+    return val, grad
+
+
+class TrilinearField:
+    """S's trilinear interpolant as a :class:`methods.field.Field` (world points)."""
+
+    def __init__(self, volume):
+        self.values = volume.values
+        self.scale = volume.world_scale
+
+    def _eval(self, points):
+        p = np.asarray(points, np.float64).reshape(-1, 3)
+        val, grad = trilinear_points(self.values, p / self.scale)
+        return val, grad / self.scale
+
+    def value(self, points):
+        return self._eval(points)[0]
+
+    def gradient(self, points):
+        return self._eval(points)[1]
+
+
+class HardyField:
+    """S's Hardy multiquadric interpolant as a :class:`methods.field.Field` (world points).
+
+    Exactly the estimate of :func:`methods.resamplers.hardy.resample_hardy` at any point p of
+    S cell c (fraction w): ``f(p) = sum_m alpha_m sqrt(|w ws - p_m|^2 + R^2)`` with the cell's
+    coefficients ``alpha = A^-1 f_stencil`` (64 clamped stencil values), and its gradient
+    ``sum_m alpha_m (w ws - p_m) / sqrt(...)``. LaMar et al. (1999), Section 4; Hardy (1971).
+    """
+
+    def __init__(self, volume, r2: float | None = None):
+        self.values = volume.values
+        self.scale = np.asarray(volume.world_scale, np.float64)
+        ws = tuple(float(x) for x in self.scale)
+        self.r2 = default_r2(ws) if r2 is None else float(r2)
+        self.ainv = hardy_inverse(ws, self.r2)[0]
+        self.sites = stencil_sites(ws)
+        off = np.arange(4) - 1
+        self.offsets = np.stack(np.meshgrid(off, off, off, indexing="ij"), -1).reshape(64, 3)
+
+    def _eval(self, points):
+        p = np.asarray(points, np.float64).reshape(-1, 3)
+        shape = np.asarray(self.values.shape)
+        c, t = _cells(p / self.scale, shape)
+        ix = np.clip(c[:, None, :] + self.offsets[None], 0, shape - 1)       # (N, 64, 3)
+        stencil = np.asarray(self.values[ix[..., 0], ix[..., 1], ix[..., 2]], np.float64)
+        alpha = stencil @ self.ainv.T
+        diff = (t * self.scale)[:, None, :] - self.sites[None]                # (N, 64, 3)
+        root = np.sqrt((diff ** 2).sum(-1) + self.r2)
+        val = (alpha * root).sum(-1)
+        grad = ((alpha / root)[..., None] * diff).sum(1)
+        return val, grad
+
+    def value(self, points):
+        return self._eval(points)[0]
+
+    def gradient(self, points):
+        return self._eval(points)[1]
+
+
+def scheme_field(volume, resampler: str, r2: float | None = None):
+    """S's own interpolant of ``resampler``'s scheme as a Field, or None where isobench has no
+    point interpolant for it (a third-party resampler)."""
+    if resampler == "trilinear":
+        return TrilinearField(volume)
+    if resampler == "catmull-rom":
+        return CatmullRomField(volume)
+    if resampler == "hardy":
+        return HardyField(volume, r2)
+    return None
+
+
+#: Tracer name -> the point interpolant over T it traces.
+TRACER_INTERPOLANTS = {"trilinear": trilinear_points, "tricubic": catmull_rom_points}
+
+
+# -- sample points -------------------------------------------------------------------------
+
+def _inside(s_idx: np.ndarray, shape, inset: float) -> np.ndarray:
+    n = np.asarray(shape, np.float64)
+    return np.all((s_idx >= inset) & (s_idx <= n - 1.0 - inset), axis=-1)
+
+
+def vertex_samples(resampled, n: int = VERTEX_SAMPLES, seed: int = SEED,
+                   inset: float = INSET) -> np.ndarray:
+    """Integer T indices (N, 3) (k, j, i) of up to ``n`` T vertices that T holds (all, or a
+    sparse plan's), drawn uniformly without replacement with ``seed``, then kept if at least
+    ``inset`` S steps inside S's box (module docstring)."""
+    nk, nj, ni = resampled.grid.shape
+    plan = resampled.plan
+    if plan is None:
+        start = np.zeros((nj, ni), np.int64)
+        stop = np.full((nj, ni), nk, np.int64)
+    else:
+        start, stop = plan.vert_start, plan.vert_stop
+    counts = np.maximum(stop - start, 0).ravel()
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros((0, 3), np.int64)
+    rng = np.random.default_rng(seed)
+    pick = np.sort(rng.choice(total, size=min(n, total), replace=False))
+    ends = np.cumsum(counts)
+    col = np.searchsorted(ends, pick, side="right")
+    k = start.ravel()[col] + pick - (ends[col] - counts[col])
+    t_idx = np.stack([k, col // ni, col % ni], axis=1)
+    s_idx = _t_to_s(resampled, t_idx)
+    return t_idx[_inside(s_idx, resampled.source_shape, inset)]
+
+
+def _t_to_s(resampled, t_idx):
+    a = resampled.t_to_s
+    return np.asarray(t_idx, np.float64) @ a[:3, :3].T + a[:3, 3]
+
+
+def _world_to_t(resampled, world, scale):
+    a = resampled.t_to_s
+    return np.linalg.solve(a[:3, :3], (world / scale - a[:3, 3]).T).T
+
+
+def hit_samples(resampled, hits, scale, n: int = HIT_SAMPLES, seed: int = SEED,
+                inset: float = INSET) -> tuple[np.ndarray, np.ndarray]:
+    """World points (N, 3) of the render's hits at least ``inset`` S steps inside S's box
+    (a fixed-seed subset of ``n`` if there are more), and the unit view direction (3,)."""
+    origins, direction = resampled.grid.plane.rays_world()
+    world = origins[hits.mask] + hits.depth[hits.mask][:, None] * direction
+    world = world[_inside(world / scale, resampled.source_shape, inset)]
+    if len(world) > n:
+        world = world[np.sort(np.random.default_rng(seed).choice(len(world), n, replace=False))]
+    return world, direction
+
+
+# -- the measurement -----------------------------------------------------------------------
+
+def _moments(err) -> dict:
+    a = np.abs(np.asarray(err, np.float64))
+    return {"n": int(a.size), "sumsq": float((a ** 2).sum()),
+            "max": float(a.max()) if a.size else 0.0}
+
+
+def depth_shift(fld, points, direction, iso: float, steps: int = NEWTON_STEPS,
+                value_range: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Signed Newton depth shift ``s`` (N,) from each point along ``direction`` to the root of
+    ``fld - iso`` near it, and the mask (N,) of the shifts that count (module docstring)."""
+    d = np.asarray(direction, np.float64)
+    f0 = fld.value(points) - iso
+    g = fld.gradient(points)
+    gd = g @ d
+    ok = np.abs(gd) >= GRAZING * np.linalg.norm(g, axis=1)
+    s = np.zeros(len(points))
+    f = f0
+    for _ in range(steps):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.where(ok, s - f / np.where(gd == 0, np.inf, gd), s)
+        s = np.clip(s, -4 * MAX_SHIFT, 4 * MAX_SHIFT)
+        x = points + s[:, None] * d
+        f = fld.value(x) - iso
+        gd = fld.gradient(x) @ d
+    converged = (np.abs(f) <= 0.01 * np.abs(f0)) | (np.abs(f) <= 1e-9 * value_range)
+    return s, ok & converged & (np.abs(s) <= MAX_SHIFT)
+
+
+def measure(resampled, hits, volume, iso: float, tracer: str, references: dict,
+            vertex_n: int = VERTEX_SAMPLES, hit_n: int = HIT_SAMPLES, seed: int = SEED,
+            inset: float = INSET) -> dict:
+    """The resampling error's moments of one render (module docstring).
+
+    ``resampled`` is the render's :class:`methods.render.Resampled` (its values must still be
+    the render's: T's buffer is reused by the next resampling), ``hits`` its hit buffer,
+    ``references`` maps ``"scheme"`` and ``"truth"`` to a Field or None. Returns
+    ``{"vertices": {ref: moments}, "hits": {ref: moments}, "shift": {ref: {...}},
+    "hit_residual_max": float | None}``; a reference that is None, or a tracer without a
+    registered interpolant (hits only), gives None.
+    """
+    for name in references:
+        if name not in REFERENCES:
+            raise InputError(f"references: expected keys among {', '.join(REFERENCES)}, "
+                             f"got {name!r}")
+    scale = np.asarray(volume.world_scale, np.float64)
+    t = np.asarray(resampled.values)
+    t_idx = vertex_samples(resampled, vertex_n, seed, inset)
+    v_world = _t_to_s(resampled, t_idx) * scale
+    v_vals = np.asarray(t[t_idx[:, 0], t_idx[:, 1], t_idx[:, 2]], np.float64)
+    h_world, direction = hit_samples(resampled, hits, scale, hit_n, seed, inset)
+    interp = TRACER_INTERPOLANTS.get(tracer)
+    h_vals = None if interp is None else interp(t, _world_to_t(resampled, h_world, scale))[0]
+    lo, hi = volume.value_range
+    out = {"vertices": {}, "hits": {}, "shift": {}, "hit_residual_max": None}
+    if h_vals is not None and len(h_vals):
+        out["hit_residual_max"] = float(np.abs(h_vals - iso).max())
+    for name in REFERENCES:
+        fld = references.get(name)
+        out["vertices"][name] = None if fld is None else _moments(v_vals - fld.value(v_world))
+        if fld is None or h_vals is None:
+            out["hits"][name] = out["shift"][name] = None
+            continue
+        out["hits"][name] = _moments(h_vals - fld.value(h_world))
+        s, ok = depth_shift(fld, h_world, direction, iso, value_range=float(hi - lo))
+        out["shift"][name] = {"n": int(ok.sum()), "dropped": int((~ok).sum()),
+                              "sum_abs": float(np.abs(s[ok]).sum()),
+                              "max_abs": float(np.abs(s[ok]).max()) if ok.any() else 0.0}
+    return out
+
+
+# -- pooling over frames -------------------------------------------------------------------
+
+def _pool(items) -> dict | None:
+    items = [m for m in items if m is not None]
+    if not items:
+        return None
+    n = sum(m["n"] for m in items)
+    if n == 0:
+        return {"n": 0, "rms": float("nan"), "max": float("nan")}
+    return {"n": n, "rms": float(np.sqrt(sum(m["sumsq"] for m in items) / n)),
+            "max": float(max(m["max"] for m in items))}
+
+
+def _pool_shift(items) -> dict | None:
+    items = [m for m in items if m is not None]
+    if not items:
+        return None
+    n = sum(m["n"] for m in items)
+    return {"n": n, "dropped": sum(m["dropped"] for m in items),
+            "mean": float(sum(m["sum_abs"] for m in items) / n) if n else float("nan"),
+            "max": float(max(m["max_abs"] for m in items)) if n else float("nan")}
+
+
+def pooled(frames: list[dict] | None, value_range: float) -> tuple[dict, dict]:
+    """Pool :func:`measure` moments over frames: the metric values (keys of
+    :data:`METRIC_KEYS`; None where n/a) and further statistics (keys of :data:`DETAIL_KEYS`).
+    ``frames`` None (a method without T, e.g. the mesh competitor) gives all None."""
+    metrics = dict.fromkeys(METRIC_KEYS)
+    details = dict.fromkeys(DETAIL_KEYS)
+    if not frames:
+        return metrics, details
+    rng = float(value_range) if value_range > 0 else float("nan")
+    for ref in REFERENCES:
+        v = _pool(f["vertices"][ref] for f in frames)
+        h = _pool(f["hits"][ref] for f in frames)
+        s = _pool_shift(f["shift"][ref] for f in frames)
+        if v is not None:
+            metrics[f"resample_rms_vs_{ref}"] = v["rms"]
+            metrics[f"resample_max_vs_{ref}"] = v["max"]
+            metrics[f"resample_rms_rel_vs_{ref}"] = v["rms"] / rng
+            metrics[f"resample_max_rel_vs_{ref}"] = v["max"] / rng
+            details[f"resample_vertices_n_vs_{ref}"] = v["n"]
+        if h is not None:
+            metrics[f"resample_hit_rms_rel_vs_{ref}"] = h["rms"] / rng
+            details[f"resample_hit_rms_vs_{ref}"] = h["rms"]
+            details[f"resample_hit_max_vs_{ref}"] = h["max"]
+            details[f"resample_hit_max_rel_vs_{ref}"] = h["max"] / rng
+            details[f"resample_hits_n_vs_{ref}"] = h["n"]
+        if s is not None:
+            metrics[f"resample_depth_shift_mean_vs_{ref}"] = s["mean"]
+            details[f"resample_depth_shift_max_vs_{ref}"] = s["max"]
+            details[f"resample_depth_shift_dropped_vs_{ref}"] = s["dropped"]
+    res = [f["hit_residual_max"] for f in frames if f["hit_residual_max"] is not None]
+    details["resample_hit_residual_max"] = float(max(res)) if res else None
+    return metrics, details
+
+
+METRIC_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
+                    for m in ("rms", "max", "rms_rel", "max_rel", "hit_rms_rel",
+                              "depth_shift_mean"))
+DETAIL_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
+                    for m in ("vertices_n", "hit_rms", "hit_max", "hit_max_rel", "hits_n",
+                              "depth_shift_max", "depth_shift_dropped")) + \
+    ("resample_hit_residual_max",)
