@@ -2,9 +2,11 @@
 
 LaMar, Hamann & Joy (1999), Section 7: trilinear resampling leaves stripes that "ripple" when the
 object turns; tricubic resampling and tracing make them nearly vanish. These metrics put a number
-on it (DESIGN.md, "Metric definitions"). Inputs are stacks over frames t = 0 .. F-1 of CIE L*
-images (F, H, W) (:func:`metrics.image.lightness` of the shaded linear RGB) and hit masks
-(F, H, W), frames of a camera path in small rotation steps (:mod:`bench.study.animation`).
+on it (DESIGN.md, "Metric definitions"). Inputs are stacks over frames t = 0 .. F-1 of a camera
+path in small rotation steps (:mod:`bench.study.animation`): for :func:`flicker`, CIE L* images
+(F, H, W) (:func:`metrics.image.lightness` of the shaded linear RGB) and hit masks (F, H, W);
+for :func:`flicker_free`, the hit buffers' masks, depths and eye normals and each frame's
+:class:`methods.view.ImagePlane` (the known camera).
 
 A metric that needs more frames than given returns ``None`` (not 0: a single frame shows no
 flicker, it does not show the absence of flicker); over an empty pixel set it is NaN.
@@ -50,24 +52,111 @@ def flicker(L, ref_L, mask, ref_mask) -> float | None:
     return float(np.abs(e[1:] - e[:-1])[valid].mean())
 
 
-def flicker_free(L, mask) -> float | None:
-    """Reference-free temporal flicker in L* units: the temporal second difference of the
-    method's own lightness.
 
-    Definition: ``mean |L_{t+1} - 2 L_t + L_{t-1}|`` of the method's L* pooled over
-    t = 1 .. F-2 and, for each t, over the pixels the method hits in all three frames
-    (``M_{t-1} & M_t & M_{t+1}``). Under a small, constant rotation step, smooth shading changes
-    almost linearly from frame to frame (its second difference is O(step^2)), while artifacts
-    that are fixed to the grid and move against the surface do not; no reference is needed (so
-    nothing is subtracted). ``None`` for fewer than 3 frames.
+#: Visibility test of a reprojected point (S voxel units): its predicted depth in frame t+1
+#: agrees with frame t+1's (bilinearly interpolated) depth within this.
+DEPTH_TOL = 0.5
+#: The four pixels a reprojected point is interpolated from span at most this many pixel sizes
+#: in depth (no interpolation across a depth discontinuity or at grazing incidence: slopes up to
+#: about 55-63 degrees count). Bilinear interpolation of a smooth normal field errs by
+#: O(px^2 kappa^2) and most near grazing: an exact sphere of radius 12 voxels seen at 0.72
+#: voxels per pixel scores 0.021 degree with 2 (0.034 with 4).
+DEPTH_SPAN_PX = 2.0
+
+
+def eye_to_world(normals_eye, plane) -> np.ndarray:
+    """Rotate eye vectors (x right, y up, z toward the viewer) of ``plane``'s view to world
+    (z, y, x): the inverse of :meth:`methods.view.ImagePlane.world_to_eye`."""
+    n = np.asarray(normals_eye, np.float64)
+    cam = np.stack([-n[..., 2], -n[..., 1], n[..., 0]], axis=-1)       # (depth, down, right)
+    return cam @ np.asarray(plane.camera_to_world).T
+
+
+def surface_points(mask, depth, plane) -> np.ndarray:
+    """World points (N, 3) ``o + depth d`` of the hit pixels (row-major order of ``mask``)."""
+    origins, direction = plane.rays_world()
+    return origins[mask] + np.asarray(depth)[mask][:, None] * direction
+
+
+def project(points, plane) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Fractional pixel (row, column) and image depth of world points in ``plane``'s view:
+    the inverse of the pixel mapping of :class:`methods.view.ImagePlane`."""
+    cam = (np.asarray(points, np.float64) - plane.center) @ plane.camera_to_world
+    v = plane.view
+    row = cam[:, 1] / plane.pixel_size + v.height / 2.0 - 0.5
+    col = cam[:, 2] / plane.pixel_size + v.width / 2.0 - 0.5
+    return row, col, cam[:, 0] + plane.radius
+
+
+def _bilinear(mask, depth, normals_world, row, col, pixel_size):
+    """Frame t+1's depth and world normal bilinearly interpolated at (row, col), and which
+    points can be interpolated (4 hit neighbours within the image, depth span bounded)."""
+    h, w = mask.shape
+    r0 = np.floor(row).astype(np.int64)
+    c0 = np.floor(col).astype(np.int64)
+    ok = (r0 >= 0) & (c0 >= 0) & (r0 + 1 < h) & (c0 + 1 < w)
+    r0, c0 = np.where(ok, r0, 0), np.where(ok, c0, 0)
+    fr, fc = (row - r0)[:, None], (col - c0)[:, None]
+    corners = [(r0, c0, (1 - fr) * (1 - fc)), (r0, c0 + 1, (1 - fr) * fc),
+               (r0 + 1, c0, fr * (1 - fc)), (r0 + 1, c0 + 1, fr * fc)]
+    dz = np.stack([depth[r, c] for r, c, _ in corners], axis=1)
+    for r, c, _ in corners:
+        ok &= mask[r, c]
+    dz = np.where(ok[:, None], dz, 0.0)
+    ok &= (dz.max(axis=1) - dz.min(axis=1)) <= DEPTH_SPAN_PX * pixel_size
+    d = sum(wt[:, 0] * depth[r, c] for r, c, wt in corners)
+    n = sum(wt * normals_world[r, c] for r, c, wt in corners)
+    norm = np.linalg.norm(n, axis=1)
+    ok &= norm > 0
+    return np.where(ok, d, np.nan), n / np.where(norm > 0, norm, 1.0)[:, None], ok
+
+
+def pair_normal_angles(mask0, depth0, normal0, plane0, mask1, depth1, normal1,
+                       plane1) -> np.ndarray:
+    """Angles in degrees between the object-space normal of each surface point of frame 0 and
+    that of the same world point in frame 1 (reprojected; only points visible in both)."""
+    pts = surface_points(mask0, depth0, plane0)
+    n0 = eye_to_world(np.asarray(normal0)[mask0], plane0)
+    row, col, d_pred = project(pts, plane1)
+    n1w = eye_to_world(normal1, plane1)
+    depth1 = np.where(mask1, depth1, 0.0)
+    d1, n1, ok = _bilinear(np.asarray(mask1, bool), depth1, n1w, row, col, plane1.pixel_size)
+    ok &= np.abs(np.where(ok, d1, 0.0) - d_pred) <= DEPTH_TOL
+    n0 = n0[ok] / np.linalg.norm(n0[ok], axis=1)[:, None]
+    cos = np.abs((n0 * n1[ok]).sum(axis=1))
+    return np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
+
+
+def flicker_free(masks, depths, normals, planes) -> float | None:
+    """Reference-free, motion- and lighting-compensated flicker: how much the object-space
+    normal at a fixed surface point changes from frame to frame, in degrees.
+
+    Definition: for each consecutive pair (t, t+1) of views (``planes``:
+    :class:`methods.view.ImagePlane` of each frame), every hit pixel of frame t gives a world
+    point ``x = o + depth d`` and a world normal (the eye normal rotated back with frame t's
+    camera, :func:`eye_to_world`). ``x`` is projected into frame t+1 (:func:`project`), where
+    depth and world normal are interpolated bilinearly from the four pixels around it; the
+    point counts if all four are hits, their depths span at most ``DEPTH_SPAN_PX`` pixel sizes
+    and the interpolated depth agrees with x's depth in frame t+1 within ``DEPTH_TOL`` S voxels
+    (visible in both frames). Its value is the angle between the two unit normals, ignoring
+    orientation (each frame faces its normals to its own viewer): ``arccos |n_t . n_{t+1}|``.
+    ``flicker_free`` is the mean over all counted points of all pairs.
+
+    A surface that does not change under the camera motion scores ~0 whatever the lighting
+    (the headlight turns with the camera; the object-space normal of a point does not), while
+    artifacts fixed to T's grid, which turns with the camera, move against the surface and
+    change its normals (LaMar et al. 1999, Section 7: stripes that "ripple"). DESIGN.md,
+    "Metric definitions". ``None`` for fewer than 2 frames; NaN if no point counts.
     """
-    L = _frames(L, "L", np.float64)
-    M = _frames(mask, "mask", bool)
-    if L.shape != M.shape:
-        raise InputError(f"flicker_free: L and mask differ in shape, {L.shape} vs {M.shape}")
-    if len(L) < 3:
+    M = _frames(masks, "masks", bool)
+    D = _frames(depths, "depths", np.float64)
+    N = np.asarray(normals, np.float64)
+    if D.shape != M.shape or N.shape != M.shape + (3,) or len(planes) != len(M):
+        raise InputError(f"flicker_free: masks {M.shape}, depths {D.shape}, normals {N.shape} "
+                         f"and {len(planes)} planes do not describe the same frames")
+    if len(M) < 2:
         return None
-    valid = M[:-2] & M[1:-1] & M[2:]
-    if not valid.any():
-        return float("nan")
-    return float(np.abs(L[2:] - 2.0 * L[1:-1] + L[:-2])[valid].mean())
+    angles = [pair_normal_angles(M[t], D[t], N[t], planes[t], M[t + 1], D[t + 1], N[t + 1],
+                                 planes[t + 1]) for t in range(len(M) - 1)]
+    angles = np.concatenate(angles)
+    return float(angles.mean()) if angles.size else float("nan")
