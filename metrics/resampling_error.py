@@ -372,3 +372,11 @@ DETAIL_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
                     for m in ("vertices_n", "hit_rms", "hit_max", "hit_max_rel", "hits_n",
                               "depth_shift_max", "depth_shift_dropped")) + \
     ("resample_hit_residual_max",)
+
+
+def measure_render(render, volume, iso: float, resampler: str, tracer: str, truth=None,
+                   r2: float | None = None, **kwargs) -> dict:
+    """:func:`measure` of a :class:`methods.render.Render` (call it before the next render:
+    T's buffer is reused) against S's own interpolant of ``resampler`` and ``truth``."""
+    refs = {"scheme": scheme_field(volume, resampler, r2), "truth": truth}
+    return measure(render.resampled, render.hits, volume, iso, tracer, refs, **kwargs)

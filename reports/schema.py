@@ -49,14 +49,17 @@ import re
 SCHEMA_NAME = "isobench.results"
 SCHEMA_VERSION = 1
 
-#: The metric keys of every record, with their definitions (see ``bench/scoring.py``).
+#: The metric keys of every record, with their definitions: the one definition of the key list
+#: (``bench/study/scoring.py`` imports it).
 METRIC_FIELDS: dict[str, str] = {
     "sobel_energy": "mean over the common hits eroded by 2 px of (Sobel(L*_method) - "
                     "Sobel(L*_ref))^2, pooled over frames; (L* per pixel)^2; paper Fig. 6c/d",
     "flicker": "mean |e_{t+1} - e_t|, e_t = L*_method - L*_ref of frame t, over pixels hit by "
                "both in both frames; L* units; null for a single frame",
-    "flicker_free": "mean |L_{t+1} - 2 L_t + L_{t-1}| of the method's own L* (no reference); "
-                    "L* units; null for fewer than 3 frames",
+    "flicker_free": "reference-free, motion- and lighting-compensated flicker: each surface "
+                    "point of frame t reprojected into frame t+1 (depth buffer, known camera; "
+                    "only points visible in both), mean angle between its object-space normals "
+                    "in the two frames; degrees; null for a single frame",
     "depth_err_mean": "mean |d - d_ref| over common hits, S voxel units",
     "depth_err_p95": "95th percentile of |d - d_ref| over common hits, S voxel units",
     "normal_err_deg_mean": "mean angle between the method's and the reference's normals over "
@@ -69,6 +72,33 @@ METRIC_FIELDS: dict[str, str] = {
     "pinholes": "interior pinholes (reference hits the pixel and its 8 neighbours, the method "
                 "misses it), summed over frames",
 }
+
+
+def _resampling_fields() -> dict[str, str]:
+    """The resampling error's keys (paper Sec. 8; metrics/resampling_error.py): the tracer's
+    field (T's interpolant) against S's own interpolant of the resampler's scheme (_vs_scheme)
+    and against the reference's field (_vs_truth); null for the mesh competitor (no T)."""
+    against = {"scheme": "S's own interpolant of the resampler's scheme",
+               "truth": "the reference's field (the analytic field, or the scene's reference)"}
+    out = {}
+    for ref, what in against.items():
+        out.update({
+            f"resample_rms_vs_{ref}": f"RMS of T - {what}, at up to 20000 T vertices (fixed "
+                                      "seed) at least 1 S voxel inside S's box, pooled over "
+                                      "frames; data units",
+            f"resample_max_vs_{ref}": f"max |T - {what}| at the same T vertices; data units",
+            f"resample_rms_rel_vs_{ref}": f"resample_rms_vs_{ref} / (max S - min S)",
+            f"resample_max_rel_vs_{ref}": f"resample_max_vs_{ref} / (max S - min S)",
+            f"resample_hit_rms_rel_vs_{ref}": f"RMS of the tracer's field - {what} at the "
+                                              "render's hit points, / (max S - min S)",
+            f"resample_depth_shift_mean_vs_{ref}": "mean distance along the ray from the hit "
+                                                   f"to the isosurface of {what} (Newton from "
+                                                   "the hit); S voxel units",
+        })
+    return out
+
+
+METRIC_FIELDS.update(_resampling_fields())
 METRIC_KEYS = tuple(METRIC_FIELDS)
 
 #: The timing keys of every record.

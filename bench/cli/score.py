@@ -10,9 +10,11 @@ the Catmull-Rom interpolant of S for a file) over a turntable camera path
 ``score --json`` prints one JSON object: ``params`` (the scene and method), ``metrics`` (exactly
 :data:`bench.study.scoring.METRIC_KEYS`), ``details`` (further statistics) and ``timings``
 (seconds).
-A metric that cannot be measured is ``null``: ``flicker`` with fewer than 2 frames,
-``flicker_free`` with fewer than 3 (a single frame does not show the absence of flicker), a
-statistic over an empty pixel set.
+A metric that cannot be measured is ``null``: ``flicker`` and ``flicker_free`` with fewer than 2
+frames (a single frame does not show the absence of flicker), a statistic over an empty pixel
+set. The ``resample_*`` keys are the resampling error (:mod:`metrics.resampling_error`), vs S's
+own interpolant of the resampler and vs the reference's field; ``details`` adds their counts,
+maxima at the hits and ``resample_hit_residual_max``.
 
 ``animate -o DIR`` writes, for frame t = 000, 001, ...: ``method_t.png`` and
 ``reference_t.png`` (the shaded images, sRGB), ``error_t.png`` (L*_method - L*_ref on the common
@@ -146,7 +148,7 @@ def score_json(s) -> dict:
 _LABELS = {
     "sobel_energy": ("Sobel artifact energy", "(L*/px)^2"),
     "flicker": ("temporal flicker", "L*"),
-    "flicker_free": ("flicker, reference-free", "L*"),
+    "flicker_free": ("flicker, reference-free", "degrees"),
     "depth_err_mean": ("depth error, mean", "voxels"),
     "depth_err_p95": ("depth error, p95", "voxels"),
     "normal_err_deg_mean": ("normal error, mean", "degrees"),
@@ -157,6 +159,14 @@ _LABELS = {
     "coverage_fn": ("false-negative rate", ""),
     "pinholes": ("interior pinholes", "pixels"),
 }
+_LABELS.update({f"resample_{key}_vs_{ref}": (f"{label} vs {ref}", unit)
+                for ref in ("scheme", "truth")
+                for key, label, unit in (("rms", "resampling RMS", "data"),
+                                         ("max", "resampling max", "data"),
+                                         ("rms_rel", "resampling RMS/range", ""),
+                                         ("max_rel", "resampling max/range", ""),
+                                         ("hit_rms_rel", "resampling at hits", ""),
+                                         ("depth_shift_mean", "depth shift", "voxels"))})
 
 
 def _fmt(v) -> str:

@@ -13,7 +13,8 @@ key                      definition
 =======================  =========================================================================
 ``sobel_energy``         :func:`metrics.image.sobel_energy` ((L*/pixel)^2, paper Fig. 6c/d)
 ``flicker``              :func:`metrics.temporal.flicker` (L*); None for 1 frame
-``flicker_free``         :func:`metrics.temporal.flicker_free` (L*); None for < 3 frames
+``flicker_free``         :func:`metrics.temporal.flicker_free` (degrees: object-space normal
+                         change at reprojected surface points); None for 1 frame
 ``depth_err_mean``       mean ``|d - d_ref|`` on common hits (S voxels)
 ``depth_err_p95``        95th percentile of the same
 ``normal_err_deg_mean``  mean normal angle on common hits (degrees)
@@ -23,7 +24,12 @@ key                      definition
 ``coverage_fp``          ``|M & ~R| / |~R|`` (:func:`metrics.image.coverage`)
 ``coverage_fn``          ``|~M & R| / |R|``
 ``pinholes``             interior pinholes, summed over frames
+``resample_*``           the resampling error (:mod:`metrics.resampling_error`; paper Sec. 8),
+                         pooled over frames, vs S's own interpolant (``_vs_scheme``) and vs the
+                         reference's field (``_vs_truth``); None for the mesh competitor
 =======================  =========================================================================
+
+The key list and the definitions are :data:`reports.schema.METRIC_FIELDS` (one definition).
 
 NaN (no pixel to measure) stays NaN here; the CLI's JSON writes it as null.
 """
@@ -40,7 +46,7 @@ from isobench.methods.errors import InputError
 from isobench.methods.render import check_iso, render
 from isobench.methods.shading import Material, shade
 from isobench.methods.tgrid import DEFAULT_FACTOR, MAX_BYTES, available_memory
-from isobench.methods.view import View
+from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
 from isobench.metrics.image import (
     coverage,
@@ -53,13 +59,11 @@ from isobench.metrics.image import (
     sobel_energy,
 )
 from isobench.metrics.reference import DEFAULT_REF_FACTOR, ReferenceMesh, reference_for
+from isobench.metrics.resampling_error import measure_render, pooled
 from isobench.metrics.temporal import flicker, flicker_free
+from isobench.reports.schema import METRIC_KEYS  # noqa: F401  (re-exported: one definition)
 
 DEFAULT_VIEW = View()
-
-METRIC_KEYS = ("sobel_energy", "flicker", "flicker_free", "depth_err_mean", "depth_err_p95",
-               "normal_err_deg_mean", "delta_e_mean", "delta_e_p95", "flip_mean", "coverage_fp",
-               "coverage_fn", "pinholes")
 
 
 @dataclass
@@ -75,6 +79,7 @@ class Frame:
     ref_L: np.ndarray
     sobel: np.ndarray       # skimage Sobel magnitude of L
     ref_sobel: np.ndarray
+    plane: ImagePlane | None = None     # the frame's camera (for flicker_free)
 
 
 @dataclass
@@ -133,9 +138,16 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
     check_frames_memory(view.width, view.height, len(views))
     t0 = time.perf_counter()
     ref = reference if reference is not None else build_reference(volume, fld, iso, ref_factor)
-    renders = render_path(volume, iso, views, resample, trace, factor, solver, skip,
-                          precision, material, **params)
-    result = compare(renders, trace_path(ref, views, material), views)
+    renders, errors = [], []
+    for v in views:
+        r = render(volume, iso, v, resample, trace, factor, solver, skip, precision, material,
+                   **params)
+        errors.append(measure_render(r, volume, iso, resample, trace, ref.field,
+                                     params.get("r2")))
+        r.resampled = None              # T's buffer is reused by the next frame
+        renders.append(r)
+    result = compare(renders, trace_path(ref, views, material), views,
+                     (errors, float(np.ptp(volume.value_range))))
     result.timings["reference_build_s"] = ref.build_s if reference is None else 0.0
     result.timings["total_s"] = time.perf_counter() - t0
     p = {"volume": volume.name, "shape": list(volume.shape), "spacing": list(volume.spacing),
@@ -171,10 +183,12 @@ def trace_path(ref: ReferenceMesh, views: list[View], material: Material = Mater
     return out
 
 
-def compare(renders: list, ref_frames: list, views: list[View]) -> Score:
+def compare(renders: list, ref_frames: list, views: list[View],
+            resampling: tuple[list, float] | None = None) -> Score:
     """Score the method's renders against the reference's frames (same views, in order):
     the :class:`Score` with metrics, details, timings and the :class:`Frame` list (``params``
-    empty)."""
+    empty). ``resampling``: the per-frame :func:`metrics.resampling_error.measure` moments and
+    S's data range (else the resampling error is None)."""
     timings = {k: float(sum(r.timings[k] for r in renders))
                for k in ("resample_s", "bounds_s", "trace_s", "shade_s")}
     timings["reference_trace_s"] = float(sum(h.stats.get("trace_s", 0.0) for h, _ in ref_frames))
@@ -182,15 +196,18 @@ def compare(renders: list, ref_frames: list, views: list[View]) -> Score:
     frames = []
     for v, r, (rh, ref_rgb) in zip(views, renders, ref_frames, strict=True):
         L, ref_L = lightness(r.rgb), lightness(ref_rgb)
-        frames.append(Frame(v, r.hits, r.rgb, rh, ref_rgb, L, ref_L, sobel(L), sobel(ref_L)))
-    metrics, details = score_frames(frames)
+        frames.append(Frame(v, r.hits, r.rgb, rh, ref_rgb, L, ref_L, sobel(L), sobel(ref_L),
+                            r.grid.plane))
+    metrics, details = score_frames(frames, resampling)
     timings["metrics_s"] = time.perf_counter() - t1
     return Score(metrics, details, timings, {}, frames)
 
 
-def score_frames(frames: list[Frame]) -> tuple[dict, dict]:
+def score_frames(frames: list[Frame], resampling: tuple[list, float] | None = None
+                 ) -> tuple[dict, dict]:
     """The metric dict (keys :data:`METRIC_KEYS`) and the further statistics of rendered
-    frames, pooled over all frames (module docstring)."""
+    frames, pooled over all frames (module docstring). ``resampling`` as in :func:`compare`;
+    ``flicker_free`` needs every frame's ``plane`` (else None)."""
     M = np.stack([f.hits.mask for f in frames])
     R = np.stack([f.ref_hits.mask for f in frames])
     d = np.stack([f.hits.depth for f in frames])
@@ -203,6 +220,11 @@ def score_frames(frames: list[Frame]) -> tuple[dict, dict]:
     Lr = np.stack([f.ref_L for f in frames])
     common = M & R
     either = M | R
+    planes = [f.plane for f in frames]
+    has_planes = all(p is not None for p in planes)
+    ff = flicker_free(M, d, n, planes) if has_planes else None
+    ff_ref = flicker_free(R, dr, nr, planes) if has_planes else None
+    rs_metrics, rs_details = pooled(*resampling) if resampling else pooled(None, 0.0)
     cov = coverage(M, R)
     de = depth_error(d, dr, common)
     ne = normal_error(n, nr, common)
@@ -211,7 +233,7 @@ def score_frames(frames: list[Frame]) -> tuple[dict, dict]:
     metrics = {
         "sobel_energy": sobel_energy(L, Lr, common),
         "flicker": flicker(L, Lr, M, R),
-        "flicker_free": flicker_free(L, M),
+        "flicker_free": ff,
         "depth_err_mean": de["mean"],
         "depth_err_p95": de["p95"],
         "normal_err_deg_mean": ne["mean"],
@@ -221,14 +243,16 @@ def score_frames(frames: list[Frame]) -> tuple[dict, dict]:
         "coverage_fp": cov["fp"],
         "coverage_fn": cov["fn"],
         "pinholes": cov["pinholes"],
+        **rs_metrics,
     }
     details = {
         "depth_err_max": de["max"], "normal_err_deg_p95": ne["p95"],
         "normal_err_deg_max": ne["max"], "delta_e_max": dE["max"],
         "flip_mean_image": fl["mean_image"],
-        "flicker_free_reference": flicker_free(Lr, R),
+        "flicker_free_reference": ff_ref,
         "fp_pixels": cov["fp_pixels"], "fn_pixels": cov["fn_pixels"],
         "pixels_method": int(M.sum()), "pixels_reference": int(R.sum()),
         "pixels_common": int(common.sum()),
+        **rs_details,
     }
     return metrics, details

@@ -6,7 +6,8 @@
 1. :func:`task_reference` (per scene): the reference mesh, traced over the scene's camera path;
    writes the reference frames and pictures to the cache, returns their path.
 2. :func:`task_frames` (per scene x method x batch of frames): the method's renders of those
-   frames (hit buffers, linear RGB, per-stage timings, peak memory).
+   frames (hit buffers, linear RGB, per-stage timings, peak memory) and each frame's resampling
+   error (:func:`metrics.resampling_error.measure`, measured after the timed render).
 3. :func:`task_finish` (per scene x method): the metrics over all frames
    (:func:`bench.study.scoring.score_frames`) and the pictures (:mod:`bench.study.pictures`);
    returns the record (:data:`reports.schema.RECORD_FIELDS`).
@@ -231,7 +232,7 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
     views = [scene_views(scene)[i] for i in frames]
     material = Material()
     out = {"frames": list(frames), "mask": [], "depth": [], "normal": [], "rgb": [],
-           "timings": [], "stats": {}}
+           "timings": [], "stats": {}, "resampling": None}
     if method.kind == "mesh":
         _warm_mesh(vol, int(method.factor))
         with _PeakMemory() as pm:
@@ -257,10 +258,13 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
         render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
                scene.solver, scene.skip, scene.precision, material, **params)
         tested = skipped = 0
+        out["resampling"] = []
+        truth = scene_field(scene, vol)
         for v in views:
             with _PeakMemory() as pm:
                 r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
                            scene.solver, scene.skip, scene.precision, material, **params)
+            out["resampling"].append(_resampling_error(r, vol, scene, method, truth))
             t = dict(r.timings)
             t["peak_mem_mb"] = pm.peak_mb
             out["timings"].append(t)
@@ -272,6 +276,14 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
     for k in ("mask", "depth", "normal", "rgb"):
         out[k] = np.stack(out[k])
     return out
+
+
+def _resampling_error(r, vol, scene: Scene, method: MethodSpec, truth) -> dict:
+    from isobench.metrics.resampling_error import measure_render
+    moments = measure_render(r, vol, scene.iso, method.resample, method.trace, truth,
+                             method.r2)
+    r.resampled = None                  # T's buffer is reused by the next frame
+    return moments
 
 
 def _append(out, hits, rgb):
@@ -303,6 +315,7 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     import colour
 
     from isobench.bench.study.scoring import METRIC_KEYS, Frame, score_frames
+    from isobench.methods.view import ImagePlane
     from isobench.metrics.image import lightness, rgb_to_lab, sobel
 
     vol = scene_volume(scene)
@@ -321,8 +334,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
         hits = HitBuffer(cat["mask"][t], cat["depth"][t], cat["normal"][t])
         rh = HitBuffer(ref["mask"][t], ref["depth"][t], ref["normal"][t])
         frames.append(Frame(v, hits, cat["rgb"][t], rh, ref["rgb"][t], L[t], ref["L"][t],
-                            S[t], ref["sobel"][t]))
-    metrics, details = score_frames(frames)
+                            S[t], ref["sobel"][t], ImagePlane.of(vol, v)))
+    errors = [e for b in batches for e in (b.get("resampling") or [])]
+    metrics, details = score_frames(frames, (errors, float(np.ptp(vol.value_range)))
+                                    if errors else None)
     metrics = {k: (metrics[k] if k in scene.metrics else None) for k in METRIC_KEYS}
     mean_t = {k: float(np.mean([t[k] for t in timings]))
               for k in ("resample_s", "bounds_s", "trace_s", "shade_s", "total_s")}

@@ -66,7 +66,16 @@ def test_score_keys_and_an_exact_method_on_the_sphere(sphere):
     assert m["depth_err_p95"] < 1e-4 and m["normal_err_deg_mean"] < 0.1
     assert m["delta_e_mean"] < 0.1 and m["coverage_fp"] < 1e-3 and m["coverage_fn"] < 1e-3
     assert m["pinholes"] == 0 and m["flicker"] < 0.1
-    assert m["flicker_free"] is None                  # needs 3 frames
+    # the reference-free flicker of an exactly representable field is ~0 (measured 0.029 deg:
+    # the bilinear reprojection of the normals, metrics.temporal.DEPTH_SPAN_PX)
+    assert m["flicker_free"] < 0.05
+    assert s.details["flicker_free_reference"] < 0.05
+    # ... and so is its resampling error (float32 storage of T; measured ~1e-8 relative)
+    for ref in ("scheme", "truth"):
+        assert m[f"resample_rms_rel_vs_{ref}"] < 1e-6 and m[f"resample_max_rel_vs_{ref}"] < 1e-6
+        assert m[f"resample_hit_rms_rel_vs_{ref}"] < 1e-6
+        assert m[f"resample_depth_shift_mean_vs_{ref}"] < 1e-5
+    assert s.details["resample_hit_residual_max"] < 1e-6
     assert len(s.frames) == 2 and s.frames[1].view.yaw == 21.0
     assert s.params["reference"] == "analytic field" and s.params["frames"] == 2
     assert s.timings["reference_build_s"] == 0.0        # the mesh was passed in
@@ -78,7 +87,8 @@ def test_score_trilinear_is_worse_than_catmull_rom_on_the_sphere(sphere):
     cr = score(vol, fld, 0.0, "catmull-rom", "tricubic", **kw).metrics
     tl = score(vol, fld, 0.0, "trilinear", "trilinear", **kw).metrics
     assert cr["flicker"] is None and tl["flicker"] is None
-    for key in ("depth_err_mean", "normal_err_deg_mean", "delta_e_mean", "sobel_energy"):
+    for key in ("depth_err_mean", "normal_err_deg_mean", "delta_e_mean", "sobel_energy",
+                "resample_rms_vs_truth", "resample_depth_shift_mean_vs_truth"):
         assert tl[key] > 5 * cr[key]
 
 
