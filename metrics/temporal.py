@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from isobench.methods.catmull_rom import M_C
 from isobench.methods.errors import InputError
 
 
@@ -56,12 +57,13 @@ def flicker(L, ref_L, mask, ref_mask) -> float | None:
 #: Visibility test of a reprojected point (S voxel units): its predicted depth in frame t+1
 #: agrees with frame t+1's (bilinearly interpolated) depth within this.
 DEPTH_TOL = 0.5
-#: The four pixels a reprojected point is interpolated from span at most this many pixel sizes
-#: in depth (no interpolation across a depth discontinuity or at grazing incidence: slopes up to
-#: about 55-63 degrees count). Bilinear interpolation of a smooth normal field errs by
-#: O(px^2 kappa^2) and most near grazing: an exact sphere of radius 12 voxels seen at 0.72
-#: voxels per pixel scores 0.021 degree with 2 (0.034 with 4).
-DEPTH_SPAN_PX = 2.0
+#: The pixels a reprojected point is interpolated from differ in depth by at most this many
+#: pixel sizes per pixel step (no interpolation across a depth discontinuity or at grazing
+#: incidence: surface slopes up to about 63 degrees count).
+DEPTH_SLOPE = 2.0
+#: Taps per axis of the reconstruction at a reprojected point: 4 (bicubic Catmull-Rom,
+#: O(px^3) for a smooth normal field) or 2 (bilinear, O(px^2)).
+TAPS = 4
 
 
 def eye_to_world(normals_eye, plane) -> np.ndarray:
@@ -88,27 +90,40 @@ def project(points, plane) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return row, col, cam[:, 0] + plane.radius
 
 
-def _bilinear(mask, depth, normals_world, row, col, pixel_size):
-    """Frame t+1's depth and world normal bilinearly interpolated at (row, col), and which
-    points can be interpolated (4 hit neighbours within the image, depth span bounded)."""
+def _reconstruct(mask, depth, normals_world, row, col, pixel_size, taps=TAPS):
+    """Frame t+1's depth and world normal at fractional pixels (row, col): the tensor
+    Catmull-Rom (``taps`` 4) or bilinear (2) interpolant of its pixels, and which points can be
+    interpolated (every tap a hit within the image, depth slope bounded by ``DEPTH_SLOPE``)."""
     h, w = mask.shape
+    lo = -1 if taps == 4 else 0
     r0 = np.floor(row).astype(np.int64)
     c0 = np.floor(col).astype(np.int64)
-    ok = (r0 >= 0) & (c0 >= 0) & (r0 + 1 < h) & (c0 + 1 < w)
-    r0, c0 = np.where(ok, r0, 0), np.where(ok, c0, 0)
-    fr, fc = (row - r0)[:, None], (col - c0)[:, None]
-    corners = [(r0, c0, (1 - fr) * (1 - fc)), (r0, c0 + 1, (1 - fr) * fc),
-               (r0 + 1, c0, fr * (1 - fc)), (r0 + 1, c0 + 1, fr * fc)]
-    dz = np.stack([depth[r, c] for r, c, _ in corners], axis=1)
-    for r, c, _ in corners:
-        ok &= mask[r, c]
-    dz = np.where(ok[:, None], dz, 0.0)
-    ok &= (dz.max(axis=1) - dz.min(axis=1)) <= DEPTH_SPAN_PX * pixel_size
-    d = sum(wt[:, 0] * depth[r, c] for r, c, wt in corners)
-    n = sum(wt * normals_world[r, c] for r, c, wt in corners)
+    ok = (r0 + lo >= 0) & (c0 + lo >= 0) & (r0 + lo + taps <= h) & (c0 + lo + taps <= w)
+    r0, c0 = np.where(ok, r0, -lo), np.where(ok, c0, -lo)
+    wr, wc = _weights(row - r0, taps), _weights(col - c0, taps)
+    d = np.zeros(len(row))
+    n = np.zeros((len(row), 3))
+    dmin, dmax = np.full(len(row), np.inf), np.full(len(row), -np.inf)
+    for a in range(taps):
+        for b in range(taps):
+            r, c = r0 + lo + a, c0 + lo + b
+            ok &= mask[r, c]
+            wt = wr[:, a] * wc[:, b]
+            d += wt * depth[r, c]
+            n += wt[:, None] * normals_world[r, c]
+            dmin, dmax = np.minimum(dmin, depth[r, c]), np.maximum(dmax, depth[r, c])
+    ok &= (dmax - dmin) <= DEPTH_SLOPE * (taps - 1) * pixel_size
     norm = np.linalg.norm(n, axis=1)
     ok &= norm > 0
     return np.where(ok, d, np.nan), n / np.where(norm > 0, norm, 1.0)[:, None], ok
+
+
+def _weights(t, taps):
+    """(N, taps) interpolation weights at fractions t: Catmull-Rom ``[1 t t^2 t^3] M_C`` or
+    linear."""
+    if taps == 2:
+        return np.stack([1.0 - t, t], axis=1)
+    return np.stack([np.ones_like(t), t, t * t, t ** 3], axis=1) @ M_C
 
 
 def pair_normal_angles(mask0, depth0, normal0, plane0, mask1, depth1, normal1,
@@ -120,7 +135,8 @@ def pair_normal_angles(mask0, depth0, normal0, plane0, mask1, depth1, normal1,
     row, col, d_pred = project(pts, plane1)
     n1w = eye_to_world(normal1, plane1)
     depth1 = np.where(mask1, depth1, 0.0)
-    d1, n1, ok = _bilinear(np.asarray(mask1, bool), depth1, n1w, row, col, plane1.pixel_size)
+    d1, n1, ok = _reconstruct(np.asarray(mask1, bool), depth1, n1w, row, col,
+                              plane1.pixel_size)
     ok &= np.abs(np.where(ok, d1, 0.0) - d_pred) <= DEPTH_TOL
     n0 = n0[ok] / np.linalg.norm(n0[ok], axis=1)[:, None]
     cos = np.abs((n0 * n1[ok]).sum(axis=1))
@@ -135,10 +151,10 @@ def flicker_free(masks, depths, normals, planes) -> float | None:
     :class:`methods.view.ImagePlane` of each frame), every hit pixel of frame t gives a world
     point ``x = o + depth d`` and a world normal (the eye normal rotated back with frame t's
     camera, :func:`eye_to_world`). ``x`` is projected into frame t+1 (:func:`project`), where
-    depth and world normal are interpolated bilinearly from the four pixels around it; the
-    point counts if all four are hits, their depths span at most ``DEPTH_SPAN_PX`` pixel sizes
-    and the interpolated depth agrees with x's depth in frame t+1 within ``DEPTH_TOL`` S voxels
-    (visible in both frames). Its value is the angle between the two unit normals, ignoring
+    depth and world normal are interpolated from the 4 x 4 pixels around it (bicubic
+    Catmull-Rom, ``TAPS``); the point counts if all are hits, their depths change by at most
+    ``DEPTH_SLOPE`` pixel sizes per pixel and the interpolated depth agrees with x's depth in
+    frame t+1 within ``DEPTH_TOL`` S voxels (visible in both frames). Its value is the angle between the two unit normals, ignoring
     orientation (each frame faces its normals to its own viewer): ``arccos |n_t . n_{t+1}|``.
     ``flicker_free`` is the mean over all counted points of all pairs.
 

@@ -93,11 +93,11 @@ SPHERE_VIEWS = [View(20.0 + t, 10.0, 0.0, width=96, height=96) for t in range(3)
 
 
 def test_flicker_free_of_an_exact_sphere_is_zero():
-    """Rotating camera and headlight, fixed surface: ~no flicker. What is left is the bilinear
-    interpolation of the normals at the reprojected points, O(px^2 kappa^2): measured 0.021
-    degree here (radius 12 voxels, 0.72 voxels per pixel); asserted below 0.03."""
+    """Rotating camera and headlight, fixed surface: ~no flicker. What is left is the bicubic
+    interpolation of the normals at the reprojected points: measured 0.0008 degree here
+    (radius 12 voxels, 0.72 voxels per pixel; bilinear gave 0.021); asserted below 0.005."""
     m, d, n, planes = _stack(_sphere_frames(SPHERE_VIEWS))
-    assert flicker_free(m, d, n, planes) < 0.03
+    assert flicker_free(m, d, n, planes) < 0.005
 
 
 def test_flicker_free_measures_an_injected_normal_perturbation():
@@ -110,7 +110,7 @@ def test_flicker_free_measures_an_injected_normal_perturbation():
     tilted = plane0.world_to_eye(_tilt(nw0, delta, mask0))
     m, d, n, planes = _stack(frames)
     n[0] = np.where(mask0[..., None], tilted, 0.0)
-    assert flicker_free(m, d, n, planes) == pytest.approx(delta, abs=0.03)
+    assert flicker_free(m, d, n, planes) == pytest.approx(delta, abs=0.005)
     # fixed to the object: the half-space x > c_x, in both frames
     for t, (mask, _, _, plane, nw) in enumerate(frames):
         origins, dirs = plane.rays_world()
