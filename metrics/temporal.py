@@ -154,8 +154,9 @@ def flicker_free(masks, depths, normals, planes) -> float | None:
     depth and world normal are interpolated from the 4 x 4 pixels around it (bicubic
     Catmull-Rom, ``TAPS``); the point counts if all are hits, their depths change by at most
     ``DEPTH_SLOPE`` pixel sizes per pixel and the interpolated depth agrees with x's depth in
-    frame t+1 within ``DEPTH_TOL`` S voxels (visible in both frames). Its value is the angle between the two unit normals, ignoring
-    orientation (each frame faces its normals to its own viewer): ``arccos |n_t . n_{t+1}|``.
+    frame t+1 within ``DEPTH_TOL`` S voxels (visible in both frames). Its value is the angle
+    between the two unit normals, ignoring orientation (each frame faces its normals to its own
+    viewer): ``arccos |n_t . n_{t+1}|``.
     ``flicker_free`` is the mean over all counted points of all pairs.
 
     A surface that does not change under the camera motion scores ~0 whatever the lighting
