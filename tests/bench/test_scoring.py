@@ -198,11 +198,15 @@ def test_cli_animate_failure_leaves_no_partial_output(tmp_path, monkeypatch, cap
 # apart, Sobel artifact energy and flicker pooled over the frames. Measured ratios tl / cr:
 #
 # scene                                          reference          sobel   flicker  flicker_free
-# Marschner-Lobb 41^3, from above (0,180,25),    analytic, rf 4     1.70    1.92     2.35
+# Marschner-Lobb 41^3, from above (0,180,25),    analytic, rf 4     1.70    1.92     4.36
 #   zoom 2.5, turning about the view axis (roll)
 # skull 68x64x64 (30,-70,0), zoom 3, yaw         Catmull-Rom of S   2.60    1.25     0.97
 # skull 68x64x64 (30,-70,0), zoom 3, yaw         analytic, rf 2     0.62    0.97     0.97
-# skull with edge width 1.3 voxels, zoom 1, yaw  analytic, rf 2     2.14    1.43     1.30
+# skull with edge width 1.3 voxels, zoom 1, yaw  analytic, rf 2     2.14    1.43     1.60
+#
+# (flicker_free is reference-free: the same on both skull references. The last column is the
+# motion-compensated normal flicker of metrics.temporal; the L* second difference it replaced
+# measured 2.35 and 1.30.)
 #
 # Marschner-Lobb is viewed straight down the z axis so that S's side faces, where the caster's
 # background closure leaves staircase caps, are edge-on; the path turns about the view axis to
@@ -245,7 +249,7 @@ def test_claim_on_marschner_lobb():
                 {"analytic": build_reference(vol, ph.field(), ph.default_iso, 4)})["analytic"]
     assert r["sobel_energy"] >= 1.5          # measured 1.70
     assert r["flicker"] >= 1.6               # measured 1.92
-    assert r["flicker_free"] >= 2.0          # measured 2.35
+    assert r["flicker_free"] >= 3.5          # measured 4.36
 
 
 def test_claim_on_the_skull_against_the_catmull_rom_reference(skull_ratios):
@@ -260,4 +264,29 @@ def test_claim_on_the_skull_against_the_analytic_field(skull_ratios):
     r = skull_ratios["analytic"]
     assert r["sobel_energy"] >= 1.8          # measured 2.14
     assert r["flicker"] >= 1.25              # measured 1.43
-    assert r["flicker_free"] >= 1.15         # measured 1.30
+    assert r["flicker_free"] >= 1.4          # measured 1.60
+
+
+RAYCAST = [(r, t) for r in ("trilinear", "catmull-rom", "hardy") for t in ("trilinear",
+                                                                          "tricubic")]
+
+
+@pytest.mark.parametrize("name, view, axis", [
+    ("marschner-lobb", View(0.0, 180.0, 25.0, 96, 96, 2.5), "roll"),
+    ("skull", View(30.0, -70.0, 0.0, 96, 96, 1.0), "yaw")])
+def test_reference_free_flicker_ranks_the_reference_below_every_method(name, view, axis):
+    """The motion-compensated flicker_free sees artifacts, not the moving camera and light:
+    the Embree reference (analytic field) scores below every ray-cast method. Measured at
+    128 x 128, 4 frames: ML reference 1.32 deg, methods 5.2 (hardy/tricubic) .. 23.4
+    (trilinear/trilinear); skull reference 0.10, methods 0.75 .. 1.95."""
+    ph = get_phantom(name)
+    vol = ph.volume()
+    views = camera_path(view, 3, 1.0, axis)
+    ref_frames = trace_path(build_reference(vol, ph.field(), ph.default_iso, 2), views)
+    scores = {m: compare(render_path(vol, ph.default_iso, views, *m), ref_frames, views)
+              for m in RAYCAST}
+    ref_score = scores[RAYCAST[0]].details["flicker_free_reference"]
+    for m, s in scores.items():
+        assert ref_score < s.metrics["flicker_free"], m
+        assert s.details["flicker_free_reference"] == ref_score
+    assert scores[CR].metrics["flicker_free"] < scores[TL].metrics["flicker_free"]
