@@ -70,12 +70,22 @@ def test_run_writes_results_csv_report_and_pictures(tiny):
         assert set(rec["metrics"]) == set(METRIC_KEYS)
         assert set(rec["timings"]) == set(TIMING_KEYS)
         assert rec["frames"] == 2
-        assert rec["metrics"]["flicker_free"] is None          # needs 3 frames: null, not NaN
+        assert rec["metrics"]["flicker_free"] > 0              # 2 frames: one pair
         assert rec["metrics"]["sobel_energy"] >= 0
         assert rec["timings"]["total_s"] > 0 and rec["timings"]["peak_mem_mb"] >= 0
         folder = out / "images" / "tiny-torus"
         assert any(folder.iterdir())
-    mesh = res["records"][-1]
+    # the resampling error: measured for every ray-cast record, null for the mesh (no T)
+    tl, cr, cr1, mesh = res["records"]
+    resample_keys = [k for k in METRIC_KEYS if k.startswith("resample_")]
+    for rec in (tl, cr, cr1):
+        assert all(isinstance(rec["metrics"][k], float) for k in resample_keys), rec["label"]
+        assert rec["details"]["resample_hit_residual_max"] < 1e-6
+    assert all(mesh["metrics"][k] is None for k in resample_keys)
+    # the torus is not a quadratic: trilinear's T is farther from the truth than Catmull-Rom's
+    assert tl["metrics"]["resample_rms_vs_truth"] > 3 * cr["metrics"]["resample_rms_vs_truth"]
+    assert cr["metrics"]["resample_rms_rel_vs_scheme"] < 1e-6      # T = S's interpolant at
+    assert tl["metrics"]["resample_rms_rel_vs_scheme"] < 1e-6      # its vertices (float32)
     assert mesh["kind"] == "mesh" and mesh["series"] == ["mesh"]
     assert mesh["timings"]["build_s"] > 0 and mesh["timings"]["bounds_s"] == 0
     assert mesh["details"]["triangles"] > 0
