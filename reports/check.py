@@ -43,7 +43,7 @@ LEVELS = {"pass": 0, "warn": 1, "fail": 2}
 TOLERANCES: dict[str, dict[str, tuple[float, float]]] = {
     "sobel_energy": {"warn": (0.01, 0.02), "fail": (0.05, 0.10)},
     "flicker": {"warn": (0.01, 0.02), "fail": (0.05, 0.10)},
-    "flicker_free": {"warn": (0.01, 0.02), "fail": (0.05, 0.10)},
+    "flicker_free": {"warn": (0.01, 0.02), "fail": (0.05, 0.10)},      # degrees
     "depth_err_mean": {"warn": (0.001, 0.02), "fail": (0.005, 0.10)},
     "depth_err_p95": {"warn": (0.001, 0.02), "fail": (0.005, 0.10)},
     "normal_err_deg_mean": {"warn": (0.02, 0.02), "fail": (0.1, 0.10)},
@@ -54,6 +54,10 @@ TOLERANCES: dict[str, dict[str, tuple[float, float]]] = {
     "coverage_fn": {"warn": (0.0005, 0.05), "fail": (0.002, 0.25)},
     "pinholes": {"warn": (1.0, 0.05), "fail": (5.0, 0.25)},
 }
+#: the resampling error (fixed samples, deterministic): relative changes; the absolute floor
+#: keeps float32 rounding noise (~1e-8 of the data range, vs the scheme) from counting.
+TOLERANCES.update({k: {"warn": (1e-6, 0.02), "fail": (1e-5, 0.10)}
+                   for k in METRIC_KEYS if k.startswith("resample_")})
 
 #: (better method, worse method, metrics): the paper's findings the code must reproduce.
 ORDERINGS = (("catmull-rom/tricubic", "trilinear/trilinear", ("sobel_energy", "flicker")),)

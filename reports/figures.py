@@ -6,6 +6,11 @@
   that metric) are ringed and joined by a step line. The sweeps are their own series, joined
   in parameter order: the T factor (``factor``), Hardy's R^2 (``r2``) and the marching-cubes
   competitor's factor (``mesh``).
+* :func:`resampling_figure`: per scene, the resampling error (paper Sec. 8,
+  ``resample_*`` metrics) against the T factor: relative RMS at T's vertices, relative RMS at
+  the hit points and the mean depth shift, vs the truth (solid) and vs S's own interpolant of
+  the scheme (dashed); one line per ray-cast method measured at several factors (the factor
+  sweep), single points for the others.
 * :func:`colorbar_figure`: a horizontal colour bar of a scale
   ``{"cmap", "vmin", "vmax", "label"}``, the same numbers the runner used for its heat maps.
 
@@ -25,7 +30,7 @@ PARETO_METRICS = ("sobel_energy", "flicker", "depth_err_mean", "normal_err_deg_m
 METRIC_LABELS = {
     "sobel_energy": "Sobel artifact energy ((L*/px)²)",
     "flicker": "flicker (L*)",
-    "flicker_free": "reference-free flicker (L*)",
+    "flicker_free": "reference-free flicker (°)",
     "depth_err_mean": "mean depth error (voxels)",
     "depth_err_p95": "p95 depth error (voxels)",
     "normal_err_deg_mean": "mean normal error (°)",
@@ -36,6 +41,18 @@ METRIC_LABELS = {
     "coverage_fn": "false-negative coverage",
     "pinholes": "pinholes",
 }
+METRIC_LABELS.update({
+    f"resample_{key}_vs_{ref}": f"resampling error vs {ref}: {text}"
+    for ref in ("scheme", "truth")
+    for key, text in (("rms", "RMS at T vertices"), ("max", "max at T vertices"),
+                      ("rms_rel", "RMS at T vertices / range"),
+                      ("max_rel", "max at T vertices / range"),
+                      ("hit_rms_rel", "RMS at hits / range"),
+                      ("depth_shift_mean", "mean depth shift (voxels)"))})
+RESAMPLING_PANELS = (("resample_rms_rel_vs", "at T's vertices: RMS / data range"),
+                     ("resample_hit_rms_rel_vs", "at the hits: RMS / data range"),
+                     ("resample_depth_shift_mean_vs", "depth shift, mean (voxels)"))
+RESAMPLING_STYLE = {"truth": ("-", "vs truth"), "scheme": ("--", "vs S's own interpolant")}
 RESAMPLER_COLOURS = {"trilinear": "#d1495b", "catmull-rom": "#00798c", "hardy": "#edae49",
                      "marching-cubes": "#5c5c8a"}
 EXTRA_COLOURS = ("#66a182", "#8d6a9f", "#2e4057", "#c97b84")
@@ -196,6 +213,53 @@ def pareto_figure(records: list[dict], path, title: str = "",
     handles.append(Line2D([], [], ls="-", marker="o", mfc="none", color="#222",
                           label="Pareto front"))
     fig.legend(handles=handles, loc="outside lower center", ncols=min(6, len(handles)),
+               fontsize=8, frameon=False)
+    if title:
+        fig.suptitle(title, fontsize=11)
+    return _save_svg(fig, Path(path))
+
+
+def resampling_figure(records: list[dict], path, title: str = "") -> str | None:
+    """Write the resampling error of one scene's ray-cast ``records`` against the T factor as
+    SVG (module docstring); returns the path, or None if no record measured it."""
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    recs = [r for r in records if r["kind"] == "raycast"]
+    groups: dict[tuple, list] = {}
+    for r in recs:
+        groups.setdefault((r["resample"], r["trace"], r["params"].get("r2")), []).append(r)
+    if not any(_finite(r["metrics"].get(f"{RESAMPLING_PANELS[0][0]}_truth")) or
+               _finite(r["metrics"].get(f"{RESAMPLING_PANELS[0][0]}_scheme")) for r in recs):
+        return None
+    fig = Figure(figsize=(12.0, 3.4), layout="constrained")
+    axes = fig.subplots(1, len(RESAMPLING_PANELS), squeeze=False).ravel()
+    for ax, (prefix, label) in zip(axes, RESAMPLING_PANELS):
+        positive = []
+        for (rs, tr, _), g in groups.items():
+            g = sorted(g, key=lambda r: r["params"]["factor"])
+            for ref, (ls, _) in RESAMPLING_STYLE.items():
+                pts = [(r["params"]["factor"], r["metrics"].get(f"{prefix}_{ref}")) for r in g]
+                pts = [(x, y) for x, y in pts if _finite(y)]
+                if not pts:
+                    continue
+                positive += [y for _, y in pts if y > 0]
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], ls if len(pts) > 1 else "",
+                        marker=_marker(tr), ms=5, lw=1.1, color=_colour(rs), alpha=0.9)
+        if positive and max(positive) / min(positive) > 20:
+            ax.set_yscale("log")
+        ax.set_title(label, fontsize=10)
+        ax.set_xlabel("T factor (T spacing = S spacing / factor)", fontsize=8.5)
+        ax.tick_params(labelsize=7.5)
+        ax.grid(True, lw=0.4, alpha=0.4)
+        ax.spines[["top", "right"]].set_visible(False)
+    handles = [Line2D([], [], ls="", marker="o", color=_colour(n), label=n)
+               for n in dict.fromkeys(r["resample"] for r in recs)]
+    handles += [Line2D([], [], ls="", marker=_marker(n), color="#666", label=f"tracer: {n}")
+                for n in dict.fromkeys(r["trace"] for r in recs)]
+    handles += [Line2D([], [], ls=ls, color="#666", label=text)
+                for ls, text in RESAMPLING_STYLE.values()]
+    fig.legend(handles=handles, loc="outside lower center", ncols=min(7, len(handles)),
                fontsize=8, frameon=False)
     if title:
         fig.suptitle(title, fontsize=11)

@@ -42,6 +42,7 @@ from isobench.reports.figures import (
     colorbar_figure,
     pareto_figure,
     pareto_front,
+    resampling_figure,
 )
 from isobench.reports.perf import perf_section
 from isobench.reports.schema import (
@@ -63,6 +64,11 @@ METRIC_SHORT = {"sobel_energy": "Sobel", "flicker": "flicker", "flicker_free": "
                 "normal_err_deg_mean": "normal °", "delta_e_mean": "ΔE",
                 "delta_e_p95": "ΔE p95", "flip_mean": "FLIP", "coverage_fp": "FP",
                 "coverage_fn": "FN", "pinholes": "pinholes"}
+METRIC_SHORT.update({f"resample_{key}_vs_{ref}": f"{'T−S' if ref == 'scheme' else 'T−truth'} {text}"
+                     for ref in ("scheme", "truth")
+                     for key, text in (("rms", "rms"), ("max", "max"), ("rms_rel", "rms rel"),
+                                       ("max_rel", "max rel"), ("hit_rms_rel", "hits rel"),
+                                       ("depth_shift_mean", "Δdepth"))})
 STAGES = (("resample_s", "resample"), ("bounds_s", "bounds"), ("trace_s", "trace"),
           ("shade_s", "shade"), ("total_s", "total"))
 
@@ -131,6 +137,8 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
     fig_dir = out_dir / "figures"
     pareto = pareto_figure(records, fig_dir / f"pareto-{s}.svg",
                            title=f"{name}: time per frame against error") if records else None
+    resampling = resampling_figure(records, fig_dir / f"resampling-{s}.svg",
+                                   title=f"{name}: the resampling error against the T factor")
     scales = a.get("scales", {})
     bars = {}
     for key, scale in scales.items():
@@ -186,6 +194,8 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
                             "traced with Embree")]
     return {"name": name, "slug": s, "description": scene["description"], "params": params,
             "pareto": Path(pareto).relative_to(out_dir).as_posix() if pareto else None,
+            "resampling": Path(resampling).relative_to(out_dir).as_posix() if resampling
+            else None,
             "metric_cols": [(k, METRIC_SHORT.get(k, k), METRIC_FIELDS[k]) for k in metric_cols],
             "rows": rows, "stages": STAGES, "tracers": tracers,
             "matrix": [(rs, [card(r) for r in cells]) for rs, cells in mrows],

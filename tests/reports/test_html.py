@@ -2,7 +2,7 @@
 
 import re
 
-from isobench.reports.figures import pareto_front
+from isobench.reports.figures import pareto_front, resampling_figure
 from isobench.reports.html import fmt, render_report
 
 
@@ -19,6 +19,33 @@ def test_report_is_self_contained(tiny):
         assert label in html
     svg = (tiny["out"] / "figures" / "pareto-tiny-torus.svg").read_text()
     assert svg.lstrip().startswith("<?xml") and "Pareto front" in svg
+
+
+def test_report_shows_the_resampling_error(tiny):
+    html = (tiny["out"] / "index.html").read_text()
+    assert "resampling-tiny-torus.svg" in html and "The resampling error" in html
+    for key in ("resample_rms_rel_vs_truth", "resample_depth_shift_mean_vs_scheme"):
+        assert key in html                          # table header titles and the glossary
+    svg = (tiny["out"] / "figures" / "resampling-tiny-torus.svg").read_text()
+    assert "T factor" in svg and "vs truth" in svg
+
+
+def _rec(resample, trace, factor, value, kind="raycast"):
+    m = {f"resample_{k}_vs_{ref}": (value if kind == "raycast" else None)
+         for ref in ("scheme", "truth") for k in ("rms_rel", "hit_rms_rel", "depth_shift_mean")}
+    return {"kind": kind, "resample": resample, "trace": trace, "metrics": m,
+            "params": {"factor": factor, "r2": None}}
+
+
+def test_resampling_figure_draws_a_factor_sweep_and_skips_scenes_without_it(tmp_path):
+    recs = [_rec("catmull-rom", "tricubic", f, 0.01 / f) for f in (1.0, 2.0, 3.0)]
+    recs.append(_rec("trilinear", "trilinear", 2.0, 0.03))
+    path = resampling_figure(recs, tmp_path / "r.svg", title="sweep")
+    svg = (tmp_path / "r.svg").read_text()
+    assert path == str(tmp_path / "r.svg") and "sweep" in svg and "tracer: tricubic" in svg
+    assert resampling_figure([_rec("marching-cubes", "embree", 1.0, 0, "mesh")],
+                             tmp_path / "m.svg") is None
+    assert not (tmp_path / "m.svg").exists()
 
 
 def test_report_without_pictures(tiny, tmp_path):
