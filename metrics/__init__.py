@@ -5,8 +5,8 @@ image and temporal metrics (DESIGN.md, "The house", floor 2; imports ``methods``
   a continuous field traced with Embree (embreex).
 * :mod:`metrics.groundtruth`: :class:`~metrics.groundtruth.GroundTruth`, the first root of the
   analytic field along every pixel ray.
-* :mod:`metrics.image`, :mod:`metrics.temporal`: the metrics, registered by canonical name in
-  :data:`METRICS` (dispatch with :func:`metric`).
+* :mod:`metrics.image`, :mod:`metrics.temporal`, :mod:`metrics.resampling_error`: the metrics,
+  registered by canonical name in :data:`METRICS` (dispatch with :func:`metric`).
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ from isobench.metrics.image import (
     sobel_energy,
     sobel_maps,
 )
+from isobench.metrics.resampling_error import measure as resampling_error
 from isobench.metrics.temporal import flicker, flicker_free
 
 #: Canonical metric name -> function (in the manner of colour's ``DELTA_E_METHODS``).
@@ -34,6 +35,7 @@ METRICS = {
     "flip": flip_error,
     "flicker": flicker,
     "flicker_free": flicker_free,
+    "resampling_error": resampling_error,
 }
 
 
@@ -47,4 +49,5 @@ def metric(name: str):
 
 
 __all__ = ["METRICS", "coverage", "delta_e_2000", "depth_error", "flicker", "flicker_free",
-           "flip_error", "lightness", "metric", "normal_error", "sobel_energy", "sobel_maps"]
+           "flip_error", "lightness", "metric", "normal_error", "resampling_error", "sobel_energy",
+           "sobel_maps"]

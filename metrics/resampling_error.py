@@ -60,8 +60,17 @@ INSET = 1.0
 NEWTON_STEPS = 3
 GRAZING = 0.1
 MAX_SHIFT = 2.0
-SETS = ("vertices", "hits")
+HARDY_CHUNK = 4096
 REFERENCES = ("scheme", "truth")
+#: The metric keys this module fills (reports.schema.METRIC_FIELDS defines them).
+METRIC_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
+                    for m in ("rms", "max", "rms_rel", "max_rel", "hit_rms_rel",
+                              "depth_shift_mean"))
+#: The further statistics (a record's ``details``).
+DETAIL_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
+                    for m in ("vertices_n", "hit_rms", "hit_max", "hit_max_rel", "hits_n",
+                              "depth_shift_max", "depth_shift_dropped")) + \
+    ("resample_hit_residual_max",)
 
 
 # -- point interpolants of S ---------------------------------------------------------------
@@ -147,6 +156,13 @@ class HardyField:
 
     def _eval(self, points):
         p = np.asarray(points, np.float64).reshape(-1, 3)
+        val, grad = np.empty(len(p)), np.empty((len(p), 3))
+        for a in range(0, len(p), HARDY_CHUNK):      # (chunk, 64, 3) temporaries
+            val[a:a + HARDY_CHUNK], grad[a:a + HARDY_CHUNK] = self._eval_chunk(
+                p[a:a + HARDY_CHUNK])
+        return val, grad
+
+    def _eval_chunk(self, p):
         shape = np.asarray(self.values.shape)
         c, t = _cells(p / self.scale, shape)
         ix = np.clip(c[:, None, :] + self.offsets[None], 0, shape - 1)       # (N, 64, 3)
@@ -364,14 +380,6 @@ def pooled(frames: list[dict] | None, value_range: float) -> tuple[dict, dict]:
     details["resample_hit_residual_max"] = float(max(res)) if res else None
     return metrics, details
 
-
-METRIC_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
-                    for m in ("rms", "max", "rms_rel", "max_rel", "hit_rms_rel",
-                              "depth_shift_mean"))
-DETAIL_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
-                    for m in ("vertices_n", "hit_rms", "hit_max", "hit_max_rel", "hits_n",
-                              "depth_shift_max", "depth_shift_dropped")) + \
-    ("resample_hit_residual_max",)
 
 
 def measure_render(render, volume, iso: float, resampler: str, tracer: str, truth=None,

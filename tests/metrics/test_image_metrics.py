@@ -29,7 +29,7 @@ from isobench.metrics.image import (
 
 def test_registry_names_and_dispatch():
     assert set(METRICS) == {"coverage", "depth_error", "normal_error", "delta_e_2000",
-                            "sobel_energy", "flip", "flicker", "flicker_free"}
+                            "sobel_energy", "flip", "flicker", "flicker_free", "resampling_error"}
     assert metric("coverage") is coverage
     with pytest.raises(InputError, match="unknown"):
         metric("psnr")

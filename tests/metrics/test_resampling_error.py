@@ -162,6 +162,13 @@ def test_depth_shift_of_a_plane_is_the_known_distance():
     assert ok.tolist() == [True, True, False]            # 6 voxels away: beyond MAX_SHIFT
 
 
+def test_registered_and_defined_once_in_the_schema():
+    from isobench.metrics import metric
+    from isobench.reports import schema
+    assert metric("resampling_error") is measure
+    assert tuple(k for k in schema.METRIC_KEYS if k.startswith("resample_")) == METRIC_KEYS
+
+
 def test_pooled_over_frames_and_none_for_a_method_without_t():
     a = {"n": 2, "sumsq": 2.0 ** 2 + 1.0, "max": 2.0}
     b = {"n": 3, "sumsq": 3 * 4.0, "max": 2.0}
