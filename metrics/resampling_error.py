@@ -22,13 +22,15 @@ Definitions. For a render with resampler R at T factor F and tracer P:
   where S's box cuts the solid, and the boundary cells where every interpolant is clamped, are
   left out):
 
-  - ``vertices``: up to ``vertex_samples`` T vertices (uniform without replacement, fixed
-    ``seed``) among those T holds: all of T when it was resampled densely, only those of a
-    sparse plan (:mod:`methods.casting.sparse`: the vertices near the isosurface, the only ones
-    the tracer reads) otherwise.
   - ``hits``: the render's hit points ``x = o + depth d`` (pixel ray origin ``o`` on the image
     plane, unit view direction ``d``, :meth:`methods.view.ImagePlane.rays_world`), all of them
     or a fixed-seed subset of ``hit_samples``.
+  - ``vertices``: the distinct vertices of the T cells holding those hits (the T values that
+    decide the drawn surface), up to ``vertex_samples`` of them (uniform without replacement,
+    fixed ``seed``). Why these and not all of T: a sparse T (:mod:`methods.casting.sparse`, the
+    default) holds only vertices near the isosurface, and which ones depends on the
+    resampler's bounds (Hardy's T is dense); the cells of the hits are held by every T and are
+    the same kind of set for every method, so the numbers compare.
 
 * errors ``e = g(x) - f(x)``: RMS and max of ``|e|`` per sample set and reference; the
   relative variants divide by S's data range ``max S - min S``.
@@ -204,30 +206,23 @@ def _inside(s_idx: np.ndarray, shape, inset: float) -> np.ndarray:
     return np.all((s_idx >= inset) & (s_idx <= n - 1.0 - inset), axis=-1)
 
 
-def vertex_samples(resampled, n: int = VERTEX_SAMPLES, seed: int = SEED,
+def vertex_samples(resampled, hit_t: np.ndarray, n: int = VERTEX_SAMPLES, seed: int = SEED,
                    inset: float = INSET) -> np.ndarray:
-    """Integer T indices (N, 3) (k, j, i) of up to ``n`` T vertices that T holds (all, or a
-    sparse plan's), drawn uniformly without replacement with ``seed``, then kept if at least
-    ``inset`` S steps inside S's box (module docstring)."""
+    """Integer T indices (N, 3) (k, j, i): the distinct vertices of the T cells that hold the
+    hit points ``hit_t`` (fractional T indices), kept if at least ``inset`` S steps inside S's
+    box, then up to ``n`` of them drawn uniformly without replacement with ``seed``."""
     nk, nj, ni = resampled.grid.shape
-    plan = resampled.plan
-    if plan is None:
-        start = np.zeros((nj, ni), np.int64)
-        stop = np.full((nj, ni), nk, np.int64)
-    else:
-        start, stop = plan.vert_start, plan.vert_stop
-    counts = np.maximum(stop - start, 0).ravel()
-    total = int(counts.sum())
-    if total == 0:
+    if len(hit_t) == 0:
         return np.zeros((0, 3), np.int64)
-    rng = np.random.default_rng(seed)
-    pick = np.sort(rng.choice(total, size=min(n, total), replace=False))
-    ends = np.cumsum(counts)
-    col = np.searchsorted(ends, pick, side="right")
-    k = start.ravel()[col] + pick - (ends[col] - counts[col])
-    t_idx = np.stack([k, col // ni, col % ni], axis=1)
-    s_idx = _t_to_s(resampled, t_idx)
-    return t_idx[_inside(s_idx, resampled.source_shape, inset)]
+    top = np.array([nk - 2, nj - 2, ni - 2])
+    base = np.clip(np.floor(hit_t).astype(np.int64), 0, top)
+    corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
+    t_idx = np.unique((base[:, None, :] + corners[None]).reshape(-1, 3), axis=0)
+    t_idx = t_idx[_inside(_t_to_s(resampled, t_idx), resampled.source_shape, inset)]
+    if len(t_idx) > n:
+        pick = np.random.default_rng(seed).choice(len(t_idx), n, replace=False)
+        t_idx = t_idx[np.sort(pick)]
+    return t_idx
 
 
 def _t_to_s(resampled, t_idx):
@@ -300,12 +295,13 @@ def measure(resampled, hits, volume, iso: float, tracer: str, references: dict,
                              f"got {name!r}")
     scale = np.asarray(volume.world_scale, np.float64)
     t = np.asarray(resampled.values)
-    t_idx = vertex_samples(resampled, vertex_n, seed, inset)
+    h_world, direction = hit_samples(resampled, hits, scale, hit_n, seed, inset)
+    h_t = _world_to_t(resampled, h_world, scale)
+    t_idx = vertex_samples(resampled, h_t, vertex_n, seed, inset)
     v_world = _t_to_s(resampled, t_idx) * scale
     v_vals = np.asarray(t[t_idx[:, 0], t_idx[:, 1], t_idx[:, 2]], np.float64)
-    h_world, direction = hit_samples(resampled, hits, scale, hit_n, seed, inset)
     interp = TRACER_INTERPOLANTS.get(tracer)
-    h_vals = None if interp is None else interp(t, _world_to_t(resampled, h_world, scale))[0]
+    h_vals = None if interp is None else interp(t, h_t)[0]
     lo, hi = volume.value_range
     out = {"vertices": {}, "hits": {}, "shift": {}, "hit_residual_max": None}
     if h_vals is not None and len(h_vals):

@@ -83,17 +83,21 @@ def _resampling_fields() -> dict[str, str]:
     out = {}
     for ref, what in against.items():
         out.update({
-            f"resample_rms_vs_{ref}": f"RMS of T - {what}, at up to 20000 T vertices (fixed "
-                                      "seed) at least 1 S voxel inside S's box, pooled over "
-                                      "frames; data units",
+            f"resample_rms_vs_{ref}": f"RMS of T - {what} at the vertices of the T cells "
+                                      "holding the hits (up to 20000 per frame, fixed seed) "
+                                      "at least 1 S voxel inside S's box, pooled over frames; "
+                                      "data units",
             f"resample_max_vs_{ref}": f"max |T - {what}| at the same T vertices; data units",
             f"resample_rms_rel_vs_{ref}": f"resample_rms_vs_{ref} / (max S - min S)",
             f"resample_max_rel_vs_{ref}": f"resample_max_vs_{ref} / (max S - min S)",
             f"resample_hit_rms_rel_vs_{ref}": f"RMS of the tracer's field - {what} at the "
-                                              "render's hit points, / (max S - min S)",
+                                              "render's hit points at least 1 S voxel inside "
+                                              "S's box, / (max S - min S)",
             f"resample_depth_shift_mean_vs_{ref}": "mean distance along the ray from the hit "
-                                                   f"to the isosurface of {what} (Newton from "
-                                                   "the hit); S voxel units",
+                                                   f"to the isosurface of {what} (3 Newton "
+                                                   "steps from the hit; grazing or unconverged "
+                                                   "hits and shifts over 2 voxels are left out "
+                                                   "and counted in details); S voxel units",
         })
     return out
 

@@ -66,7 +66,7 @@ def test_linear_field_has_zero_error_at_t_vertices(method, factor):
     m = measure(res, render(vol, 5.0, VIEW, method, "tricubic", factor).hits, vol, 5.0,
                 "tricubic", {"scheme": scheme_field(vol, method), "truth": fld})
     for ref in ("scheme", "truth"):
-        assert m["vertices"][ref]["n"] > 1000
+        assert m["vertices"][ref]["n"] > 200
         assert m["vertices"][ref]["max"] <= _bound(vol)
 
 
@@ -80,12 +80,13 @@ def test_quadratic_trilinear_matches_the_closed_form():
     hits = render(vol, 40.0, VIEW, "trilinear", "trilinear", 2.0).hits
     m = measure(res, hits, vol, 40.0, "trilinear", {"truth": fld})
     # the same points, recomputed here: the sample indices come from the same fixed seed
-    from isobench.metrics.resampling_error import _t_to_s, vertex_samples
-    s_idx = _t_to_s(res, vertex_samples(res))
+    from isobench.metrics.resampling_error import _t_to_s, _world_to_t, hit_samples, vertex_samples
+    h_world = hit_samples(res, hits, vol.world_scale)[0]
+    s_idx = _t_to_s(res, vertex_samples(res, _world_to_t(res, h_world, vol.world_scale)))
     u = s_idx[:, 2] - np.floor(s_idx[:, 2])
     exact = h * h * u * (1 - u)
     got = m["vertices"]["truth"]
-    assert got["n"] == len(exact) > 1000
+    assert got["n"] == len(exact) > 200
     assert exact.max() > 0.5            # the points reach the middle of cells (h^2/4 = 0.5625)
     tol = _bound(vol)
     assert got["max"] == pytest.approx(exact.max(), abs=tol)
@@ -112,7 +113,7 @@ def test_hardy_field_reproduces_the_hardy_resampler_at_t_vertices():
     res = resample(vol, VIEW, "hardy", 2.0)
     m = measure(res, render(vol, 12.0, VIEW, "hardy").hits, vol, 12.0, "tricubic",
                 {"scheme": HardyField(vol), "truth": fld})
-    assert m["vertices"]["scheme"]["n"] > 1000
+    assert m["vertices"]["scheme"]["n"] > 200
     assert m["vertices"]["scheme"]["max"] <= _bound(vol) + 1e-9 * float(np.abs(vol.values).max())
     assert m["vertices"]["truth"]["max"] > 1e-4      # a multiquadric does not reproduce x^2
 
