@@ -248,6 +248,7 @@ def resampling_figure(records: list[dict], path, title: str = "") -> str | None:
                         marker=_marker(tr), ms=5, lw=1.1, color=_colour(rs), alpha=0.9)
         if positive and max(positive) / min(positive) > 20:
             ax.set_yscale("log")
+        ax.set_xticks(sorted({r["params"]["factor"] for r in recs}))
         ax.set_title(label, fontsize=10)
         ax.set_xlabel("T factor (T spacing = S spacing / factor)", fontsize=8.5)
         ax.tick_params(labelsize=7.5)
