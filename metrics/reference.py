@@ -1,11 +1,33 @@
 """The reference renderer: a fine marching-cubes mesh of a continuous field, traced with Embree.
 
 DESIGN.md, "The house": the reference renderer takes a *field* (value and gradient callables,
-:class:`methods.field.Field`): phantoms supply their analytic field, real data the Catmull-Rom
-interpolant of S (:class:`methods.field.CatmullRomField`). It shares nothing with the caster but
-the pixel rays (:meth:`methods.view.ImagePlane.rays_world`) and the hit-buffer conventions
-(:mod:`methods.hits`), so it is an independent check of every resampler / tracer pair of
-LaMar, Hamann & Joy (1999).
+:class:`methods.field.Field`), and **no method is judged by its own interpolant**. It shares
+nothing with the caster but the pixel rays (:meth:`methods.view.ImagePlane.rays_world`) and the
+hit-buffer conventions (:mod:`methods.hits`), so it is an independent check of every resampler /
+tracer pair of LaMar, Hamann & Joy (1999). The kinds of reference (:data:`REFERENCE_KINDS`,
+chosen by :func:`reference_for`):
+
+* ``analytic``: a phantom's closed-form field and gradient.
+* ``decimated``: real data seen by the methods every D-th sample (S = full[::D, ::D, ::D], spacing
+  times D, the same world frame: S index i is full index D i); the reference is built from the
+  *full-resolution* data. Choice: the reference surface is the isosurface of the quintic
+  B-spline interpolant of the full data (:class:`metrics.fields.QuinticSplineField`, index scale
+  ``S.world_scale / D``). With ``ref_factor = D`` (the default of such scenes) its fine grid *is*
+  the full grid, so the mesh is marching cubes of the full-resolution samples themselves (the
+  spline interpolates them): the trilinear interpolant of data D times finer than the methods'.
+  The Newton polish then puts each hit on the spline's isosurface, and the vertex normals are
+  the spline's analytic gradient. Why not marching cubes with central-difference normals
+  alone: its depth is off by O(h^2 kappa) of the full grid (chord sag) and its normals are
+  those of a first-order scheme; the spline gives a C^4 surface with exact normals of the same
+  data. Neither is a method under test (no resampler or tracer is a quintic B-spline, and the
+  methods never see the full data).
+* ``neutral``: where neither an analytic field nor finer data exist, the quintic B-spline of S
+  itself (same reasoning: no method under test uses it).
+* ``catmull-rom``: the tricubic Catmull-Rom interpolant of S
+  (:class:`methods.field.CatmullRomField`, sampled by :func:`catmull_rom_fine_sampler`). It
+  *is* the catmull-rom resampler's and the tricubic tracer's interpolant, so it is only an
+  explicit opt-in, and every method that shares it is flagged "judged by its own interpolant"
+  in the results.
 
 Construction (:meth:`ReferenceMesh.build`):
 
@@ -68,6 +90,7 @@ from isobench.methods.volume import Volume
 DEFAULT_REF_FACTOR = 4
 DEFAULT_MAX_POINTS = 1 << 22
 DEFAULT_NEWTON_STEPS = 2
+REFERENCE_KINDS = ("analytic", "decimated", "neutral", "catmull-rom")
 
 
 def fine_shape(volume: Volume, ref_factor: int) -> tuple[int, int, int]:
@@ -351,15 +374,80 @@ class ReferenceMesh:
         return hits
 
 
-def reference_for(volume: Volume, iso: float, fld=None, ref_factor: int = DEFAULT_REF_FACTOR,
-                  **kwargs) -> ReferenceMesh:
-    """Build the reference mesh of ``volume`` at ``iso``: with ``fld`` (an analytic field) if
-    given, else with the Catmull-Rom interpolant of S (:class:`methods.field.CatmullRomField`,
-    sampled by :func:`catmull_rom_fine_sampler`)."""
-    if fld is None:
-        from isobench.methods.field import CatmullRomField
+def reference_field(kind: str, volume: Volume, fld=None, full=None, decimate: int = 1):
+    """The field of a reference of ``kind`` (module docstring) in ``volume``'s (S's) world frame.
 
-        fld = CatmullRomField(volume)
-        kwargs.setdefault("sampler", catmull_rom_fine_sampler(volume, _check_ref_factor(
-            ref_factor)))
-    return ReferenceMesh.build(fld, volume, iso, ref_factor, **kwargs)
+    ``fld``: the analytic field (``analytic``); ``full``: the full-resolution values, of shape
+    ``(n - 1) decimate + 1`` per axis for S's shape n (``decimated``).
+    """
+    from isobench.metrics.fields import QuinticSplineField
+
+    if kind == "analytic":
+        if fld is None:
+            raise InputError("reference 'analytic': expected an analytic field (a phantom)")
+        return fld
+    if kind == "decimated":
+        full = _check_full(volume, full, decimate)
+        return QuinticSplineField(full, volume.world_scale / decimate)
+    if kind == "neutral":
+        return QuinticSplineField.of_volume(volume)
+    if kind == "catmull-rom":
+        from isobench.methods.field import CatmullRomField
+        return CatmullRomField(volume)
+    raise InputError(f"reference: expected one of {', '.join(REFERENCE_KINDS)}, got {kind!r}")
+
+
+def _check_full(volume: Volume, full, decimate) -> np.ndarray:
+    if full is None:
+        raise InputError("reference 'decimated': expected the full-resolution data")
+    d = _check_ref_factor(decimate)
+    want = fine_shape(volume, d)
+    full = np.asarray(full)
+    if full.shape != want:
+        raise InputError(f"reference 'decimated': expected full-resolution data of shape "
+                         f"{want} for S {volume.shape} decimated {d}x, got {full.shape}")
+    return full
+
+
+def _reference_sampler(kind: str, volume: Volume, fld, ref_factor: int, full, decimate):
+    """The fine-grid slab sampler of a reference of ``kind`` (module docstring)."""
+    from isobench.metrics.fields import grid_sampler
+
+    shape = fine_shape(volume, ref_factor)
+    if kind == "decimated":
+        if ref_factor == decimate:          # the fine grid is the full grid: its own samples
+            def sample(zi):
+                return np.asarray(full[np.asarray(zi)], np.float64)
+            return sample
+        return grid_sampler(fld, decimate / ref_factor, shape)
+    if kind == "neutral":
+        return grid_sampler(fld, 1.0 / ref_factor, shape)
+    if kind == "catmull-rom":
+        return catmull_rom_fine_sampler(volume, ref_factor)
+    return None                              # analytic: point evaluation of the field
+
+
+def reference_for(volume: Volume, iso: float, fld=None, ref_factor: int = DEFAULT_REF_FACTOR,
+                  kind: str | None = None, full=None, decimate: int = 1,
+                  **kwargs) -> ReferenceMesh:
+    """Build the reference mesh of ``volume`` (S) at ``iso`` (module docstring for the kinds).
+
+    ``kind`` defaults to ``analytic`` if ``fld`` is given, else ``decimated`` if ``full`` (the
+    full-resolution data, S being every ``decimate``-th sample of it) is given, else
+    ``neutral``; ``catmull-rom`` only when asked for. ``ref_factor`` is the fine grid's
+    refinement over S (for ``decimated``, ``ref_factor == decimate`` meshes the full samples
+    themselves). ``kwargs`` go to :meth:`ReferenceMesh.build`.
+    """
+    if kind is None:
+        kind = "analytic" if fld is not None else ("decimated" if full is not None
+                                                    else "neutral")
+    ref_factor = _check_ref_factor(ref_factor)
+    field = reference_field(kind, volume, fld, full, decimate)
+    if kind == "decimated":
+        full = _check_full(volume, full, decimate)
+    sampler = _reference_sampler(kind, volume, field, ref_factor, full, int(decimate))
+    if sampler is not None:
+        kwargs.setdefault("sampler", sampler)
+    mesh = ReferenceMesh.build(field, volume, iso, ref_factor, **kwargs)
+    mesh.stats["kind"] = kind
+    return mesh
