@@ -149,6 +149,7 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
     for r in records:
         on_front = sum(r["label"] in fronts[k] for k in metric_cols)
         rows.append({"label": r["label"], "series": ", ".join(r["series"]),
+                     "own": bool(r["judged_by_own_interpolant"]),
                      "kind": r["kind"], "front": on_front,
                      "metrics": [_cell(r["metrics"][k], best=(r["metrics"][k] is not None
                                                                and r["metrics"][k] == best[k]))
@@ -171,6 +172,7 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
     tracers, mrows, extras = _matrix(records)
     cam = scene["camera"]
     ref_stats = scene["reference_stats"]
+    ref = scene["reference"]
     params = [("volume", f"{scene['volume_name']} ({scene['volume']})"),
               ("S shape (z, y, x)", " × ".join(map(str, scene["shape"]))),
               ("spacing (dz, dy, dx)", ", ".join(fmt(x) for x in scene["spacing"])),
@@ -180,11 +182,15 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
                          f"{cam['frames']} frames of {fmt(cam['step'])}° about {cam['axis']}, "
                          f"zoom {fmt(cam['zoom'])}"),
               ("T factor", fmt(scene["factor"])),
-              ("reference", f"{scene['reference']} field, marching cubes at "
+              ("reference", f"{ref['built_from']}; {ref['interpolant']}; marching cubes at "
                             f"{scene['ref_factor']}× S ({fmt(ref_stats['triangles'])} "
                             f"triangles, built in {fmt(ref_stats['build_s'], 3)} s), "
                             "traced with Embree")]
+    if ref["shares_interpolant_with"]:
+        params.append(("judged by its own interpolant",
+                       ", ".join(ref["shares_interpolant_with"])))
     return {"name": name, "slug": s, "description": scene["description"], "params": params,
+            "reference_words": f"Reference: {ref['built_from']}.",
             "pareto": Path(pareto).relative_to(out_dir).as_posix() if pareto else None,
             "metric_cols": [(k, METRIC_SHORT.get(k, k), METRIC_FIELDS[k]) for k in metric_cols],
             "rows": rows, "stages": STAGES, "tracers": tracers,

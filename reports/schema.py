@@ -47,7 +47,7 @@ import math
 import re
 
 SCHEMA_NAME = "isobench.results"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 #: The metric keys of every record, with their definitions (see ``bench/scoring.py``).
 METRIC_FIELDS: dict[str, str] = {
@@ -106,6 +106,9 @@ RECORD_FIELDS: dict[str, str] = {
     "timings": "object with exactly the keys of TIMING_FIELDS: number or null",
     "details": "further statistics (object of numbers or null): maxima, pixel counts, mesh size",
     "key": "the content hash the record is cached under",
+    "judged_by_own_interpolant": "true when the scene's reference interpolant is the method's "
+                                 "own (its resampler's, its tracer's, or the mesh's "
+                                 "upsampling): its verdict is not independent",
 }
 
 #: The fields of a scene object.
@@ -121,7 +124,8 @@ SCENE_FIELDS: dict[str, str] = {
               "'zoom'}: frame t is the base view turned t * step degrees about axis",
     "size": "image size [width, height] in pixels",
     "factor": "the default T factor (T spacing = S spacing / factor)",
-    "reference": "'analytic' (the phantom's field) or 'catmull-rom' (S's interpolant)",
+    "reference": "what the reference is built from (REFERENCE_FIELDS): {'kind', 'built_from', "
+                 "'interpolant', 'shares_interpolant_with'}",
     "ref_factor": "the reference mesh's refinement over S",
     "reference_stats": "{'triangles', 'build_s'} of the reference mesh",
     "methods": "the labels of the scene's methods, in run order",
@@ -129,6 +133,21 @@ SCENE_FIELDS: dict[str, str] = {
     "sweeps": "{'factor': [...], 'factor_method', 'r2': [...], 'r2_method', 'mesh': [...]}",
 }
 SCENE_KEYS = tuple(SCENE_FIELDS)
+
+#: The fields of a scene's ``reference`` object.
+REFERENCE_FIELDS: dict[str, str] = {
+    "kind": "one of REFERENCE_KINDS: 'analytic' (the phantom's field), 'decimated' (the "
+            "full-resolution data; the methods see every D-th sample), 'neutral' (the quintic "
+            "B-spline of S) or 'catmull-rom' (S's Catmull-Rom interpolant, opt-in only)",
+    "built_from": "in words: the data or field the reference surface comes from and what the "
+                  "methods see, e.g. 'full-resolution data (99×255×255), methods see every 2nd "
+                  "sample (50×128×128)'",
+    "interpolant": "in words: the continuous field the reference mesh is built of and polished "
+                   "onto",
+    "shares_interpolant_with": "labels of the scene's methods whose own interpolant the "
+                               "reference is (their records have judged_by_own_interpolant)",
+}
+REFERENCE_KINDS = ("analytic", "decimated", "neutral", "catmull-rom")
 
 #: The fields of the environment object (more may be present).
 ENVIRONMENT_FIELDS: dict[str, str] = {
@@ -242,6 +261,24 @@ def validate_record(rec, where: str = ".records[?]") -> None:
     for k, v in t.items():
         _num_or_null(v, f"{where}.timings.{k}")
     _numbers(_obj(rec["details"], f"{where}.details"), f"{where}.details")
+    if not isinstance(rec["judged_by_own_interpolant"], bool):
+        _fail(f"{where}.judged_by_own_interpolant", f"expected true or false, got "
+              f"{rec['judged_by_own_interpolant']!r}")
+
+
+def validate_reference(ref, where: str) -> None:
+    """Check a scene's ``reference`` object (:data:`REFERENCE_FIELDS`)."""
+    _obj(ref, where)
+    _exact_keys(ref, tuple(REFERENCE_FIELDS), where)
+    if ref["kind"] not in REFERENCE_KINDS:
+        _fail(f"{where}.kind", f"expected one of {', '.join(REFERENCE_KINDS)}, got "
+              f"{ref['kind']!r}")
+    for k in ("built_from", "interpolant"):
+        _str(ref[k], f"{where}.{k}")
+    shares = ref["shares_interpolant_with"]
+    if not isinstance(shares, list) or not all(isinstance(x, str) for x in shares):
+        _fail(f"{where}.shares_interpolant_with", f"expected a list of method labels, got "
+              f"{shares!r}")
 
 
 def validate_scene(scene, where: str = ".scenes[?]") -> None:
@@ -261,6 +298,11 @@ def validate_scene(scene, where: str = ".scenes[?]") -> None:
     if not isinstance(scene["methods"], list) or not all(isinstance(x, str)
                                                           for x in scene["methods"]):
         _fail(f"{where}.methods", "expected a list of method labels")
+    validate_reference(scene["reference"], f"{where}.reference")
+    extra = set(scene["reference"]["shares_interpolant_with"]) - set(scene["methods"])
+    if extra:
+        _fail(f"{where}.reference.shares_interpolant_with", f"{sorted(extra)[0]!r} is not "
+              f"among the scene's methods")
     if not isinstance(scene["metrics"], list) or any(k not in METRIC_KEYS
                                                      for k in scene["metrics"]):
         _fail(f"{where}.metrics", f"expected a list of metric keys ({', '.join(METRIC_KEYS)})")
@@ -302,12 +344,13 @@ def validate(results) -> dict:
                 _str(entry.get(k), f".catalog.{group}.{name}.{k}")
     if not isinstance(results["scenes"], list):
         _fail(".scenes", "expected a list")
-    labels = {}
+    labels, shared = {}, {}
     for i, sc in enumerate(results["scenes"]):
         validate_scene(sc, f".scenes[{i}]")
         if sc["name"] in labels:
             _fail(f".scenes[{i}].name", f"duplicate scene name {sc['name']!r}")
         labels[sc["name"]] = set(sc["methods"])
+        shared[sc["name"]] = set(sc["reference"]["shares_interpolant_with"])
     if not isinstance(results["records"], list):
         _fail(".records", "expected a list")
     seen = set()
@@ -323,6 +366,9 @@ def validate(results) -> dict:
         if rec["label"] not in labels[rec["scene"]]:
             _fail(f"{where}.label", f"{rec['label']!r} is not among scene "
                   f"{rec['scene']!r}'s methods")
+        if rec["judged_by_own_interpolant"] != (rec["label"] in shared[rec["scene"]]):
+            _fail(f"{where}.judged_by_own_interpolant", f"disagrees with scene "
+                  f"{rec['scene']!r}'s reference.shares_interpolant_with")
     return results
 
 

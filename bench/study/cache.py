@@ -1,7 +1,8 @@
 """The study's cache: content-addressed entries keyed by the code, the volume and the scene.
 
 Everything is cached by content under ``cache_dir`` (default ``OUT/.cache``): the reference
-mesh under a hash of (code version, volume identity, iso, reference kind, ref_factor); the
+mesh under a hash of (code version, volume identity with its decimation and prefilter, iso,
+reference kind, ref_factor); the
 reference frames under that plus the camera path and image size; a finished record (and its
 pictures) under that plus the method and its parameters and the metrics. The *code version* is
 a hash of the source of ``methods/``, ``metrics/`` and the parts of ``bench/`` that shape
@@ -64,18 +65,20 @@ def _file_sha(path: str, mtime: float, size: int) -> str:
 
 
 def volume_identity(scene: Scene) -> str:
-    """The phantom's name and shape, or the SHA-256 of the volume file (and spacing)."""
+    """The phantom's name and shape, or the SHA-256 of the volume file (and spacing, and the
+    decimation and prefilter that make S of it)."""
     from isobench.bench.volumes.phantoms import PHANTOMS
     from isobench.bench.volumes.sources import KNOWN_VOLUMES, data_root
     if scene.volume in PHANTOMS:
         shape = scene.shape or PHANTOMS[scene.volume].default_shape
         return f"phantom:{scene.volume}:{list(shape)}"
     if scene.volume in KNOWN_VOLUMES:
-        path = data_root() / KNOWN_VOLUMES[scene.volume][0]
+        path = data_root() / KNOWN_VOLUMES[scene.volume].path
     else:
         path = Path(scene.volume)
     st = path.stat()
-    return f"file:{_file_sha(str(path), st.st_mtime, st.st_size)}:{scene.spacing}"
+    return (f"file:{_file_sha(str(path), st.st_mtime, st.st_size)}:{scene.spacing}"
+            f":decimate={scene.decimate}:prefilter={scene.prefilter}")
 
 
 def mesh_key(scene: Scene) -> str:

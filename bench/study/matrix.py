@@ -98,11 +98,17 @@ def scene_info(scene: Scene, ref_stats: dict | None) -> dict:
             "volume_name": vol.name, "shape": list(vol.shape),
             "spacing": [float(s) for s in vol.spacing], "iso": float(scene.iso),
             "camera": scene.camera(), "size": list(scene.size), "factor": scene.factor,
-            "reference": scene.reference, "ref_factor": scene.ref_factor,
+            "reference": _reference_info(scene, vol), "ref_factor": scene.ref_factor,
             "reference_stats": {"triangles": (ref_stats or {}).get("triangles"),
                                 "build_s": (ref_stats or {}).get("build_s")},
             "methods": [m.label for m in scene.methods], "metrics": list(scene.metrics),
             "sweeps": sweeps}
+
+
+def _reference_info(scene: Scene, vol) -> dict:
+    from isobench.bench.study.truth import reference_info
+    return reference_info(scene, vol.shape, vol.meta.get("full_shape"),
+                          vol.meta.get("source_shape"))
 
 
 def _batches(n: int, size: int | None) -> list[tuple[int, ...]]:

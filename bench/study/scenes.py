@@ -14,20 +14,33 @@ key                 meaning (default)
                     (relative to the TOML file's folder)
 ``shape``           phantoms only: the S grid [nz, ny, nx] to sample (the phantom's default)
 ``spacing``         files and known volumes: override [dz, dy, dx] (the file's)
-``iso``             the isovalue (a phantom's default isovalue; required otherwise)
+``iso``             the isovalue (a phantom's or known volume's default isovalue; required
+                    for files)
 ``size``            image size: W, [W, H] or "WxH" (160)
 ``factor``          T factor of the ray-cast methods (2, the paper's Nyquist factor)
 ``methods``         "all" or a list of method strings (below) ("all")
 ``metrics``         "all" or a list of metric keys of :data:`reports.schema.METRIC_KEYS`;
                     the others are reported as null ("all")
-``reference``       "analytic" (the phantom's field) or "catmull-rom" (S's interpolant)
-                    (analytic for phantoms, catmull-rom otherwise)
-``ref_factor``      refinement of the reference mesh over S (4)
+``decimate``        data only: truth by decimation, the methods see every D-th sample of the
+                    volume (spacing times D) and the reference is built from the full
+                    resolution (:func:`bench.volumes.sources.decimate_volume`); 1 = off
+                    (2 for data; phantoms keep their analytic truth and take ``shape``)
+``prefilter``       "none" or "gaussian:SIGMA" (SIGMA in full-resolution voxels): an
+                    antialiasing filter applied before decimating ("none")
+``reference``       "analytic" (the phantom's field), "decimated" (the full-resolution data),
+                    "neutral" (the quintic B-spline of S, :mod:`metrics.fields`) or
+                    "catmull-rom" (S's Catmull-Rom interpolant: explicit opt-in only; it is
+                    the catmull-rom and tricubic methods' own) (analytic for phantoms,
+                    decimated for data with ``decimate`` > 1, neutral otherwise)
+``ref_factor``      refinement of the reference mesh over S (4; ``decimate`` for decimated
+                    truth, so the mesh is marching cubes of the full-resolution samples)
 ``solver``          "robust" or "cardano" ("robust"); ``precision``: "float32" | "float64";
                     ``skip``: interval skipping (true)
-``[camera]``        ``rotate`` [yaw, pitch, roll] degrees ([0, 0, 0]), ``frames`` (1), ``step``
+``[camera]``        ``rotate`` [yaw, pitch, roll] degrees and ``zoom`` (the volume's default
+                    camera, :func:`bench.volumes.sources.default_camera`), ``frames`` (1 for
+                    phantoms, 6 for data), ``step``
                     degrees between frames (1.0), ``axis`` "yaw" | "pitch" | "roll" ("yaw"),
-                    ``zoom`` (1.0): an animation of small rotation steps (bench.study.animation)
+                    an animation of small rotation steps (bench.study.animation)
 ``[sweeps]``        optional extra series for the speed / accuracy charts:
                     ``factor`` = [1, 2, 3] T factors of ``factor_method``
                     ("catmull-rom/tricubic"), ``r2`` = [...] Hardy R^2 values (S voxel units^2)
@@ -41,8 +54,9 @@ is the competitor a user would otherwise pick (marching cubes of S, or of S upsa
 with Catmull-Rom, traced with Embree); ``"mesh"`` is that competitor at every factor of
 ``sweeps.mesh`` (1 and 2 by default); ``"all"`` is every registered resampler x tracer plus
 ``"mesh"``. A TOML file holds one scene (top-level keys) or several (``[[scene]]`` tables).
-Built-in scenes are the files in ``bench/scenes/`` (``marschner-lobb``, ``skull`` are the
-defaults of ``isobench run``).
+Built-in scenes are the files in ``bench/scenes/`` (``marschner-lobb``, ``skull`` and ``cthead``
+are the defaults of ``isobench run``; ``cthead`` needs the data folder and is skipped with one
+printed line where it is absent).
 """
 
 from __future__ import annotations
@@ -61,7 +75,9 @@ from isobench.methods.tgrid import DEFAULT_FACTOR
 from isobench.methods.view import MAX_IMAGE_SIDE, parse_size
 from isobench.metrics.reference import DEFAULT_REF_FACTOR
 
-DEFAULT_SCENES = ("marschner-lobb", "skull")
+DEFAULT_SCENES = ("marschner-lobb", "skull", "cthead")
+DATA_FRAMES = 6
+DEFAULT_DECIMATE = 2
 DEFAULT_SIZE = (160, 160)
 MESH = ("marching-cubes", "embree")
 MESH_LABEL = "marching-cubes/embree"
@@ -69,10 +85,10 @@ DEFAULT_SWEEPS = {"factor": [1.0, 2.0, 3.0], "factor_method": "catmull-rom/tricu
                   "r2": [0.25, 2.5], "r2_method": "hardy/tricubic", "mesh": [1.0, 2.0]}
 SCENE_KEYS = ("name", "description", "volume", "shape", "spacing", "iso", "size", "factor",
               "methods", "metrics", "reference", "ref_factor", "solver", "precision", "skip",
-              "camera", "sweeps")
+              "camera", "sweeps", "decimate", "prefilter")
 CAMERA_KEYS = ("rotate", "frames", "step", "axis", "zoom")
 SWEEP_KEYS = ("enabled", "factor", "factor_method", "r2", "r2_method", "mesh")
-REFERENCES = ("analytic", "catmull-rom")
+REFERENCES = ("analytic", "decimated", "neutral", "catmull-rom")
 METHOD_PARAMS = ("factor", "r2")
 MAX_FACTOR = 8.0
 
@@ -138,6 +154,8 @@ class Scene:
     axis: str = "yaw"
     zoom: float = 1.0
     sweeps: dict = field(default_factory=dict, compare=False)
+    decimate: int = 1
+    prefilter: str = "none"
     method_strings: tuple[str, ...] = ("all",)
 
     @property
@@ -326,6 +344,28 @@ def _parse_sweeps(d, src) -> dict:
     return out
 
 
+def _truth_keys(d, is_phantom: bool, src: str) -> tuple[int, str]:
+    """The scene's ``decimate`` and ``prefilter`` keys (module docstring), validated."""
+    from isobench.bench.volumes.sources import parse_prefilter
+    decimate = _number(d.get("decimate", 1 if is_phantom else DEFAULT_DECIMATE),
+                       _where(src, "decimate"), positive=True, integer=True)
+    if is_phantom and decimate != 1:
+        raise InputError(f"{_where(src, 'decimate')}: phantoms keep their analytic truth; "
+                         f"choose their resolution with shape = [...], got decimate = "
+                         f"{decimate}")
+    if decimate > 8:
+        raise InputError(f"{_where(src, 'decimate')}: expected at most 8, got {decimate}")
+    prefilter = d.get("prefilter", "none")
+    try:
+        parse_prefilter(prefilter)
+    except InputError:
+        raise InputError(f"{_where(src, 'prefilter')}: expected 'none' or 'gaussian:SIGMA' "
+                         f"with SIGMA > 0 (full-resolution voxels), got {prefilter!r}") from None
+    if prefilter != "none" and decimate == 1:
+        raise InputError(f"{_where(src, 'prefilter')}: applies only with decimate >= 2")
+    return int(decimate), prefilter
+
+
 def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = None,
                     src: str = "", overrides: dict | None = None) -> Scene:
     """Validate a scene dict (module docstring) and return a :class:`Scene`.
@@ -336,7 +376,7 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
     :class:`methods.errors.InputError` naming the key and what was expected.
     """
     from isobench.bench.volumes.phantoms import PHANTOMS
-    from isobench.bench.volumes.sources import KNOWN_VOLUMES
+    from isobench.bench.volumes.sources import KNOWN_VOLUMES, default_camera, default_iso
 
     _check_keys(d, SCENE_KEYS, src or "scene")
     d = dict(d)
@@ -381,10 +421,10 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
         spacing = _numbers(d["spacing"], 3, _where(src, "spacing"), positive=True)
     iso = d.get("iso")
     if iso is None:
-        if not is_phantom:
+        iso = default_iso(volume)
+        if iso is None:
             raise InputError(f"{_where(src, 'iso')}: volume {volume!r} needs an isovalue "
                              f"(iso = ... in the scene, or --iso)")
-        iso = PHANTOMS[volume].default_iso
     iso = _number(iso, _where(src, "iso"))
     factor = _number(d.get("factor", DEFAULT_FACTOR), _where(src, "factor"), positive=True)
     if factor > MAX_FACTOR:
@@ -399,12 +439,18 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
                          f"{', '.join(METRIC_KEYS)}, got {metrics!r}")
     for m in metrics:
         _choice(m, METRIC_KEYS, _where(src, "metrics"))
-    reference = _choice(d.get("reference", "analytic" if is_phantom else "catmull-rom"),
+    decimate, prefilter = _truth_keys(d, is_phantom, src)
+    reference = _choice(d.get("reference", "analytic" if is_phantom else
+                              "decimated" if decimate > 1 else "neutral"),
                         REFERENCES, _where(src, "reference"))
     if reference == "analytic" and not is_phantom:
         raise InputError(f"{_where(src, 'reference')}: 'analytic' needs a phantom; use "
-                         f"'catmull-rom' for data")
-    ref_factor = _number(d.get("ref_factor", DEFAULT_REF_FACTOR), _where(src, "ref_factor"),
+                         f"'decimated' (with decimate >= 2) or 'neutral' for data")
+    if reference == "decimated" and decimate < 2:
+        raise InputError(f"{_where(src, 'reference')}: 'decimated' needs decimate >= 2 (the "
+                         f"methods see every D-th sample), got decimate = {decimate}")
+    ref_factor = _number(d.get("ref_factor", decimate if reference == "decimated"
+                               else DEFAULT_REF_FACTOR), _where(src, "ref_factor"),
                          positive=True, integer=True)
     if ref_factor > 8:
         raise InputError(f"{_where(src, 'ref_factor')}: expected at most 8, got {ref_factor}")
@@ -417,11 +463,13 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
     description = d.get("description", "")
     if not isinstance(description, str):
         raise InputError(f"{_where(src, 'description')}: expected a string")
-    rotate = _numbers(cam.get("rotate", [0.0, 0.0, 0.0]), 3, _where(src, "camera.rotate"))
-    frames = check_frames(cam.get("frames", 1), _where(src, "camera.frames"))
+    cam_rotate, cam_zoom = default_camera(volume)
+    rotate = _numbers(cam.get("rotate", list(cam_rotate)), 3, _where(src, "camera.rotate"))
+    frames = check_frames(cam.get("frames", 1 if is_phantom else DATA_FRAMES),
+                          _where(src, "camera.frames"))
     step = _number(cam.get("step", 1.0), _where(src, "camera.step"))
     axis = _choice(cam.get("axis", "yaw"), AXES, _where(src, "camera.axis"))
-    zoom = _number(cam.get("zoom", 1.0), _where(src, "camera.zoom"), positive=True)
+    zoom = _number(cam.get("zoom", cam_zoom), _where(src, "camera.zoom"), positive=True)
     sweeps = _parse_sweeps(d.get("sweeps"), src)
     items = d.get("methods", "all")
     methods = expand_methods(items, factor, sweeps, _where(src, "methods"))
@@ -429,7 +477,8 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
                  shape=shape, spacing=spacing, size=size, factor=factor, methods=methods,
                  metrics=tuple(metrics), reference=reference, ref_factor=ref_factor,
                  solver=solver, precision=precision, skip=skip, rotate=rotate, frames=frames,
-                 step=step, axis=axis, zoom=zoom, sweeps=sweeps,
+                 step=step, axis=axis, zoom=zoom, sweeps=sweeps, decimate=decimate,
+                 prefilter=prefilter,
                  method_strings=tuple([items] if isinstance(items, str) else items))
 
 
@@ -473,16 +522,36 @@ def builtin_scenes() -> dict[str, Path]:
     return {p.stem: p for p in sorted(folder.glob("*.toml"))}
 
 
-def resolve(items, overrides: dict | None = None) -> list[Scene]:
+def _default_scenes(builtins) -> list[str]:
+    """:data:`DEFAULT_SCENES`, less those whose data folder is absent (one printed line)."""
+    from isobench.bench.volumes.sources import KNOWN_VOLUMES, data_root
+    out = []
+    for name in DEFAULT_SCENES:
+        volume = read_toml(builtins[name]).get("volume")
+        if volume in KNOWN_VOLUMES:
+            try:
+                data_root()
+            except InputError:
+                print(f"isobench run: skipping the default scene {name!r}: its data "
+                      f"({KNOWN_VOLUMES[volume].path}) is not found under ../shared/data or "
+                      f"$ISOBENCH_DATA")
+                continue
+        out.append(name)
+    return out
+
+
+def resolve(items, overrides: dict | None = None,
+            volume_overrides: dict | None = None) -> list[Scene]:
     """The scenes named by the ``isobench run`` arguments ``items``: each a ``.toml`` file, a
     built-in scene name, or a volume (phantom, known name or file: a scene of its own with the
-    CLI's ``overrides``). No items: the default scenes (:data:`DEFAULT_SCENES`). Scene names
-    must be unique."""
+    CLI's ``overrides`` and ``volume_overrides``, e.g. ``decimate``, ``prefilter``, which apply
+    to these only). No items: the default scenes (:data:`DEFAULT_SCENES`; one that needs data
+    that are absent is skipped with one printed line). Scene names must be unique."""
     from isobench.bench.volumes.phantoms import PHANTOMS
     from isobench.bench.volumes.sources import KNOWN_VOLUMES
 
     builtins = builtin_scenes()
-    items = list(items) or list(DEFAULT_SCENES)
+    items = list(items) or _default_scenes(builtins)
     scenes: list[Scene] = []
     for item in items:
         if item.lower().endswith(".toml"):
@@ -490,7 +559,8 @@ def resolve(items, overrides: dict | None = None) -> list[Scene]:
         elif item in builtins:
             scenes += load_scenes(builtins[item], overrides)
         elif item in PHANTOMS or item in KNOWN_VOLUMES or Path(item).expanduser().exists():
-            scenes.append(scene_from_dict({"volume": item}, None, None, item, overrides))
+            scenes.append(scene_from_dict({"volume": item}, None, None, item,
+                                          {**(overrides or {}), **(volume_overrides or {})}))
         else:
             raise InputError(f"scene {item!r}: not a .toml file, a built-in scene "
                              f"({', '.join(builtins)}), a phantom ({', '.join(PHANTOMS)}), a "
@@ -512,6 +582,8 @@ def scene_to_dict(scene: Scene) -> dict:
          "reference": scene.reference, "ref_factor": scene.ref_factor, "solver": scene.solver,
          "precision": scene.precision, "skip": scene.skip, "camera": scene.camera(),
          "sweeps": False}
+    if not scene.is_phantom:
+        d.update(decimate=scene.decimate, prefilter=scene.prefilter)
     if scene.shape is not None:
         d["shape"] = list(scene.shape)
     if scene.spacing is not None:

@@ -63,23 +63,52 @@ def _load(volume: str, shape, spacing, stamp=None):
     return load_volume(volume, spacing=spacing)
 
 
-def scene_volume(scene: Scene):
-    """S of the scene (memoised per process; a file's memo expires when it changes)."""
+@functools.lru_cache(maxsize=4)
+def _decimated(volume: str, shape, spacing, stamp, decimate: int, prefilter: str):
+    from isobench.bench.volumes.sources import decimate_volume
+    return decimate_volume(_load(volume, shape, spacing, stamp), decimate, prefilter)
+
+
+def _stamp(scene: Scene):
     path = Path(scene.volume)
-    stamp = None
     if path.is_file():
         st = path.stat()
-        stamp = (st.st_mtime_ns, st.st_size)
-    return _load(scene.volume, scene.shape, scene.spacing, stamp)
+        return (st.st_mtime_ns, st.st_size)
+    return None
+
+
+def scene_volume(scene: Scene):
+    """S of the scene: the volume, or every ``decimate``-th sample of it (after the scene's
+    prefilter; :func:`bench.volumes.sources.decimate_volume`). Memoised per process; a
+    file's memo expires when it changes."""
+    if scene.decimate > 1:
+        return _decimated(scene.volume, scene.shape, scene.spacing, _stamp(scene),
+                          scene.decimate, scene.prefilter)[0]
+    return _load(scene.volume, scene.shape, scene.spacing, _stamp(scene))
+
+
+def scene_full_volume(scene: Scene):
+    """The full-resolution volume a decimated scene's S was taken from (trimmed so its box is
+    S's box), or None for a scene without decimation."""
+    if scene.decimate <= 1:
+        return None
+    return _decimated(scene.volume, scene.shape, scene.spacing, _stamp(scene),
+                      scene.decimate, scene.prefilter)[1]
 
 
 def scene_field(scene: Scene, volume):
-    """The reference's field: the phantom's analytic field or S's Catmull-Rom interpolant."""
+    """The reference's field in S's world frame (:func:`metrics.reference.reference_field`):
+    the phantom's analytic field, the quintic B-spline of the full-resolution data
+    (``decimated``) or of S (``neutral``), or S's Catmull-Rom interpolant (``catmull-rom``,
+    opt-in only)."""
+    from isobench.metrics.reference import reference_field
+    fld = None
     if scene.reference == "analytic":
         from isobench.bench.volumes.phantoms import PHANTOMS
-        return PHANTOMS[scene.volume].field(volume.shape)
-    from isobench.methods.field import CatmullRomField
-    return CatmullRomField(volume)
+        fld = PHANTOMS[scene.volume].field(volume.shape)
+    full = scene_full_volume(scene)
+    return reference_field(scene.reference, volume, fld,
+                           None if full is None else full.values, scene.decimate)
 
 
 def scene_views(scene: Scene) -> list[View]:
@@ -102,12 +131,11 @@ def check_scene(scene: Scene) -> None:
 
 def _reference_mesh(scene: Scene, cache: Cache):
     """The scene's ReferenceMesh, from the cache or built (and cached)."""
-    from isobench.bench.study.scoring import build_reference
-    from isobench.metrics.reference import DEFAULT_NEWTON_STEPS, ReferenceMesh
+    from isobench.metrics.reference import DEFAULT_NEWTON_STEPS, ReferenceMesh, reference_for
     vol = scene_volume(scene)
-    fld = scene_field(scene, vol)
     path = cache.mesh_path(scene)
     if path.exists():
+        fld = scene_field(scene, vol)
         with np.load(path) as z:
             stats = json.loads(str(z["stats"]))
             mesh = ReferenceMesh.from_arrays(z["vertices"], z["triangles"], z["normals"], vol,
@@ -115,8 +143,11 @@ def _reference_mesh(scene: Scene, cache: Cache):
                                              DEFAULT_NEWTON_STEPS, z["cap"],
                                              float(stats["build_s"]), stats)
         return mesh, True
-    mesh = build_reference(vol, fld if scene.reference == "analytic" else None, scene.iso,
-                           scene.ref_factor)
+    full = scene_full_volume(scene)
+    fld = scene_field(scene, vol) if scene.reference == "analytic" else None
+    mesh = reference_for(vol, scene.iso, fld,
+                         scene.ref_factor, kind=scene.reference,
+                         full=None if full is None else full.values, decimate=scene.decimate)
     stats = {k: (list(v) if isinstance(v, tuple) else v) for k, v in mesh.stats.items()}
     _save_npz(path, vertices=mesh.vertices, triangles=mesh.triangles, normals=mesh.normals,
               cap=mesh.cap, stats=json.dumps(stats))
@@ -303,6 +334,7 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     import colour
 
     from isobench.bench.study.scoring import METRIC_KEYS, Frame, score_frames
+    from isobench.bench.study.truth import judged_by_own_interpolant
     from isobench.metrics.image import lightness, rgb_to_lab, sobel
 
     vol = scene_volume(scene)
@@ -354,7 +386,8 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     return {"scene": scene.name, "label": method.label, "resample": method.resample,
             "trace": method.trace, "kind": method.kind, "series": list(method.series),
             "params": _resolved_params(scene, method, vol), "frames": len(views),
-            "metrics": metrics, "timings": mean_t, "details": details, "key": ""}
+            "metrics": metrics, "timings": mean_t, "details": details, "key": "",
+            "judged_by_own_interpolant": judged_by_own_interpolant(scene, method)}
 
 
 RECORD_ASSETS = ("image.png", "sobel.png", "sobel_diff.png", "delta_e.png", "anim.gif",

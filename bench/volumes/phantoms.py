@@ -94,7 +94,10 @@ class Phantom:
     """Base class of the analytic phantoms.
 
     Attributes: ``name``, ``description`` (one sentence), ``default_shape`` (z, y, x),
-    ``default_iso``, ``spacing`` (dz, dy, dx). Subclasses define the canonical function
+    ``default_iso``, ``spacing`` (dz, dy, dx), and the default camera ``default_rotate`` (yaw,
+    pitch, roll degrees) and ``default_zoom`` that show the surface: the one its built-in scene,
+    ``isobench run``, ``render``, ``score`` and ``animate`` use (one source of truth; oblique,
+    never straight down an axis onto a face of S's box). Subclasses define the canonical function
     ``canonical_value(q)`` and its gradient ``canonical_gradient(q)`` (q: (..., 3) canonical
     (z, y, x)); the default canonical frame is default-grid voxels about the grid centre,
     scaled uniformly with the shape (see the module docstring).
@@ -105,6 +108,8 @@ class Phantom:
     default_shape: tuple[int, int, int] = (41, 41, 41)
     default_iso: float = 0.0
     spacing: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    default_rotate: tuple[float, float, float] = (30.0, 20.0, 0.0)
+    default_zoom: float = 1.0
 
     @property
     def world_scale(self) -> np.ndarray:
@@ -232,6 +237,8 @@ class MarschnerLobb(Phantom):
                    "whose high-frequency ripples expose reconstruction-filter errors.")
     default_shape = (41, 41, 41)
     default_iso = 0.5
+    default_rotate = (160.0, 40.0, 0.0)       # from above the ripples
+    default_zoom = 2.0
     f_M = 6.0
     alpha = 0.25
 
@@ -315,6 +322,7 @@ class Skull(Phantom):
     default_shape = (68, 64, 64)
     default_iso = 1500.0
     spacing = (1.0, 1.0, 1.0)
+    default_zoom = 1.4
 
     air, brain, bone = 0.0, 1000.0, 3000.0
     width = 1.3

@@ -32,6 +32,16 @@ the repository root (the parent of the ``bench`` package):
   paper's 64 x 64 x 68 CT skull (Section 7, Figs. 6-10).
 * ``neghip``: the 66^3 uint8 negative-potential-of-a-high-potential-iron-protein simulation,
   spacing (1, 1, 1).
+* ``cthead``: the CThead CT of a cadaver head (Stanford volume archive), 99 x 256 x 256 uint8,
+  spacing (2, 1, 1) (``cthead/PROVENANCE.txt``): fine enough to be its own truth when decimated.
+
+Every known volume carries a default isovalue and camera (:class:`KnownVolume`); a file gets the
+oblique :data:`FILE_CAMERA`, never a view straight down an axis.
+
+*Truth by decimation* (:func:`decimate_volume`): the methods see S = full[::D, ::D, ::D] (after
+an optional antialiasing prefilter), spacing times D, and the reference is built from the full
+data trimmed to ``(n - 1) D + 1`` samples per axis, so S's box is the full box and S index i is
+full index D i in one world frame.
 """
 
 from __future__ import annotations
@@ -41,6 +51,7 @@ import re
 import tokenize
 import zlib
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -48,15 +59,61 @@ from isobench.bench.volumes.phantoms import PHANTOMS
 from isobench.methods.errors import InputError
 from isobench.methods.volume import Volume, make_volume
 
-__all__ = ["KNOWN_VOLUMES", "SUPPORTED_EXTENSIONS", "data_root", "list_sources", "load_volume"]
+__all__ = ["FILE_CAMERA", "KNOWN_VOLUMES", "SUPPORTED_EXTENSIONS", "KnownVolume", "data_root",
+           "decimate_volume", "default_camera", "default_iso", "list_sources", "load_volume",
+           "parse_prefilter"]
 
-#: Known real volumes: name -> (path under the data root, spacing (dz, dy, dx), description).
-KNOWN_VOLUMES: dict[str, tuple[str, tuple[float, float, float], str]] = {
-    "headsq": ("headsq/headsq_quarter.npy", (1.5, 3.2, 3.2),
-               "VTK quarter-resolution CT-like head, 93 x 64 x 64 uint16"),
-    "neghip": ("neghip/neghip.npy", (1.0, 1.0, 1.0),
-               "negative potential of a high-potential iron protein, 66^3 uint8"),
+class KnownVolume(NamedTuple):
+    """A known real volume: ``path`` under the data root, ``spacing`` (dz, dy, dx), a
+    ``description``, the default isovalue and camera (``rotate`` yaw, pitch, roll degrees and
+    ``zoom``) that show its surface, and a ``surface`` naming what that isovalue shows."""
+
+    path: str
+    spacing: tuple[float, float, float]
+    description: str
+    default_iso: float
+    rotate: tuple[float, float, float]
+    zoom: float
+    surface: str
+
+
+#: Known real volumes by name (module docstring).
+KNOWN_VOLUMES: dict[str, KnownVolume] = {
+    "headsq": KnownVolume("headsq/headsq_quarter.npy", (1.5, 3.2, 3.2),
+                          "VTK quarter-resolution CT-like head, 93 x 64 x 64 uint16",
+                          1150.0, (30.0, 20.0, 0.0), 1.2, "bone"),
+    "neghip": KnownVolume("neghip/neghip.npy", (1.0, 1.0, 1.0),
+                          "negative potential of a high-potential iron protein, 66^3 uint8",
+                          64.0, (30.0, 20.0, 0.0), 1.2, "potential lobes"),
+    "cthead": KnownVolume("cthead/cthead.npy", (2.0, 1.0, 1.0),
+                          "CThead CT of a cadaver head, 99 x 256 x 256 uint8",
+                          110.0, (30.0, -60.0, 0.0), 1.3, "skull"),
 }
+
+#: The default camera of a volume file: oblique, so no face of S's box is seen head on.
+FILE_CAMERA = ((30.0, 20.0, 0.0), 1.0)
+
+
+def default_camera(source: str) -> tuple[tuple[float, float, float], float]:
+    """``(rotate, zoom)`` that shows ``source``'s surface: the phantom's or known volume's own
+    camera (the one its built-in scene and ``isobench run`` use), else :data:`FILE_CAMERA`."""
+    if source in PHANTOMS:
+        ph = PHANTOMS[source]
+        return tuple(ph.default_rotate), float(ph.default_zoom)
+    if source in KNOWN_VOLUMES:
+        kv = KNOWN_VOLUMES[source]
+        return tuple(kv.rotate), float(kv.zoom)
+    return FILE_CAMERA
+
+
+def default_iso(source: str) -> float | None:
+    """The default isovalue of a phantom or known volume (None for a file)."""
+    if source in PHANTOMS:
+        return float(PHANTOMS[source].default_iso)
+    if source in KNOWN_VOLUMES:
+        return float(KNOWN_VOLUMES[source].default_iso)
+    return None
+
 
 #: Supported file name endings, lower case (``.nii.gz`` before ``.nii`` style matching).
 SUPPORTED_EXTENSIONS = (".npy", ".nrrd", ".nhdr", ".nii", ".nii.gz", ".mhd", ".mha")
@@ -299,7 +356,7 @@ def load_volume(source, spacing=None, name: str | None = None) -> Volume:
             vol.meta.update(source="phantom", phantom=source, default_iso=phantom.default_iso)
         return vol
     if source in KNOWN_VOLUMES:
-        rel, known_spacing, _ = KNOWN_VOLUMES[source]
+        rel, known_spacing = KNOWN_VOLUMES[source][:2]
         path = data_root() / rel
         if not path.is_file():
             raise InputError(f"{source}: expected the data file {str(path)!r}, which does not "
@@ -308,3 +365,52 @@ def load_volume(source, spacing=None, name: str | None = None) -> Volume:
         vol.meta.update(source="known", known=source)
         return vol
     return _load_file(Path(source).expanduser(), spacing, name)
+
+
+def parse_prefilter(text) -> float | None:
+    """The Gaussian sigma (in full-resolution voxels) of a prefilter ``"none"`` (None) or
+    ``"gaussian:SIGMA"`` (SIGMA > 0), or :class:`InputError`."""
+    if text is None or text == "none":
+        return None
+    kind, _, arg = str(text).partition(":")
+    try:
+        sigma = float(arg)
+    except ValueError:
+        sigma = float("nan")
+    if kind != "gaussian" or not (np.isfinite(sigma) and sigma > 0):
+        raise InputError(f"prefilter: expected 'none' or 'gaussian:SIGMA' with SIGMA > 0 "
+                         f"(full-resolution voxels), got {text!r}")
+    return sigma
+
+
+def decimate_volume(full: Volume, decimate: int, prefilter="none") -> tuple[Volume, Volume]:
+    """Truth by decimation (module docstring): ``(S, full_trimmed)``.
+
+    ``full`` is trimmed to ``(n - 1) D + 1`` samples per axis, n = ``(N - 1) // D + 1``;
+    S = ``filtered[::D, ::D, ::D]`` with spacing ``full.spacing * D``, where ``filtered`` is the
+    trimmed data, or its Gaussian blur (:func:`scipy.ndimage.gaussian_filter`, sigma in full
+    voxels, ``mode='nearest'``, an antialiasing filter) for ``prefilter="gaussian:SIGMA"``.
+    The trimmed full volume is returned unfiltered: it is the truth the reference is built from.
+    """
+    d = decimate
+    if isinstance(d, bool) or not isinstance(d, (int, np.integer)) or d < 1:
+        raise InputError(f"decimate: expected an integer >= 1, got {decimate!r}")
+    d = int(d)
+    sigma = parse_prefilter(prefilter)
+    n = [(m - 1) // d + 1 for m in full.shape]
+    if min(n) < 2:
+        raise InputError(f"decimate: {full.name} {full.shape} has too few samples for every "
+                         f"{d}th sample (need at least {d + 1} per axis)")
+    trimmed = full.values[tuple(slice(0, (k - 1) * d + 1) for k in n)]
+    src = trimmed
+    if sigma is not None:
+        from scipy import ndimage
+        src = ndimage.gaussian_filter(trimmed.astype(np.float64), sigma, mode="nearest")
+    full_t = make_volume(trimmed, full.spacing, name=full.name, what=full.name)
+    full_t.meta.update(full.meta)
+    s = make_volume(src[::d, ::d, ::d], tuple(x * d for x in full.spacing), name=full.name,
+                    what=full.name)
+    s.meta.update(full.meta)
+    s.meta.update(decimate=d, prefilter=prefilter or "none", full_shape=list(full_t.shape),
+                  source_shape=list(full.shape))
+    return s, full_t
