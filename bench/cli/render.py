@@ -42,7 +42,9 @@ def add_volume_arguments(p) -> None:
 
 
 def add_view_arguments(p) -> None:
-    p.add_argument("--rotate", default="0,0,0", help="YAW,PITCH,ROLL in degrees (default 0,0,0)")
+    p.add_argument("--rotate", default=None,
+                   help="YAW,PITCH,ROLL in degrees (default: the phantom's or known volume's "
+                        "own camera, see 'isobench phantoms'; 30,20,0 for a file)")
     p.add_argument("--factor", type=positive_float, default=DEFAULT_FACTOR,
                    help="T resolution relative to S (default 2, the paper's Nyquist factor)")
 
@@ -60,6 +62,28 @@ def add_method_arguments(p) -> None:
     p.add_argument("--no-skip", action="store_true", help="disable interval skipping")
     p.add_argument("--dense", action="store_true",
                    help="resample all of T, not only the part the isosurface can reach")
+
+
+def view_defaults(args) -> tuple[tuple[float, float, float], float]:
+    """``(rotate, zoom)`` of the command: ``--rotate`` / ``--zoom`` where given, else the
+    volume's default camera (:func:`bench.volumes.sources.default_camera`)."""
+    from isobench.bench.volumes.sources import default_camera
+    rotate, zoom = default_camera(args.volume)
+    if getattr(args, "rotate", None) is not None:
+        rotate = parse_triplet(args.rotate)
+    if getattr(args, "zoom", None) is not None:
+        zoom = args.zoom
+    return tuple(rotate), float(zoom)
+
+
+def volume_iso(args, vol) -> float:
+    """``--iso``, else the phantom's or known volume's default isovalue, else InputError."""
+    from isobench.bench.volumes.sources import default_iso
+    iso = args.iso if args.iso is not None else default_iso(args.volume)
+    if iso is None:
+        raise InputError(f"--iso: required for the volume {args.volume} (only phantoms and "
+                         f"known volumes have a default isovalue)")
+    return check_iso(vol, iso)
 
 
 def load(args):
@@ -101,22 +125,25 @@ def output_dir(text: str, what: str = "-o") -> Path:
 
 def _render_args(p):
     add_volume_arguments(p)
-    p.add_argument("--iso", type=finite_float, required=True, help="isovalue")
+    p.add_argument("--iso", type=finite_float, default=None,
+                   help="isovalue (default: the phantom's or known volume's; required for files)")
     add_method_arguments(p)
     add_view_arguments(p)
+    p.add_argument("--zoom", type=positive_float, default=None,
+                   help="magnification (default: the volume's camera; 1 for a file)")
     p.add_argument("--size", default="512", help="image size W or WxH (default 512)")
     p.add_argument("-o", "--output", required=True, help="output .png (an .exr is written beside)")
 
 
 def run_render(args) -> int:
     out = output_path(args.output, (".png",))
-    yaw, pitch, roll = parse_triplet(args.rotate)
+    (yaw, pitch, roll), zoom = view_defaults(args)
     w, h = parse_size(args.size)
     registry.get_resampler(args.resample)
     registry.get_tracer(args.trace)
     vol = load(args)
-    check_iso(vol, args.iso)
-    r = render(vol, args.iso, View(yaw, pitch, roll, w, h), args.resample, args.trace,
+    iso = volume_iso(args, vol)
+    r = render(vol, iso, View(yaw, pitch, roll, w, h, zoom), args.resample, args.trace,
                args.factor, args.solver, not args.no_skip, args.precision,
                sparse=not args.dense, **method_params(args))
     write_png(out, r.rgb)
@@ -145,7 +172,7 @@ def _resample_args(p):
 
 def run_resample(args) -> int:
     out = output_path(args.output, (".npz",))
-    yaw, pitch, roll = parse_triplet(args.rotate)
+    (yaw, pitch, roll), _ = view_defaults(args)
     registry.get_resampler(args.method)
     vol = load(args)
     params = {"r2": args.r2} if args.r2 is not None and args.method == "hardy" else {}
@@ -171,19 +198,26 @@ def run_methods(args) -> int:
     return 0
 
 
+def _camera_text(rotate, zoom) -> str:
+    return f"rotate {','.join(f'{a:g}' for a in rotate)} zoom {zoom:g}"
+
+
 def run_phantoms(args) -> int:
+    """List the phantoms and the known real volumes with their default isovalue and camera
+    (what ``render``, ``score``, ``animate`` and ``run`` use when none is given)."""
     from isobench.bench.volumes.phantoms import PHANTOMS
+    from isobench.bench.volumes.sources import FILE_CAMERA, KNOWN_VOLUMES
     print("phantoms (no data files needed):")
     for ph in PHANTOMS.values():
         print(f"  {ph.name:<15} {'x'.join(map(str, ph.default_shape)):<10} "
-              f"iso {ph.default_iso:<8g} {ph.description}")
-    try:
-        from isobench.bench.volumes.sources import KNOWN_VOLUMES
-        print("real volumes (from ../shared/data or $ISOBENCH_DATA):")
-        for name in KNOWN_VOLUMES:
-            print(f"  {name}")
-    except ImportError:
-        pass
+              f"iso {ph.default_iso:<8g} {_camera_text(ph.default_rotate, ph.default_zoom)}  "
+              f"{ph.description}")
+    print("real volumes (from ../shared/data or $ISOBENCH_DATA; judged against their full "
+          "resolution, the methods see every 2nd sample by default):")
+    for name, kv in KNOWN_VOLUMES.items():
+        print(f"  {name:<15} iso {kv.default_iso:<8g} {_camera_text(kv.rotate, kv.zoom)}  "
+              f"{kv.description} ({kv.surface})")
+    print(f"a volume file: --iso required, camera {_camera_text(*FILE_CAMERA)}")
     return 0
 
 

@@ -44,6 +44,12 @@ def _matrix_arguments(p) -> None:
     p.add_argument("--solver", choices=["robust", "cardano"], help="cubic root solver")
     p.add_argument("--precision", choices=["float32", "float64"], help="storage of T")
     p.add_argument("--ref-factor", type=_positive_int, help="reference mesh refinement")
+    p.add_argument("--decimate", type=_positive_int, metavar="D",
+                   help="volumes on the command line: the methods see every D-th sample, the "
+                        "reference is built from the volume at full resolution (default 2 for "
+                        "data, 1 = off; phantoms keep their analytic truth)")
+    p.add_argument("--prefilter", metavar="gaussian:SIGMA",
+                   help="volumes on the command line: antialiasing Gaussian before decimating")
     p.add_argument("--cache-dir", help="cache folder (default: DIR/.cache)")
     p.add_argument("--no-cache", action="store_true", help="neither read nor fill the cache")
     p.add_argument("--executor", choices=["in-process", "process", "dask"],
@@ -144,7 +150,9 @@ def run_run(args) -> int:
     from isobench.bench.study.scenes import resolve
     t0 = time.perf_counter()
     out = _output_dir(args.output)
-    scenes = resolve(args.scenes, overrides(args))
+    scenes = resolve(args.scenes, overrides(args),
+                     {"decimate": getattr(args, "decimate", None),
+                      "prefilter": getattr(args, "prefilter", None)})
     with _executor(args) as ex:
         results = run_matrix(scenes, out, ex, cache_dir=args.cache_dir,
                              use_cache=not args.no_cache, progress=not args.quiet,

@@ -2,14 +2,22 @@
 in pictures.
 
 Both render the method (``--resample``/``--trace``) and the Embree reference
-(:class:`metrics.reference.ReferenceMesh`, built once per run: the analytic field of a phantom,
-the Catmull-Rom interpolant of S for a file) over a turntable camera path
+(:class:`metrics.reference.ReferenceMesh`, built once per run) over a turntable camera path
 (:mod:`bench.study.animation`: ``--frames`` views, ``--step`` degrees of ``--axis`` apart, from
 ``--rotate``) and score them with :func:`bench.study.scoring.score`.
 
-``score --json`` prints one JSON object: ``params`` (the scene and method), ``metrics`` (exactly
-:data:`bench.study.scoring.METRIC_KEYS`), ``details`` (further statistics) and ``timings``
-(seconds).
+*The reference* (``--reference``, :mod:`metrics.reference`): a phantom's analytic field; for
+data (a known volume or a file) *truth by decimation* by default: the method sees every
+``--decimate`` D-th sample of the VOLUME (D = 2; after ``--prefilter gaussian:SIGMA`` if given)
+and the reference is built from the VOLUME at full resolution; with ``--decimate 1`` the
+neutral quintic B-spline of the volume; ``--reference catmull-rom`` (the catmull-rom and
+tricubic methods' own interpolant) only when asked for. The camera defaults to the volume's own
+(``isobench phantoms``; 30, 20, 0 for a file), the isovalue to a phantom's or known volume's.
+
+``score --json`` prints one JSON object: ``params`` (the scene and method), ``reference``
+(``kind``, ``built_from`` in words and ``shape``: the shape of the data the reference was built
+from), ``metrics`` (exactly :data:`bench.study.scoring.METRIC_KEYS`), ``details`` (further
+statistics) and ``timings`` (seconds).
 A metric that cannot be measured is ``null``: ``flicker`` with fewer than 2 frames,
 ``flicker_free`` with fewer than 3 (a single frame does not show the absence of flicker), a
 statistic over an empty pixel set.
@@ -42,14 +50,16 @@ from isobench.bench.cli.render import (
     method_params,
     output_dir,
     positive_float,
+    view_defaults,
+    volume_iso,
 )
 from isobench.bench.imageio import atomic_dir, atomic_path, to_srgb8, write_png, write_srgb8_png
 from isobench.bench.study.animation import AXES, check_frames
+from isobench.bench.study.scenes import DEFAULT_DECIMATE
 from isobench.methods import registry
 from isobench.methods.errors import InputError
-from isobench.methods.render import check_iso
-from isobench.methods.view import View, parse_size, parse_triplet
-from isobench.metrics.reference import DEFAULT_REF_FACTOR
+from isobench.methods.view import View, parse_size
+from isobench.metrics.reference import DEFAULT_REF_FACTOR, REFERENCE_KINDS
 
 ERROR_SCALE = 5.0       # L* units at the ends of the error colour map
 SOBEL_SCALE = 10.0      # L* per pixel shown as white in the Sobel maps
@@ -64,16 +74,35 @@ def _args(p, frames: int, size: str) -> None:
     add_method_arguments(p)
     add_view_arguments(p)
     p.add_argument("--size", default=size, help=f"image size W or WxH (default {size})")
-    p.add_argument("--zoom", type=positive_float, default=1.0,
-                   help="magnification of the view (default 1: S's bounding sphere fills it)")
+    p.add_argument("--zoom", type=positive_float, default=None,
+                   help="magnification of the view (default: the volume's camera; 1 for a file: "
+                        "S's bounding sphere fills it)")
     p.add_argument("--frames", type=int, default=frames,
                    help=f"frames of the turntable path (default {frames})")
     p.add_argument("--step", type=finite_float, default=1.0,
                    help="degrees between frames (default 1)")
     p.add_argument("--axis", choices=AXES, default="yaw",
                    help="the angle the path turns (default yaw: a turntable)")
-    p.add_argument("--ref-factor", type=int, default=DEFAULT_REF_FACTOR,
-                   help=f"reference mesh resolution relative to S (default {DEFAULT_REF_FACTOR})")
+    p.add_argument("--ref-factor", type=int, default=None,
+                   help=f"reference mesh resolution relative to S (default {DEFAULT_REF_FACTOR}; "
+                        f"--decimate D for decimated truth: the full-resolution samples)")
+    add_truth_arguments(p)
+
+
+def add_truth_arguments(p) -> None:
+    """``--decimate`` and ``--prefilter`` (score, animate, run) and ``--reference`` (score,
+    animate)."""
+    p.add_argument("--decimate", type=int, default=None, metavar="D",
+                   help="truth by decimation: the methods see every D-th sample of the volume, "
+                        "the reference is built from it at full resolution (default 2 for data, "
+                        "1 = off; phantoms keep their analytic field)")
+    p.add_argument("--prefilter", default="none", metavar="gaussian:SIGMA",
+                   help="antialiasing Gaussian (sigma in full-resolution voxels) applied before "
+                        "decimating (default none)")
+    p.add_argument("--reference", choices=REFERENCE_KINDS, default=None,
+                   help="what the reference is built from (default: analytic for phantoms, "
+                        "decimated for data, neutral with --decimate 1; catmull-rom is the "
+                        "catmull-rom and tricubic methods' own interpolant)")
 
 
 def _score_args(p) -> None:
@@ -86,41 +115,78 @@ def _animate_args(p) -> None:
     p.add_argument("-o", "--output", required=True, help="output folder (new or empty)")
 
 
+def truth(args, vol):
+    """``(S, full, kind, decimate)``: what the method sees and what the reference is built
+    from (module docstring); ``full`` is the trimmed full-resolution volume or None."""
+    from isobench.bench.volumes.sources import decimate_volume, parse_prefilter
+    phantom = vol.meta.get("source") == "phantom"
+    d = args.decimate if args.decimate is not None else (1 if phantom else DEFAULT_DECIMATE)
+    if d < 1:
+        raise InputError(f"--decimate: expected an integer >= 1, got {d}")
+    if phantom and d != 1:
+        raise InputError(f"--decimate: phantom {args.volume!r} keeps its analytic truth; "
+                         f"expected 1, got {d}")
+    try:
+        parse_prefilter(args.prefilter)
+    except InputError:
+        raise InputError(f"--prefilter: expected none or gaussian:SIGMA with SIGMA > 0, got "
+                         f"{args.prefilter!r}") from None
+    if args.prefilter != "none" and d == 1:
+        raise InputError("--prefilter: applies only with --decimate 2 or more")
+    kind = args.reference or ("analytic" if phantom else "decimated" if d > 1 else "neutral")
+    if kind == "analytic" and not phantom:
+        raise InputError(f"--reference analytic: needs a phantom, {args.volume!r} is data")
+    if kind == "decimated" and d < 2:
+        raise InputError("--reference decimated: needs --decimate 2 or more")
+    if d > 1:
+        s, full = decimate_volume(vol, d, args.prefilter)
+        return s, full, kind, d
+    return vol, None, kind, 1
+
+
 def _setup(args):
-    """Validate the arguments (cheap checks first), load the volume and its field."""
-    yaw, pitch, roll = parse_triplet(args.rotate)
+    """Validate the arguments (cheap checks first), load the volume, decimate it and build the
+    reference: ``(S, fld, iso, view, reference mesh, reference entry)``."""
+    from isobench.bench.study.truth import reference_words
+    from isobench.metrics.reference import reference_for
+
+    (yaw, pitch, roll), zoom = view_defaults(args)
     w, h = parse_size(args.size)
-    view = View(yaw, pitch, roll, w, h, args.zoom)
+    view = View(yaw, pitch, roll, w, h, zoom)
     check_frames(args.frames)
-    if not 1 <= args.ref_factor <= MAX_REF_FACTOR:
+    if args.ref_factor is not None and not 1 <= args.ref_factor <= MAX_REF_FACTOR:
         raise InputError(f"--ref-factor: expected an integer in 1..{MAX_REF_FACTOR}, "
                          f"got {args.ref_factor}")
     registry.get_resampler(args.resample)
     registry.get_tracer(args.trace)
-    vol = load(args)
+    vol, full, kind, d = truth(args, load(args))
+    iso = volume_iso(args, vol)
     fld = None
-    iso = args.iso
-    if vol.meta.get("source") == "phantom":
+    if kind == "analytic":
         from isobench.bench.volumes.phantoms import get_phantom
-
         fld = get_phantom(vol.meta["phantom"]).field(vol.shape)
-        if iso is None:
-            iso = vol.meta["default_iso"]
-    elif iso is None:
-        raise InputError(f"--iso: required for the volume {args.volume} (only phantoms have a "
-                         f"default isovalue)")
-    iso = check_iso(vol, iso)
-    return vol, fld, iso, view
+    ref_factor = args.ref_factor or (d if kind == "decimated" else DEFAULT_REF_FACTOR)
+    mesh = reference_for(vol, iso, fld, ref_factor, kind=kind,
+                         full=None if full is None else full.values, decimate=d)
+    built, interp = reference_words(kind, vol.shape, None if full is None else full.shape,
+                                    vol.meta.get("source_shape"), d, args.prefilter)
+    entry = {"kind": kind, "built_from": built, "interpolant": interp,
+             "shape": list(full.shape if full is not None else vol.shape)}
+    return vol, fld, iso, view, mesh, entry
 
 
 def _run(args, keep_frames: bool):
     from isobench.bench.study.scoring import score
 
-    vol, fld, iso, view = _setup(args)
-    return score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
-                 axis=args.axis, factor=args.factor, solver=args.solver,
-                 precision=args.precision, skip=not args.no_skip, ref_factor=args.ref_factor,
-                 keep_frames=keep_frames, **method_params(args))
+    vol, fld, iso, view, mesh, entry = _setup(args)
+    s = score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
+              axis=args.axis, factor=args.factor, solver=args.solver,
+              precision=args.precision, skip=not args.no_skip, ref_factor=mesh.ref_factor,
+              reference=mesh, keep_frames=keep_frames, **method_params(args))
+    s.timings["reference_build_s"] = mesh.build_s
+    s.params["reference"] = f"{entry['kind']}: {entry['built_from']}"
+    s.reference = entry
+    return s
 
 
 def _clean(x):
@@ -139,8 +205,8 @@ def _clean(x):
 
 def score_json(s) -> dict:
     """The ``score --json`` object of a :class:`bench.study.scoring.Score`."""
-    return _clean({"params": s.params, "metrics": s.metrics, "details": s.details,
-                   "timings": s.timings})
+    return _clean({"params": s.params, "reference": getattr(s, "reference", None),
+                   "metrics": s.metrics, "details": s.details, "timings": s.timings})
 
 
 _LABELS = {

@@ -90,8 +90,8 @@ class Score:
 
 def build_reference(volume: Volume, fld, iso: float,
                     ref_factor: int = DEFAULT_REF_FACTOR) -> ReferenceMesh:
-    """The scene's reference mesh: ``fld`` (an analytic field) or, if None, S's Catmull-Rom
-    interpolant (:func:`metrics.reference.reference_for`)."""
+    """The scene's reference mesh: ``fld`` (an analytic field) or, if None, the neutral
+    quintic B-spline of S (:func:`metrics.reference.reference_for`)."""
     return reference_for(volume, iso, fld, ref_factor)
 
 
@@ -144,7 +144,8 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
          "rotate": [view.yaw, view.pitch, view.roll], "size": [view.width, view.height],
          "zoom": view.zoom, "frames": len(views), "step": float(step), "axis": axis,
          "ref_factor": ref.ref_factor,
-         "reference": "analytic field" if fld is not None else "Catmull-Rom interpolant of S",
+         "reference": ("analytic field" if fld is not None else
+                       f"{ref.stats.get('kind', 'neutral')} reference"),
          "reference_triangles": int(len(ref.triangles))}
     p.update(params)
     result.params = p

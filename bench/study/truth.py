@@ -51,24 +51,31 @@ def _ordinal(n: int) -> str:
     return {2: "2nd", 3: "3rd"}.get(n, f"{n}th")
 
 
-def reference_info(scene: Scene, s_shape, full_shape=None, source_shape=None) -> dict:
-    """The scene's ``reference`` object of results.json: ``kind``, ``built_from`` (in words:
-    what the reference surface comes from and what the methods see), ``interpolant`` and
-    ``shares_interpolant_with`` (labels of the methods judged by their own interpolant)."""
-    kind = scene.reference
+def reference_words(kind: str, s_shape, full_shape=None, source_shape=None,
+                    decimate: int = 1, prefilter: str = "none") -> tuple[str, str]:
+    """``(built_from, interpolant)`` in words for a reference of ``kind`` (module docstring):
+    what the reference surface comes from and what the methods see, and its field."""
     if kind == "analytic":
         built = f"the phantom's analytic field (methods see it sampled at {_x(s_shape)})"
     elif kind == "decimated":
         src = "" if source_shape is None or list(source_shape) == list(full_shape) else \
             f", trimmed from {_x(source_shape)}"
-        pre = "" if scene.prefilter == "none" else f" after a {scene.prefilter} prefilter"
+        pre = "" if prefilter == "none" else f" after a {prefilter} prefilter"
         built = (f"full-resolution data ({_x(full_shape)}{src}), methods see every "
-                 f"{_ordinal(scene.decimate)} sample ({_x(s_shape)}){pre}")
+                 f"{_ordinal(decimate)} sample ({_x(s_shape)}){pre}")
     else:
         built = f"S itself ({_x(s_shape)}): no analytic field and no finer data"
     interp = REFERENCE_INTERPOLANT[kind]
     of = {"decimated": " of the full-resolution data", "neutral": " of S"}.get(kind, "")
-    words = _WORDS[interp] + (of if interp == "quintic-bspline" else "")
+    return built, _WORDS[interp] + (of if interp == "quintic-bspline" else "")
+
+
+def reference_info(scene: Scene, s_shape, full_shape=None, source_shape=None) -> dict:
+    """The scene's ``reference`` object of results.json: ``kind``, ``built_from`` and
+    ``interpolant`` (:func:`reference_words`) and ``shares_interpolant_with`` (labels of the
+    methods judged by their own interpolant)."""
+    built, words = reference_words(scene.reference, s_shape, full_shape, source_shape,
+                                   scene.decimate, scene.prefilter)
     shares = [m.label for m in scene.methods if judged_by_own_interpolant(scene, m)]
-    return {"kind": kind, "built_from": built, "interpolant": words,
+    return {"kind": scene.reference, "built_from": built, "interpolant": words,
             "shares_interpolant_with": shares}
