@@ -162,10 +162,26 @@ def test_output_must_be_a_folder(tmp_path, capsys):
 
 # -- scenes --------------------------------------------------------------------------------
 
-def test_default_scenes_and_all_methods():
+def test_default_scenes_and_all_methods(monkeypatch, capsys, tmp_path):
     scenes = resolve([])
-    assert [s.name for s in scenes] == ["marschner-lobb", "skull"]
-    for s in scenes:
+    names = [s.name for s in scenes]
+    assert names[:2] == ["marschner-lobb", "skull"]
+    from isobench.bench.volumes.sources import data_root
+    try:
+        data_root()
+        assert names[2:] == ["cthead"]
+        ct = scenes[2]
+        assert (ct.decimate, ct.reference, ct.ref_factor) == (2, "decimated", 2)
+        assert len(ct.methods) == 7 and ct.frames >= 2
+    except InputError:
+        assert names[2:] == []
+    # without the data folder the default run skips cthead with one printed line
+    monkeypatch.setenv("ISOBENCH_DATA", str(tmp_path / "absent"))
+    capsys.readouterr()
+    assert [s.name for s in resolve([])] == ["marschner-lobb", "skull"]
+    out = capsys.readouterr().out.strip().splitlines()
+    assert len(out) == 1 and "skipping the default scene 'cthead'" in out[0]
+    for s in scenes[:2]:
         labels = [m.label for m in s.methods]
         for r in ("trilinear", "catmull-rom", "hardy"):
             for t in ("trilinear", "tricubic"):
@@ -218,7 +234,8 @@ def test_scene_round_trip_and_errors(tmp_path):
                       ({"volume": "torus", "spacing": [1, 1, 1]}, "spacing"),
                       ({"volume": "torus", "reference": "exact"}, "reference"),
                       ({"volume": str(tmp_path / "s.toml"), "shape": [8, 8, 8]}, "shape"),
-                      ({"volume": "headsq", "iso": None, "reference": "catmull-rom"}, "iso"),
+                      ({"volume": str(tmp_path / "s.toml"), "iso": None}, "iso"),
+                      ({"volume": "headsq", "reference": "analytic"}, "reference"),
                       ({}, "volume")]:
         with pytest.raises(InputError, match=needle):
             scene_from_dict(d, src="t")

@@ -92,7 +92,8 @@ def test_cli_score_json(capsys):
     out = capsys.readouterr().out
     assert rc == 0
     doc = json.loads(out)
-    assert set(doc) == {"params", "metrics", "details", "timings"}
+    assert set(doc) == {"params", "reference", "metrics", "details", "timings"}
+    assert doc["reference"]["kind"] == "analytic" and doc["reference"]["shape"] == [41, 41, 41]
     assert list(doc["metrics"]) == list(METRIC_KEYS)
     assert all(isinstance(doc["metrics"][k], (int, float)) for k in METRIC_KEYS)
     p = doc["params"]
@@ -110,16 +111,28 @@ def test_cli_score_text_and_null_flicker(capsys):
     assert doc["metrics"]["flicker"] is None and doc["metrics"]["flicker_free"] is None
 
 
-def test_cli_score_a_file_uses_the_catmull_rom_reference(tmp_path, capsys):
+def test_cli_score_a_file_is_judged_by_its_full_resolution(tmp_path, capsys):
     path = tmp_path / "ball.npy"
     np.save(path, get_phantom("sphere").volume().values)
     assert main(["score", str(path), "--size", "40", "--ref-factor", "2"]) == 2
     assert "--iso" in capsys.readouterr().err
-    assert main(["score", str(path), "--iso", "0", "--size", "40", "--ref-factor", "2",
-                 "--json"]) == 0
+    common = ["score", str(path), "--iso", "0", "--size", "40", "--json"]
+    assert main(common) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["params"]["reference"] == "Catmull-Rom interpolant of S"
+    assert doc["reference"]["kind"] == "decimated" and doc["reference"]["shape"] == [41, 41, 41]
+    assert doc["params"]["shape"] == [21, 21, 21] and doc["params"]["ref_factor"] == 2
+    assert doc["params"]["rotate"] == [30.0, 20.0, 0.0]          # a file's oblique default
+    assert main(common + ["--decimate", "1", "--ref-factor", "2"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["reference"]["kind"] == "neutral" and doc["reference"]["shape"] == [41, 41, 41]
+    neutral = doc["metrics"]["depth_err_p95"]
+    # the Catmull-Rom reference only on request; it reproduces the quadratic sphere exactly
+    assert main(common + ["--decimate", "1", "--ref-factor", "2", "--reference",
+                          "catmull-rom"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["params"]["reference"].startswith("catmull-rom: S itself")
     assert doc["metrics"]["depth_err_p95"] < 1e-3
+    assert neutral < 2e-2
 
 
 @pytest.mark.parametrize("args, what", [

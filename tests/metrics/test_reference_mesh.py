@@ -140,7 +140,7 @@ def test_catmull_rom_sampler_agrees_with_the_field():
     expect = CatmullRomField(vol).value(pts).reshape(slab.shape)
     np.testing.assert_allclose(slab, expect, rtol=0, atol=1e-9 * np.ptp(vol.values))
     # and the mesh built from it matches the one built by point evaluation
-    a = reference_for(vol, 1500.0, None, rf)
+    a = reference_for(vol, 1500.0, None, rf, kind="catmull-rom")
     b = ReferenceMesh.build(CatmullRomField(vol), vol, 1500.0, rf)
     assert len(a.triangles) == len(b.triangles)
     np.testing.assert_allclose(a.vertices, b.vertices, atol=1e-9)
