@@ -238,7 +238,7 @@ class MarschnerLobb(Phantom):
     default_shape = (41, 41, 41)
     default_iso = 0.5
     default_rotate = (160.0, 40.0, 0.0)       # from above the ripples
-    default_zoom = 2.0
+    default_zoom = 1.6                        # the ripples fill ~80 % of the image
     f_M = 6.0
     alpha = 0.25
 

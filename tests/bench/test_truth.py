@@ -87,7 +87,7 @@ def test_scene_defaults_and_checks(tmp_path):
     sc = scene_from_dict({"volume": path, "iso": 0.5, "decimate": 1})
     assert sc.reference == "neutral" and sc.ref_factor == 4
     ph = scene_from_dict({"volume": "marschner-lobb"})
-    assert ph.reference == "analytic" and ph.rotate == (160.0, 40.0, 0.0) and ph.zoom == 2.0
+    assert ph.reference == "analytic" and ph.rotate == (160.0, 40.0, 0.0) and ph.zoom == 1.6
     for bad, needle in [({"volume": "skull", "decimate": 2}, "analytic truth"),
                         ({"volume": path, "iso": 0.5, "decimate": 1,
                           "reference": "decimated"}, "decimate >= 2"),
