@@ -172,7 +172,7 @@ def test_default_scenes_and_all_methods(monkeypatch, capsys, tmp_path):
         assert names[2:] == ["cthead"]
         ct = scenes[2]
         assert (ct.decimate, ct.reference, ct.ref_factor) == (2, "decimated", 2)
-        assert len(ct.methods) == 7 and ct.frames >= 2
+        assert len(ct.methods) == 7 and ct.frames == 2
     except InputError:
         assert names[2:] == []
     # without the data folder the default run skips cthead with one printed line

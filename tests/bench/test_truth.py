@@ -183,3 +183,25 @@ def test_cthead_decimated_catmull_rom_has_nonzero_error(capsys):
               "normal_err_deg_mean", "delta_e_mean", "delta_e_p95", "flip_mean"):
         assert m[k] is not None and m[k] > 0, k
     assert m["coverage_fp"] + m["coverage_fn"] > 0
+
+
+def test_decimated_truth_of_a_band_limited_phantom_agrees_with_its_analytic_truth(tmp_path,
+                                                                                  capsys):
+    """The skull phantom sampled at full resolution (135 x 127 x 127) and saved as data: its
+    decimated truth (the methods see 68 x 64 x 64, the phantom's own grid) scores a method as
+    the analytic field does; a misaligned world frame would not."""
+    path = tmp_path / "skull-full.npy"
+    np.save(path, PHANTOMS["skull"].volume((135, 127, 127)).values)
+    common = ["--resample", "catmull-rom", "--trace", "tricubic", "--size", "64",
+              "--rotate", "30,20,0", "--zoom", "1.4", "--json"]
+    docs = []
+    for argv in (["score", str(path), "--iso", "1500"], ["score", "skull"]):
+        assert main(argv + common) == 0
+        docs.append(json.loads(capsys.readouterr().out))
+    dec, ana = docs
+    assert dec["reference"]["kind"] == "decimated" and ana["reference"]["kind"] == "analytic"
+    assert dec["params"]["shape"] == ana["params"]["shape"] == [68, 64, 64]
+    assert abs(dec["metrics"]["depth_err_mean"] - ana["metrics"]["depth_err_mean"]) < 0.02
+    assert dec["metrics"]["depth_err_mean"] < 0.06
+    assert abs(dec["metrics"]["normal_err_deg_mean"] - ana["metrics"]["normal_err_deg_mean"]) \
+        < 0.5
