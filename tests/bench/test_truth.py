@@ -205,3 +205,15 @@ def test_decimated_truth_of_a_band_limited_phantom_agrees_with_its_analytic_trut
     assert dec["metrics"]["depth_err_mean"] < 0.06
     assert abs(dec["metrics"]["normal_err_deg_mean"] - ana["metrics"]["normal_err_deg_mean"]) \
         < 0.5
+
+
+def test_run_decimate_applies_to_the_volumes_on_the_command_line(tmp_path):
+    from isobench.bench.study.scenes import resolve
+    path = str(_blob(tmp_path))
+    (tmp_path / "s.toml").write_text(f'volume = "{path}"\niso = 0.5\ndecimate = 2\n')
+    a, b = resolve([path, str(tmp_path / "s.toml")], {"iso": 0.5},
+                   {"decimate": 3, "prefilter": "gaussian:0.7"})
+    assert (a.decimate, a.prefilter, a.ref_factor) == (3, "gaussian:0.7", 3)
+    assert (b.decimate, b.prefilter) == (2, "none")
+    with pytest.raises(InputError, match="analytic truth"):
+        resolve(["torus"], {}, {"decimate": 2})
