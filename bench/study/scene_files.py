@@ -52,16 +52,36 @@ def builtin_scenes() -> dict[str, Path]:
     return {p.stem: p for p in sorted(folder.glob("*.toml"))}
 
 
-def resolve(items, overrides: dict | None = None) -> list[Scene]:
+def _default_scenes(builtins) -> list[str]:
+    """:data:`DEFAULT_SCENES`, less those whose data folder is absent (one printed line)."""
+    from isobench.bench.volumes.sources import KNOWN_VOLUMES, data_root
+    out = []
+    for name in DEFAULT_SCENES:
+        volume = read_toml(builtins[name]).get("volume")
+        if volume in KNOWN_VOLUMES:
+            try:
+                data_root()
+            except InputError:
+                print(f"isobench run: skipping the default scene {name!r}: its data "
+                      f"({KNOWN_VOLUMES[volume].path}) is not found under ../shared/data or "
+                      f"$ISOBENCH_DATA")
+                continue
+        out.append(name)
+    return out
+
+
+def resolve(items, overrides: dict | None = None,
+            volume_overrides: dict | None = None) -> list[Scene]:
     """The scenes named by the ``isobench run`` arguments ``items``: each a ``.toml`` file, a
     built-in scene name, or a volume (phantom, known name or file: a scene of its own with the
-    CLI's ``overrides``). No items: the default scenes (:data:`DEFAULT_SCENES`). Scene names
-    must be unique."""
+    CLI's ``overrides`` and ``volume_overrides``, e.g. ``decimate``, ``prefilter``, which apply
+    to these only). No items: the default scenes (:data:`DEFAULT_SCENES`; one that needs data
+    that are absent is skipped with one printed line). Scene names must be unique."""
     from isobench.bench.volumes.phantoms import PHANTOMS
     from isobench.bench.volumes.sources import KNOWN_VOLUMES
 
     builtins = builtin_scenes()
-    items = list(items) or list(DEFAULT_SCENES)
+    items = list(items) or _default_scenes(builtins)
     scenes: list[Scene] = []
     for item in items:
         if item.lower().endswith(".toml"):
@@ -69,7 +89,8 @@ def resolve(items, overrides: dict | None = None) -> list[Scene]:
         elif item in builtins:
             scenes += load_scenes(builtins[item], overrides)
         elif item in PHANTOMS or item in KNOWN_VOLUMES or Path(item).expanduser().exists():
-            scenes.append(scene_from_dict({"volume": item}, None, None, item, overrides))
+            scenes.append(scene_from_dict({"volume": item}, None, None, item,
+                                          {**(overrides or {}), **(volume_overrides or {})}))
         else:
             raise InputError(f"scene {item!r}: not a .toml file, a built-in scene "
                              f"({', '.join(builtins)}), a phantom ({', '.join(PHANTOMS)}), a "
