@@ -86,9 +86,11 @@ RECORD_FIELDS = ("scene", "label", "metrics")
 
 
 def independent_truth(reference) -> bool:
-    """Whether a scene's ``reference`` kind is truth independent of the methods
-    (:data:`INDEPENDENT_TRUTH`): only such scenes test the paper's orderings."""
-    return reference in INDEPENDENT_TRUTH
+    """Whether a scene's ``reference`` (its kind, or the results' reference object with a
+    ``kind``) is truth independent of the methods (:data:`INDEPENDENT_TRUTH`): only such scenes
+    test the paper's orderings."""
+    kind = reference.get("kind") if isinstance(reference, dict) else reference
+    return kind in INDEPENDENT_TRUTH
 
 
 @dataclass

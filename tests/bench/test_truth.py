@@ -208,7 +208,7 @@ def test_decimated_truth_of_a_band_limited_phantom_agrees_with_its_analytic_trut
 
 
 def test_run_decimate_applies_to_the_volumes_on_the_command_line(tmp_path):
-    from isobench.bench.study.scenes import resolve
+    from isobench.bench.study.scene_files import resolve
     path = str(_blob(tmp_path))
     (tmp_path / "s.toml").write_text(f'volume = "{path}"\niso = 0.5\ndecimate = 2\n')
     a, b = resolve([path, str(tmp_path / "s.toml")], {"iso": 0.5},
