@@ -1,58 +1,218 @@
-"""Plugin registries: resamplers and tracers by canonical name.
+"""Plugin registries: resamplers, tracers and root solvers by canonical name, with their specs.
 
 In the manner of colour-science's ``colour.difference.DELTA_E_METHODS`` with ``delta_E(...,
-method=...)``: a mapping from a canonical name to the implementation, and one lookup per kind
-that rejects an unknown name with the list of valid ones. A new method is one new module plus
-one registration line below; third-party packages register through the entry-point groups
-``isobench.resamplers`` and ``isobench.tracers``, whose objects are a :class:`ResamplerSpec` or a
-:class:`TracerSpec` (or a callable returning one).
+method=...)``: a mapping from a canonical name to a *spec* that carries everything the rest of
+the project needs to know about the method, and one lookup per kind that rejects an unknown name
+with the list of valid ones. Nothing outside a method's own module (and its registration below)
+knows its name or its parameters:
+
+* a :class:`ResamplerSpec` declares its parameters (:class:`Param`: name, default, check, help),
+  and its *S-side bound* for sparse T (:mod:`methods.casting.sparse`): a function giving, per S
+  cell, an interval holding every value the resampler takes in that cell, or None (no proven
+  bound: sparse T falls back to dense and says so);
+* a :class:`TracerSpec` names the module holding its numba interpolant
+  (:mod:`methods.casting.caster`) and declares its *overshoot factor* (the bound of its patch
+  over the range of its stencil values, see :attr:`TracerSpec.overshoot`), or None (sparse T
+  falls back to dense);
+* a :class:`SolverSpec` names the numba root solver the caster compiles in.
+
+Functions are referenced as ``"module:attribute"`` strings and imported on first use
+(:func:`resolve`), so listing the methods imports no numerics. Third-party packages register
+through the entry-point groups ``isobench.resamplers``, ``isobench.tracers`` and
+``isobench.solvers``, whose objects are a spec (or a callable returning one, or a list of
+specs); a plugin that reuses a registered name is refused with one warning line.
 """
 
 from __future__ import annotations
 
+import importlib
+import math
+import warnings
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib.metadata import entry_points
 
 from isobench.methods.errors import InputError
 
 
+class PluginWarning(UserWarning):
+    """A plugin was refused, or a method's declaration makes a feature fall back."""
+
+
+def resolve(ref):
+    """``"module:attribute"`` -> the attribute (imported on first use); a callable -> itself."""
+    if not isinstance(ref, str):
+        return ref
+    module, _, attr = ref.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+def ref_module(ref) -> str | None:
+    """The name of the module a reference (string or callable) lives in."""
+    if isinstance(ref, str):
+        return ref.partition(":")[0]
+    return getattr(ref, "__module__", None)
+
+
+def positive_number(value, name: str) -> float:
+    """A :attr:`Param.check`: ``value`` as a finite float > 0, or InputError naming ``name``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if isinstance(value, bool) or not (math.isfinite(v) and v > 0):
+        raise InputError(f"{name}: expected a positive number, got {value!r}")
+    return v
+
+
+def unit_interval(value, name: str) -> float:
+    """A :attr:`Param.check`: ``value`` as a float in [0, 1], or InputError naming ``name``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        v = math.nan
+    if isinstance(value, bool) or not 0.0 <= v <= 1.0:
+        raise InputError(f"{name}: expected a number in [0, 1], got {value!r}")
+    return v
+
+
 @dataclass(frozen=True)
-class ResamplerSpec:
-    """A resampler: ``function(values, t_to_s, shape, background, dtype, world_scale, **params)``
-    returns T's values."""
+class Param:
+    """One parameter of a method.
+
+    ``default`` is a number or a ``"module:attribute"`` / callable of the volume's world scale
+    (dz, dy, dx) giving it (e.g. Franke's R^2 for Hardy); ``check(value, name)`` returns the
+    checked value or raises :class:`InputError` naming the parameter; ``sweep`` holds the
+    values of the parameter's default chart series (bench.study.scenes; empty: none).
+    """
 
     name: str
-    function: Callable
-    description: str
-    citation: str
-    params: dict = field(default_factory=dict)
+    default: object
+    check: Callable = positive_number
+    help: str = ""
+    sweep: tuple[float, ...] = ()
+
+    def default_for(self, world_scale=(1.0, 1.0, 1.0)) -> float:
+        d = self.default
+        return float(resolve(d)(tuple(world_scale)) if isinstance(d, str) or callable(d)
+                     else d)
 
 
 @dataclass(frozen=True)
-class TracerSpec:
-    """A tracer: ``module`` names the module holding its numba interpolant
-    (:mod:`methods.casting.caster`)."""
+class _Spec:
+    def param(self, name: str) -> Param:
+        for p in self.params:
+            if p.name == name:
+                return p
+        raise InputError(f"{name}: not a parameter of {self.name!r}; expected one of "
+                         f"{', '.join(p.name for p in self.params) or 'none'}")
+
+    def check_params(self, params: dict) -> dict:
+        """``params`` checked against the declared ones (an unknown name is an error)."""
+        return {k: self.param(k).check(v, k) for k, v in params.items()}
+
+    def resolve_params(self, params: dict, world_scale=(1.0, 1.0, 1.0)) -> dict:
+        """Every declared parameter: the checked given value or the default."""
+        given = self.check_params(params)
+        return {p.name: given[p.name] if p.name in given else p.default_for(world_scale)
+                for p in self.params}
+
+
+@dataclass(frozen=True)
+class ResamplerSpec(_Spec):
+    """A resampler: ``function(values, t_to_s, shape, background, dtype, world_scale, ranges,
+    **params)`` returns T's values (``ranges``: the sparse plan's vertex ranges or None).
+
+    ``s_bound(values) -> (lo, hi)``, float32 arrays of S's cell shape: every value the resampler
+    takes at a point of S cell c lies in ``[lo[c], hi[c]]`` (None: no proven bound).
+    """
+
+    name: str
+    function: object
+    description: str
+    citation: str
+    params: tuple[Param, ...] = ()
+    s_bound: object = None
+
+
+@dataclass(frozen=True)
+class TracerSpec(_Spec):
+    """A tracer: ``module`` holds its numba interpolant (:mod:`methods.casting.caster`).
+
+    ``overshoot`` W: for T values in ``[m - h, m + h]`` over a cell's stencil, the cell's
+    interpolant lies in ``[m - W h, m + W h]`` (a proven bound, e.g. the largest sum of absolute
+    Bernstein weights of the patch; None: none is declared).
+    """
 
     name: str
     module: str
     description: str
     citation: str
+    overshoot: float | None = None
+    params: tuple[Param, ...] = ()
+
+
+@dataclass(frozen=True)
+class SolverSpec:
+    """A root solver: ``function`` (``"module:attribute"``) is a numba function with the
+    contract of :mod:`methods.casting.roots` (``n = f(c0, c1, c2, c3, lo, hi, out)``)."""
+
+    name: str
+    function: str
+    description: str
+    citation: str = ""
+
+    @property
+    def module(self) -> str:
+        return self.function.partition(":")[0]
+
+    @property
+    def attribute(self) -> str:
+        return self.function.partition(":")[2]
 
 
 RESAMPLERS: dict[str, ResamplerSpec] = {}
 TRACERS: dict[str, TracerSpec] = {}
+SOLVERS: dict[str, SolverSpec] = {}
+#: module names of the specs registered through entry points (their source enters code_version)
+PLUGIN_MODULES: set[str] = set()
 _LOADED_ENTRY_POINTS = False
+_GROUPS = (("isobench.resamplers", RESAMPLERS, ResamplerSpec),
+           ("isobench.tracers", TRACERS, TracerSpec),
+           ("isobench.solvers", SOLVERS, SolverSpec))
+
+
+def _register(table: dict, spec, origin: str = "built-in"):
+    if spec.name in table and table[spec.name] is not spec:
+        warnings.warn(f"{origin}: refused {type(spec).__name__} {spec.name!r}: the name is "
+                      f"already registered", PluginWarning, stacklevel=3)
+        return table[spec.name]
+    table[spec.name] = spec
+    return spec
 
 
 def register_resampler(spec: ResamplerSpec) -> ResamplerSpec:
-    RESAMPLERS[spec.name] = spec
-    return spec
+    return _register(RESAMPLERS, spec)
 
 
 def register_tracer(spec: TracerSpec) -> TracerSpec:
-    TRACERS[spec.name] = spec
-    return spec
+    return _register(TRACERS, spec)
+
+
+def register_solver(spec: SolverSpec) -> SolverSpec:
+    return _register(SOLVERS, spec)
+
+
+def _specs_of(ep, kind) -> list:
+    obj = ep.load()
+    if not isinstance(obj, (kind, list, tuple)) and callable(obj):
+        obj = obj()
+    specs = list(obj) if isinstance(obj, (list, tuple)) else [obj]
+    for spec in specs:
+        if not isinstance(spec, kind):
+            raise InputError(f"entry point {ep.name!r} in {ep.group}: expected a "
+                             f"{kind.__name__}, got {type(spec).__name__}")
+    return specs
 
 
 def load_entry_points() -> None:
@@ -61,56 +221,78 @@ def load_entry_points() -> None:
     if _LOADED_ENTRY_POINTS:
         return
     _LOADED_ENTRY_POINTS = True
-    for group, table, kind in (("isobench.resamplers", RESAMPLERS, ResamplerSpec),
-                               ("isobench.tracers", TRACERS, TracerSpec)):
+    for group, table, kind in _GROUPS:
         for ep in entry_points(group=group):
-            obj = ep.load()
-            spec = obj if isinstance(obj, kind) else obj()
-            if not isinstance(spec, kind):
-                raise InputError(f"entry point {ep.name!r} in {group}: expected a "
-                                 f"{kind.__name__}, got {type(spec).__name__}")
-            table.setdefault(spec.name, spec)
+            dist = ep.dist.name if getattr(ep, "dist", None) is not None else ep.module
+            for spec in _specs_of(ep, kind):
+                if _register(table, spec, f"plugin {dist} ({group})") is spec:
+                    PLUGIN_MODULES.add(ep.module)
+                    for ref in (getattr(spec, "function", None), getattr(spec, "module", None),
+                                getattr(spec, "s_bound", None)):
+                        if ref is not None and ref_module(ref):
+                            PLUGIN_MODULES.add(ref_module(ref))
 
 
-def _lookup(table: dict, name: str, kind: str):
+def _lookup(table: dict, name, kind: str):
     load_entry_points()
+    if isinstance(name, (ResamplerSpec, TracerSpec, SolverSpec)):
+        return name
     try:
         return table[name]
-    except KeyError:
+    except (KeyError, TypeError):
         raise InputError(f"{kind} {name!r}: unknown; expected one of "
                          f"{', '.join(sorted(table))}") from None
 
 
-def get_resampler(name: str) -> ResamplerSpec:
+def get_resampler(name) -> ResamplerSpec:
     return _lookup(RESAMPLERS, name, "resampler")
 
 
-def get_tracer(name: str) -> TracerSpec:
+def get_tracer(name) -> TracerSpec:
     return _lookup(TRACERS, name, "tracer")
 
 
-def _register_builtins() -> None:
-    from isobench.methods.resamplers.catmull_rom import resample_catmull_rom
-    from isobench.methods.resamplers.hardy import default_r2, resample_hardy
-    from isobench.methods.resamplers.trilinear import resample_trilinear
+def get_solver(name) -> SolverSpec:
+    return _lookup(SOLVERS, name, "solver")
 
+
+def solver_names() -> tuple[str, ...]:
+    load_entry_points()
+    return tuple(SOLVERS)
+
+
+def _register_builtins() -> None:
+    resamplers = "isobench.methods.resamplers"
+    tracers = "isobench.methods.tracers"
     register_resampler(ResamplerSpec(
-        "trilinear", resample_trilinear, "trilinear interpolation of the 8 vertices of the S cell",
-        "LaMar, Hamann & Joy 1999, Sec. 4, eq. (3)"))
+        "trilinear", f"{resamplers}.trilinear:resample_trilinear",
+        "trilinear interpolation of the 8 vertices of the S cell",
+        "LaMar, Hamann & Joy 1999, Sec. 4, eq. (3)",
+        s_bound=f"{tracers}.trilinear:cell_bounds"))      # between the cell's 8 values
     register_resampler(ResamplerSpec(
-        "catmull-rom", resample_catmull_rom, "tricubic Catmull-Rom spline, 64-point stencil",
-        "LaMar, Hamann & Joy 1999, Secs. 3-4; Catmull & Rom 1974"))
+        "catmull-rom", f"{resamplers}.catmull_rom:resample_catmull_rom",
+        "tricubic Catmull-Rom spline, 64-point stencil",
+        "LaMar, Hamann & Joy 1999, Secs. 3-4; Catmull & Rom 1974",
+        s_bound=f"{tracers}.tricubic:cell_bounds"))       # hull of the 64 Bernstein coeffs
     register_resampler(ResamplerSpec(
-        "hardy", resample_hardy, "Hardy's multiquadric over the 64-point stencil",
-        "LaMar, Hamann & Joy 1999, Sec. 4; Hardy 1971", {"r2": default_r2()}))
+        "hardy", f"{resamplers}.hardy:resample_hardy",
+        "Hardy's multiquadric over the 64-point stencil",
+        "LaMar, Hamann & Joy 1999, Sec. 4; Hardy 1971",
+        (Param("r2", f"{resamplers}.hardy:default_r2", positive_number,
+               "Hardy's R^2 in squared S voxel units (default: Franke's rule)", (0.25, 2.5)),)))
     register_tracer(TracerSpec(
-        "trilinear", "isobench.methods.tracers.trilinear",
-        "trilinear cells: a linear segment per cell",
-        "LaMar, Hamann & Joy 1999, Secs. 1, 5"))
+        "trilinear", f"{tracers}.trilinear", "trilinear cells: a linear segment per cell",
+        "LaMar, Hamann & Joy 1999, Secs. 1, 5", overshoot=1.0))
     register_tracer(TracerSpec(
-        "tricubic", "isobench.methods.tracers.tricubic",
-        "tricubic Catmull-Rom cells: a cubic per cell",
-        "LaMar, Hamann & Joy 1999, Secs. 3, 5"))
+        "tricubic", f"{tracers}.tricubic", "tricubic Catmull-Rom cells: a cubic per cell",
+        "LaMar, Hamann & Joy 1999, Secs. 3, 5", overshoot=(4.0 / 3.0) ** 3))
+    roots = "isobench.methods.casting.roots"
+    for name, what in (("robust", "safeguarded cubic solver (default; Yuksel 2022)"),
+                       ("cardano", "the paper's Cardan formula (Sec. 5, eqs. 5-6)"),
+                       ("robust32", "robust with float32 coefficients"),
+                       ("cardano32", "Cardan's formula in float32 arithmetic")):
+        register_solver(SolverSpec(name, f"{roots}:{name}_in", what,
+                                   "LaMar, Hamann & Joy 1999, Sec. 5"))
 
 
 _register_builtins()

@@ -33,16 +33,14 @@ from isobench.methods.view import View
 from isobench.methods.volume import Volume
 
 PRECISIONS = {"float32": np.float32, "float64": np.float64}
-#: Root solvers the caster accepts: methods.casting.roots.ROOT_SOLVERS and its float32 variants.
-SOLVERS = ("robust", "cardano", "robust32", "cardano32")
 
 
 def _dtype(precision: str):
     try:
         return PRECISIONS[precision]
     except KeyError:
-        raise InputError(f"precision {precision!r}: expected one of "
-                         f"{', '.join(PRECISIONS)}") from None
+        raise InputError(f"precision: expected one of {', '.join(PRECISIONS)}, "
+                         f"got {precision!r}") from None
 
 
 @dataclass
@@ -56,6 +54,8 @@ class Resampled:
     background: float
     plan: SparsePlan | None = None
     source_shape: tuple[int, int, int] | None = None
+    #: why sparse T was asked for but not used (methods.casting.sparse.why_dense), else None
+    sparse_note: str | None = None
 
     @property
     def t_to_s(self) -> np.ndarray:
@@ -63,35 +63,39 @@ class Resampled:
         return self.grid.t_to_s
 
 
-def resample(volume: Volume, view: View, method: str = "catmull-rom",
+def resample(volume: Volume, view: View, method="catmull-rom",
              factor: float = DEFAULT_FACTOR, precision: str = "float32",
-             background: float | None = None, sparse_for: tuple[float, str] | None = None,
+             background: float | None = None, sparse_for: tuple | None = None,
              **params) -> Resampled:
     """Resample S into the ray-aligned grid T of ``view`` with a registered resampler.
 
-    Section 4 of the paper. ``background`` (default: S's minimum) is the value of T vertices
-    outside S; ``params`` go to the resampler (e.g. ``r2`` for ``hardy``). With
-    ``sparse_for=(iso, tracer)`` only the T vertices that cells able to hold that isosurface
-    read are computed (:mod:`methods.casting.sparse`; dense where the resampler has no S-side
-    bound);
-    the other entries of ``values`` are then undefined and ``plan`` records which are set.
+    Section 4 of the paper. ``method`` is a name or a :class:`~methods.registry.ResamplerSpec`;
+    ``background`` (default: S's minimum) is the value of T vertices outside S; ``params`` are
+    the resampler's declared parameters (:attr:`~methods.registry.ResamplerSpec.params`; an
+    undeclared name is an error). With ``sparse_for=(iso, tracer)`` only the T vertices that
+    cells able to hold that isosurface read are computed (:mod:`methods.casting.sparse`; dense,
+    with ``sparse_note`` saying why, where the pair declares no bound); the other entries of
+    ``values`` are then undefined and ``plan`` records which are set.
     """
     spec = registry.get_resampler(method)
+    params = spec.check_params(params)
     dtype = _dtype(precision)
     grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize)
     background = volume.value_range[0] if background is None else float(background)
     t0 = time.perf_counter()
-    sparse_plan = None
+    sparse_plan = note = None
     if sparse_for is not None:
         iso, tracer = sparse_for
-        sparse_plan = sparse.plan(volume, grid, method, registry.get_tracer(tracer).module,
-                                  float(iso), background)
+        tracer = registry.get_tracer(tracer)
+        note = sparse.why_dense(spec, tracer)
+        if note is None:
+            sparse_plan = sparse.plan(volume, grid, spec, tracer, float(iso), background)
     if sparse_plan is not None:
         params["ranges"] = (sparse_plan.vert_start, sparse_plan.vert_stop)
-    values = spec.function(volume.values, grid.t_to_s, grid.shape, background, dtype,
-                           volume.world_scale, **params)
-    return Resampled(values, grid, method, time.perf_counter() - t0, background, sparse_plan,
-                     volume.shape)
+    values = registry.resolve(spec.function)(volume.values, grid.t_to_s, grid.shape, background,
+                                             dtype, volume.world_scale, **params)
+    return Resampled(values, grid, spec.name, time.perf_counter() - t0, background, sparse_plan,
+                     volume.shape, note)
 
 
 @dataclass
@@ -101,18 +105,18 @@ class CastResult:
     trace_s: float
 
 
-def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str = "robust",
+def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
          skip: bool = True) -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
     of
     columns and cells on or off (the image is the same either way). ``hits.stats`` holds the
-    counters and the seconds spent on bounds and tracing.
+    counters and the seconds spent on bounds and tracing; ``tracer`` and ``solver`` are names or
+    specs (:mod:`methods.registry`).
     """
     spec = registry.get_tracer(tracer)
-    if solver not in SOLVERS:
-        raise InputError(f"solver {solver!r}: expected one of {', '.join(SOLVERS)}")
+    solver = registry.get_solver(solver)
     if not (isinstance(iso, (int, float, np.floating)) and math.isfinite(iso)):
         raise InputError(f"iso: expected a finite number, got {iso!r}")
     module = importlib.import_module(spec.module)
@@ -123,7 +127,7 @@ def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str
     plan = resampled.plan
     bg = t.dtype.type(resampled.background)
     if plan is not None and spec.module != plan.tracer_module:
-        raise InputError(f"tracer {tracer!r}: T was resampled sparsely for another tracer")
+        raise InputError(f"tracer {spec.name!r}: T was resampled sparsely for another tracer")
     if plan is not None:
         cstart, cstop = plan.cell_start, plan.cell_stop
     elif skip:
@@ -174,6 +178,7 @@ def cast(resampled: Resampled, iso: float, tracer: str = "tricubic", solver: str
     hits.stats = {"cells_tested": int(tested.sum()), "cells_skipped": int(skipped.sum()),
                   "columns_skipped": int(((tested == 0) & (skipped > 0)).sum()),
                   "pixels_hit": int(mask.sum()),
+                  "sparse": "on" if plan is not None else (resampled.sparse_note or "off"),
                   "bounds_s": (t_ranges - t0) + (t1 - t_caps),
                   "trace_s": (t_caps - t_ranges) + (t2 - t1)}
     return hits
@@ -222,7 +227,7 @@ class Render:
     timings: dict = field(default_factory=dict)
 
 
-def check_iso(volume: Volume, iso, what: str = "--iso") -> float:
+def check_iso(volume: Volume, iso, what: str = "iso") -> float:
     """Reject an isovalue that is not finite or lies outside S's value range."""
     try:
         iso = float(iso)
@@ -235,8 +240,8 @@ def check_iso(volume: Volume, iso, what: str = "--iso") -> float:
     return iso
 
 
-def render(volume: Volume, iso: float, view: View, resample_method: str = "catmull-rom",
-           trace: str = "tricubic", factor: float = DEFAULT_FACTOR, solver: str = "robust",
+def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom",
+           trace="tricubic", factor: float = DEFAULT_FACTOR, solver: str = "robust",
            skip: bool = True, precision: str = "float32", material: Material = Material(),
            sparse: bool = True, **params) -> Render:
     """Resample, cast and shade in one call (Section 6 of the paper); times every stage.
@@ -244,7 +249,8 @@ def render(volume: Volume, iso: float, view: View, resample_method: str = "catmu
     ``sparse`` (the default) resamples only the part of T the isosurface can reach
     (:mod:`methods.casting.sparse`; the image is identical to dense resampling); it applies only
     with
-    interval skipping on (``skip=False`` walks every cell of a dense T).
+    interval skipping on (``skip=False`` walks every cell of a dense T). ``params`` are the
+    resampler's declared parameters; methods and the solver are names or specs.
     """
     iso = check_iso(volume, iso)
     registry.get_tracer(trace)

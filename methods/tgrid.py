@@ -124,7 +124,7 @@ def make_tgrid(volume: Volume, view: View, factor: float = DEFAULT_FACTOR,
         raise InputError(f"factor, size: rendering {view.width}x{view.height} pixels from T of "
                          f"shape {tuple(int(x) for x in n)} needs about {need / 2**30:.1f} GiB, "
                          f"over the {budget / 2**30:.1f} GiB available (ISOBENCH_MAX_BYTES, free "
-                         f"memory); use a smaller --size or --factor")
+                         f"memory); use a smaller size or factor")
     origin = 0.5 * (lo + hi) - 0.5 * (n - 1) / factor
     a = np.eye(4)
     lin = (m / factor) / sw[:, None]

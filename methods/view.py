@@ -24,7 +24,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from isobench.methods.errors import InputError
 from isobench.methods.volume import Volume
@@ -59,6 +58,7 @@ class View:
     @property
     def camera_to_world(self) -> np.ndarray:
         """3x3 rotation taking camera (depth, down, right) vectors to world (z, y, x)."""
+        from scipy.spatial.transform import Rotation  # here: scipy takes ~1 s to import
         r_xyz = Rotation.from_euler("YXZ", [self.yaw, self.pitch, self.roll],
                                     degrees=True).as_matrix()
         return r_xyz[::-1, ::-1].copy()
@@ -108,7 +108,7 @@ class ImagePlane:
         return np.stack([cam[..., 2], -cam[..., 1], -cam[..., 0]], axis=-1)
 
 
-def parse_triplet(text: str, what: str = "--rotate") -> tuple[float, float, float]:
+def parse_triplet(text: str, what: str = "rotate") -> tuple[float, float, float]:
     """Parse ``"YAW,PITCH,ROLL"`` into three finite floats, or raise :class:`InputError`."""
     parts = str(text).split(",")
     try:
@@ -120,7 +120,7 @@ def parse_triplet(text: str, what: str = "--rotate") -> tuple[float, float, floa
     return vals
 
 
-def parse_size(text: str, what: str = "--size") -> tuple[int, int]:
+def parse_size(text: str, what: str = "size") -> tuple[int, int]:
     """Parse ``"W"`` or ``"WxH"`` into positive integers (width, height)."""
     parts = str(text).lower().split("x")
     try:

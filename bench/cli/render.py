@@ -1,18 +1,19 @@
-"""``isobench render``, ``resample``, ``methods`` and ``phantoms``."""
+"""``isobench render``, ``resample``, ``methods`` and ``phantoms``.
+
+Start-up: this module, like every command module, imports only the registry and the standard
+library at the top; the numerics (numba), image IO and plotting are imported by the command
+that uses them, so ``isobench --help`` parses at once (``python -m isobench.bench.perf.startup``).
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
-import numpy as np
-
-from isobench.bench.imageio import atomic_path, write_exr, write_png
 from isobench.methods import registry
 from isobench.methods.errors import InputError
-from isobench.methods.render import SOLVERS, check_iso, render, resample
 from isobench.methods.tgrid import DEFAULT_FACTOR
-from isobench.methods.view import View, parse_size, parse_triplet
 
 
 def positive_float(text: str) -> float:
@@ -20,7 +21,7 @@ def positive_float(text: str) -> float:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not np.isfinite(v) or v <= 0:
+    if not math.isfinite(v) or v <= 0:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return v
 
@@ -30,9 +31,35 @@ def finite_float(text: str) -> float:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not np.isfinite(v):
+    if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
     return v
+
+
+def declared_params() -> dict:
+    """Parameter name -> (its :class:`~methods.registry.Param`, the resamplers declaring it)."""
+    registry.load_entry_points()
+    out: dict = {}
+    for spec in registry.RESAMPLERS.values():
+        for p in spec.params:
+            out.setdefault(p.name, (p, []))[1].append(spec.name)
+    return out
+
+
+def add_param_arguments(p) -> None:
+    """One flag ``--NAME`` per parameter a registered resampler declares (its spec's help)."""
+    for name, (param, owners) in declared_params().items():
+        p.add_argument(f"--{name.replace('_', '-')}", dest=f"param_{name}", default=None,
+                       metavar="V", help=f"{param.help} ({', '.join(owners)} only)")
+
+
+def method_params(args, resampler) -> dict:
+    """The parameters given as flags, checked against the resampler's spec: a flag for a
+    parameter the resampler does not declare is an error naming it."""
+    spec = registry.get_resampler(resampler)
+    given = {k[len("param_"):]: v for k, v in vars(args).items()
+             if k.startswith("param_") and v is not None}
+    return spec.check_params(given)
 
 
 def add_volume_arguments(p) -> None:
@@ -50,13 +77,12 @@ def add_view_arguments(p) -> None:
 def add_method_arguments(p) -> None:
     p.add_argument("--resample", default="catmull-rom", help="resampler (isobench methods)")
     p.add_argument("--trace", default="tricubic", help="tracer (isobench methods)")
-    p.add_argument("--solver", default="robust", choices=list(SOLVERS),
-                   help="cubic root solver of the tracer (default robust; robust32 and "
-                        "cardano32 are float32 variants, see methods.casting.roots)")
+    p.add_argument("--solver", default="robust", choices=list(registry.solver_names()),
+                   help="cubic root solver of the tracer (default robust; see "
+                        "'isobench methods')")
     p.add_argument("--precision", default="float32", choices=["float32", "float64"],
                    help="storage precision of T (default float32)")
-    p.add_argument("--r2", type=positive_float, default=None,
-                   help="Hardy's R^2 in squared S voxel units (default: Franke's rule)")
+    add_param_arguments(p)
     p.add_argument("--no-skip", action="store_true", help="disable interval skipping")
     p.add_argument("--dense", action="store_true",
                    help="resample all of T, not only the part the isosurface can reach")
@@ -64,6 +90,7 @@ def add_method_arguments(p) -> None:
 
 def load(args):
     from isobench.bench.volumes.sources import load_volume
+    from isobench.methods.view import parse_triplet
     spacing = None
     if getattr(args, "spacing", None) is not None:
         try:
@@ -74,10 +101,6 @@ def load(args):
             raise InputError(f"--spacing: expected three positive numbers DZ,DY,DX, got "
                              f"{args.spacing!r}")
     return load_volume(args.volume, spacing=spacing)
-
-
-def method_params(args) -> dict:
-    return {"r2": args.r2} if args.r2 is not None and args.resample == "hardy" else {}
 
 
 def output_path(text: str, suffixes: tuple[str, ...], what: str = "-o") -> Path:
@@ -109,16 +132,20 @@ def _render_args(p):
 
 
 def run_render(args) -> int:
+    from isobench.bench.imageio import write_exr, write_png
+    from isobench.methods.render import check_iso, render
+    from isobench.methods.view import View, parse_size, parse_triplet
     out = output_path(args.output, (".png",))
     yaw, pitch, roll = parse_triplet(args.rotate)
     w, h = parse_size(args.size)
-    registry.get_resampler(args.resample)
-    registry.get_tracer(args.trace)
+    resampler = registry.get_resampler(args.resample)
+    tracer = registry.get_tracer(args.trace)
+    params = method_params(args, resampler)
     vol = load(args)
     check_iso(vol, args.iso)
-    r = render(vol, args.iso, View(yaw, pitch, roll, w, h), args.resample, args.trace,
+    r = render(vol, args.iso, View(yaw, pitch, roll, w, h), resampler, tracer,
                args.factor, args.solver, not args.no_skip, args.precision,
-               sparse=not args.dense, **method_params(args))
+               sparse=not args.dense, **params)
     write_png(out, r.rgb)
     write_exr(out.with_suffix(".exr"), r.rgb, r.hits)
     s = r.hits.stats
@@ -130,6 +157,8 @@ def run_render(args) -> int:
         print(f"{key[:-2]:<9} {t[key]:.4f}")
     print(f"pixels hit {s['pixels_hit']}, cells tested {s['cells_tested']}, "
           f"cells skipped {s['cells_skipped']}, columns skipped {s['columns_skipped']}")
+    if s["sparse"] not in ("on", "off"):
+        print(s["sparse"])
     print(f"wrote {out} and {out.with_suffix('.exr')}")
     return 0
 
@@ -138,18 +167,23 @@ def _resample_args(p):
     add_volume_arguments(p)
     p.add_argument("--method", default="catmull-rom", help="resampler (isobench methods)")
     p.add_argument("--precision", default="float32", choices=["float32", "float64"])
-    p.add_argument("--r2", type=positive_float, default=None, help="Hardy's R^2")
+    add_param_arguments(p)
     add_view_arguments(p)
     p.add_argument("-o", "--output", required=True, help="output .npz (values, t_to_s)")
 
 
 def run_resample(args) -> int:
+    import numpy as np
+
+    from isobench.bench.imageio import atomic_path
+    from isobench.methods.render import resample
+    from isobench.methods.view import View, parse_triplet
     out = output_path(args.output, (".npz",))
     yaw, pitch, roll = parse_triplet(args.rotate)
-    registry.get_resampler(args.method)
+    resampler = registry.get_resampler(args.method)
+    params = method_params(args, resampler)
     vol = load(args)
-    params = {"r2": args.r2} if args.r2 is not None and args.method == "hardy" else {}
-    res = resample(vol, View(yaw, pitch, roll), args.method, args.factor, args.precision,
+    res = resample(vol, View(yaw, pitch, roll), resampler, args.factor, args.precision,
                    **params)
     with atomic_path(out) as tmp:
         with open(tmp, "wb") as fh:
@@ -160,14 +194,23 @@ def run_resample(args) -> int:
 
 
 def run_methods(args) -> int:
+    """Every registered resampler (its parameters and S-side bound), tracer (its overshoot
+    factor) and root solver, from the registry."""
     registry.load_entry_points()
     print("resamplers:")
     for spec in registry.RESAMPLERS.values():
-        print(f"  {spec.name:<12} {spec.description} [{spec.citation}]")
+        sparse = "sparse T" if spec.s_bound is not None else "dense T only (no S-side bound)"
+        print(f"  {spec.name:<12} {spec.description} [{spec.citation}]; {sparse}")
+        for p in spec.params:
+            print(f"    --{p.name.replace('_', '-'):<10} {p.help}")
     print("tracers:")
     for spec in registry.TRACERS.values():
-        print(f"  {spec.name:<12} {spec.description} [{spec.citation}]")
-    print("root solvers: robust (default), cardano; float32 variants: robust32, cardano32")
+        w = (f"overshoot {spec.overshoot:.6g}" if spec.overshoot is not None
+             else "no overshoot factor: dense T only")
+        print(f"  {spec.name:<12} {spec.description} [{spec.citation}]; {w}")
+    print("root solvers:")
+    for spec in registry.SOLVERS.values():
+        print(f"  {spec.name:<12} {spec.description}")
     return 0
 
 

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from isobench.bench.cli.render import add_view_arguments, finite_float, positive_float
 from isobench.bench.study.animation import check_frames
+from isobench.methods import registry
 from isobench.methods.errors import InputError
 from isobench.methods.view import parse_size, parse_triplet
 
@@ -36,12 +37,13 @@ def _matrix_arguments(p) -> None:
     add_view_arguments(p)                      # --rotate, --factor
     p.set_defaults(rotate=None, factor=None)  # "not given" must not override a scene
     p.add_argument("--methods", nargs="+", metavar="METHOD",
-                   help="'all', 'mesh' or RESAMPLE/TRACE[@factor=F,r2=R] ... (default: the "
+                   help="'all', 'mesh' or RESAMPLE/TRACE[@factor=F,NAME=V] ... (default: the "
                         "scene's; giving methods turns the sweeps off unless --sweeps)")
     p.add_argument("--sweeps", action=argparse.BooleanOptionalAction, default=None,
                    help="add (or drop) the T-factor and Hardy R^2 sweeps (default: the "
                         "scene's; on in the default scenes)")
-    p.add_argument("--solver", choices=["robust", "cardano"], help="cubic root solver")
+    p.add_argument("--solver", choices=list(registry.solver_names()),
+                   help="cubic root solver (isobench methods)")
     p.add_argument("--precision", choices=["float32", "float64"], help="storage of T")
     p.add_argument("--ref-factor", type=_positive_int, help="reference mesh refinement")
     p.add_argument("--cache-dir", help="cache folder (default: DIR/.cache)")

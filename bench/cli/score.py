@@ -43,11 +43,9 @@ from isobench.bench.cli.render import (
     output_dir,
     positive_float,
 )
-from isobench.bench.imageio import atomic_dir, atomic_path, to_srgb8, write_png, write_srgb8_png
 from isobench.bench.study.animation import AXES, check_frames
 from isobench.methods import registry
 from isobench.methods.errors import InputError
-from isobench.methods.render import check_iso
 from isobench.methods.view import View, parse_size, parse_triplet
 from isobench.metrics.reference import DEFAULT_REF_FACTOR
 
@@ -95,8 +93,9 @@ def _setup(args):
     if not 1 <= args.ref_factor <= MAX_REF_FACTOR:
         raise InputError(f"--ref-factor: expected an integer in 1..{MAX_REF_FACTOR}, "
                          f"got {args.ref_factor}")
-    registry.get_resampler(args.resample)
-    registry.get_tracer(args.trace)
+    args.resample = registry.get_resampler(args.resample).name
+    args.trace = registry.get_tracer(args.trace).name
+    args.params = method_params(args, args.resample)
     vol = load(args)
     fld = None
     iso = args.iso
@@ -109,6 +108,7 @@ def _setup(args):
     elif iso is None:
         raise InputError(f"--iso: required for the volume {args.volume} (only phantoms have a "
                          f"default isovalue)")
+    from isobench.methods.render import check_iso
     iso = check_iso(vol, iso)
     return vol, fld, iso, view
 
@@ -120,7 +120,7 @@ def _run(args, keep_frames: bool):
     return score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
                  axis=args.axis, factor=args.factor, solver=args.solver,
                  precision=args.precision, skip=not args.no_skip, ref_factor=args.ref_factor,
-                 keep_frames=keep_frames, **method_params(args))
+                 keep_frames=keep_frames, **args.params)
 
 
 def _clean(x):
@@ -213,6 +213,8 @@ def write_animation(path: Path, frames_8bit: list[np.ndarray]) -> Path:
     looping, FRAME_MS per frame (atomically)."""
     from PIL import Image
 
+    from isobench.bench.imageio import atomic_path
+
     images = [Image.fromarray(np.ascontiguousarray(f)).convert("RGB") for f in frames_8bit]
     with atomic_path(path) as tmp:
         if path.suffix == ".gif":
@@ -226,6 +228,13 @@ def write_animation(path: Path, frames_8bit: list[np.ndarray]) -> Path:
 
 
 def run_animate(args) -> int:
+    from isobench.bench.imageio import (
+        atomic_dir,
+        atomic_path,
+        to_srgb8,
+        write_png,
+        write_srgb8_png,
+    )
     out = output_dir(args.output)
     s = _run(args, keep_frames=True)
     with atomic_dir(out) as tmp:

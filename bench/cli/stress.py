@@ -15,7 +15,6 @@ import json
 from pathlib import Path
 
 from isobench.bench.cli.render import output_dir
-from isobench.bench.imageio import atomic_dir
 
 MIN_SIZE, MAX_SIZE = 8, 1024
 
@@ -59,6 +58,7 @@ def _args(p) -> None:
 def write_outputs(doc: dict, out: Path) -> None:
     """Write ``stability.json`` and ``stability.html`` of ``doc`` to the folder ``out`` (new or
     empty) through a temporary folder beside it, renamed at the end."""
+    from isobench.bench.imageio import atomic_dir
     from isobench.reports.schema import json_safe
     from isobench.reports.stability import render_stability
 

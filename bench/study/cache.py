@@ -30,10 +30,28 @@ ROOT = Path(__file__).resolve().parents[2]
 
 # -- identities and cache keys ------------------------------------------------------------
 
+def plugin_sources() -> list[Path]:
+    """The source files of every installed plugin (the modules its entry points and specs name,
+    :data:`methods.registry.PLUGIN_MODULES`; a package's every ``.py``), sorted."""
+    import importlib.util
+
+    from isobench.methods import registry
+    registry.load_entry_points()
+    files = set()
+    for name in registry.PLUGIN_MODULES:
+        spec = importlib.util.find_spec(name)
+        if spec is None or not spec.origin or not spec.has_location:
+            continue
+        origin = Path(spec.origin)
+        files.update(origin.parent.rglob("*.py") if origin.name == "__init__.py" else [origin])
+    return sorted(files)
+
+
 @functools.lru_cache(maxsize=1)
 def code_version() -> str:
     """SHA-256 (first 16 hex digits) of the package version and the source files that shape
-    results: every ``.py`` under :data:`_CODE_DIRS` and :data:`_CODE_FILES`."""
+    results: every ``.py`` under :data:`_CODE_DIRS` and :data:`_CODE_FILES`, and the source of
+    every installed plugin (:func:`plugin_sources`), so that editing a plugin recomputes."""
     from importlib.metadata import PackageNotFoundError, version
     h = hashlib.sha256()
     try:
@@ -46,6 +64,9 @@ def code_version() -> str:
         if p.exists():
             h.update(str(p.relative_to(ROOT)).encode())
             h.update(p.read_bytes())
+    for p in plugin_sources():
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
     return h.hexdigest()[:16]
 
 

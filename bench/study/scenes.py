@@ -23,20 +23,22 @@ key                 meaning (default)
 ``reference``       "analytic" (the phantom's field) or "catmull-rom" (S's interpolant)
                     (analytic for phantoms, catmull-rom otherwise)
 ``ref_factor``      refinement of the reference mesh over S (4)
-``solver``          "robust" or "cardano" ("robust"); ``precision``: "float32" | "float64";
+``solver``          a registered root solver ("robust"); ``precision``: "float32" | "float64";
                     ``skip``: interval skipping (true)
 ``[camera]``        ``rotate`` [yaw, pitch, roll] degrees ([0, 0, 0]), ``frames`` (1), ``step``
                     degrees between frames (1.0), ``axis`` "yaw" | "pitch" | "roll" ("yaw"),
                     ``zoom`` (1.0): an animation of small rotation steps (bench.study.animation)
 ``[sweeps]``        optional extra series for the speed / accuracy charts:
                     ``factor`` = [1, 2, 3] T factors of ``factor_method``
-                    ("catmull-rom/tricubic"), ``r2`` = [...] Hardy R^2 values (S voxel units^2)
-                    of ``r2_method`` ("hardy/tricubic"), ``mesh`` = [1, 2] factors of the
-                    marching-cubes competitor; ``enabled`` = false switches them off
+                    ("catmull-rom/tricubic"), ``mesh`` = [1, 2] factors of the marching-cubes
+                    competitor; ``NAME`` = [...] values of a resampler parameter that declares
+                    sweep values (Hardy's ``r2``) for ``NAME_method`` (``RESAMPLE/tricubic``);
+                    ``enabled`` = false switches them off
 ==================  ==============================================================================
 
 A *method string* is ``"RESAMPLE/TRACE"`` (registered names, see ``isobench methods``), with
-optional parameters ``"RESAMPLE/TRACE@factor=3,r2=0.5"``; ``"marching-cubes/embree@factor=F"``
+optional parameters ``"RESAMPLE/TRACE@factor=3,NAME=V"`` (the T factor and the resampler's
+declared parameters, ``isobench methods``); ``"marching-cubes/embree@factor=F"``
 is the competitor a user would otherwise pick (marching cubes of S, or of S upsampled F times
 with Catmull-Rom, traced with Embree); ``"mesh"`` is that competitor at every factor of
 ``sweeps.mesh`` (1 and 2 by default); ``"all"`` is every registered resampler x tracer plus
@@ -65,15 +67,16 @@ DEFAULT_SCENES = ("marschner-lobb", "skull")
 DEFAULT_SIZE = (160, 160)
 MESH = ("marching-cubes", "embree")
 MESH_LABEL = "marching-cubes/embree"
+#: the sweeps of every scene; each declared parameter with sweep values adds its own
+#: (:func:`default_sweeps`)
 DEFAULT_SWEEPS = {"factor": [1.0, 2.0, 3.0], "factor_method": "catmull-rom/tricubic",
-                  "r2": [0.25, 2.5], "r2_method": "hardy/tricubic", "mesh": [1.0, 2.0]}
+                  "mesh": [1.0, 2.0]}
 SCENE_KEYS = ("name", "description", "volume", "shape", "spacing", "iso", "size", "factor",
               "methods", "metrics", "reference", "ref_factor", "solver", "precision", "skip",
               "camera", "sweeps")
 CAMERA_KEYS = ("rotate", "frames", "step", "axis", "zoom")
-SWEEP_KEYS = ("enabled", "factor", "factor_method", "r2", "r2_method", "mesh")
+SWEEP_KEYS = ("enabled", "factor", "factor_method", "mesh")
 REFERENCES = ("analytic", "catmull-rom")
-METHOD_PARAMS = ("factor", "r2")
 MAX_FACTOR = 8.0
 
 
@@ -81,15 +84,17 @@ MAX_FACTOR = 8.0
 class MethodSpec:
     """One method of a scene: a resampler and a tracer with their parameters.
 
-    ``factor`` is the T factor (ray casting) or the upsampling factor of S (mesh); ``r2`` is
-    Hardy's R^2 (None: Franke's default); ``series`` the chart series it belongs to;
-    ``default_factor`` the scene's factor (to name the label).
+    ``resample`` and ``trace`` are registered names (checked when the scene is read; the specs
+    are :attr:`resampler` and :attr:`tracer`); ``factor`` is the T factor (ray casting) or the
+    upsampling factor of S (mesh); ``params`` the resampler's declared parameters given in the
+    scene, as sorted ``(name, value)`` pairs (the others take their defaults); ``series`` the
+    chart series it belongs to; ``default_factor`` the scene's factor (to name the label).
     """
 
     resample: str
     trace: str
     factor: float = DEFAULT_FACTOR
-    r2: float | None = None
+    params: tuple[tuple[str, float], ...] = ()
     series: tuple[str, ...] = ("matrix",)
     default_factor: float = DEFAULT_FACTOR
 
@@ -98,19 +103,31 @@ class MethodSpec:
         return "mesh" if (self.resample, self.trace) == MESH else "raycast"
 
     @property
+    def resampler(self):
+        return registry.get_resampler(self.resample)
+
+    @property
+    def tracer(self):
+        return registry.get_tracer(self.trace)
+
+    @property
     def label(self) -> str:
-        """``RESAMPLE/TRACE[@factor=F,r2=R]`` (parameters that differ from the defaults; the
-        mesh always names its factor)."""
+        """``RESAMPLE/TRACE[@factor=F,NAME=V...]`` (parameters that differ from the defaults;
+        the mesh always names its factor)."""
         parts = []
         if self.kind == "mesh" or self.factor != self.default_factor:
             parts.append(f"factor={self.factor:g}")
-        if self.r2 is not None:
-            parts.append(f"r2={self.r2:g}")
+        parts += [f"{k}={v:g}" for k, v in self.params]
         base = f"{self.resample}/{self.trace}"
         return f"{base}@{','.join(parts)}" if parts else base
 
     def identity(self) -> tuple:
-        return (self.resample, self.trace, float(self.factor), self.r2)
+        return (self.resample, self.trace, float(self.factor), self.params)
+
+    def with_param(self, name: str, value: float) -> MethodSpec:
+        params = dict(self.params)
+        params[name] = float(value)
+        return replace(self, params=tuple(sorted(params.items())))
 
 
 @dataclass(frozen=True)
@@ -207,49 +224,75 @@ def _check_keys(d, allowed, what):
                          f"{', '.join(allowed)}")
 
 
+def _method_options(text: str, opts: str, what: str) -> dict:
+    params = {}
+    for item in filter(None, (o.strip() for o in opts.split(","))):
+        key, eq, val = item.partition("=")
+        key = key.strip()
+        if not eq or not key:
+            raise InputError(f"{what} {text!r}: expected parameters key=value, got {item!r}")
+        try:
+            params[key] = float(val)
+        except ValueError:
+            params[key] = val.strip()
+    return params
+
+
 def parse_method(text: str, default_factor: float = DEFAULT_FACTOR,
                  what: str = "methods") -> MethodSpec:
-    """A :class:`MethodSpec` from ``"RESAMPLE/TRACE[@factor=F,r2=R]"`` (module docstring);
-    the resampler and tracer must be registered (or be the mesh competitor)."""
+    """A :class:`MethodSpec` from ``"RESAMPLE/TRACE[@factor=F,NAME=V...]"`` (module docstring):
+    the resampler and tracer must be registered (or be the mesh competitor), each NAME a
+    parameter the resampler declares, checked by its spec."""
     if not isinstance(text, str) or "/" not in text:
-        raise InputError(f"{what}: expected 'RESAMPLE/TRACE[@factor=F,r2=R]', 'mesh' or "
+        raise InputError(f"{what}: expected 'RESAMPLE/TRACE[@factor=F,NAME=V]', 'mesh' or "
                          f"'all', got {text!r}")
     base, _, opts = text.strip().partition("@")
     resample, _, trace = base.partition("/")
     resample, trace = resample.strip(), trace.strip()
-    if (resample, trace) != MESH:
-        if resample == MESH[0] or trace == MESH[1]:
-            raise InputError(f"{what} {text!r}: the mesh competitor is {MESH_LABEL!r}")
-        registry.get_resampler(resample)
-        registry.get_tracer(trace)
-    params = {}
-    for item in filter(None, (s.strip() for s in opts.split(","))):
-        key, eq, val = item.partition("=")
-        key = key.strip()
-        if not eq or key not in METHOD_PARAMS:
-            raise InputError(f"{what} {text!r}: expected parameters key=value with key one of "
-                             f"{', '.join(METHOD_PARAMS)}, got {item!r}")
-        try:
-            num = float(val)
-        except ValueError:
-            num = math.nan
-        if not (math.isfinite(num) and num > 0):
-            raise InputError(f"{what} {text!r}: {key} must be a positive number, got {val!r}")
-        params[key] = num
-    factor = params.get("factor", 1.0 if (resample, trace) == MESH else default_factor)
+    params = _method_options(text, opts, what)
+    factor = params.pop("factor", 1.0 if (resample, trace) == MESH else default_factor)
+    if not (isinstance(factor, float) and math.isfinite(factor) and factor > 0):
+        raise InputError(f"{what} {text!r}: factor must be a positive number, got {factor!r}")
     if factor > MAX_FACTOR:
         raise InputError(f"{what} {text!r}: factor must be at most {MAX_FACTOR:g}")
-    if (resample, trace) == MESH and factor != int(factor):
-        raise InputError(f"{what} {text!r}: the mesh's factor must be an integer")
-    if "r2" in params and resample != "hardy":
-        raise InputError(f"{what} {text!r}: r2 applies to the hardy resampler only")
-    return MethodSpec(resample, trace, float(factor), params.get("r2"), ("matrix",),
-                      float(default_factor))
+    if (resample, trace) == MESH:
+        if factor != int(factor):
+            raise InputError(f"{what} {text!r}: the mesh's factor must be an integer")
+        if params:
+            raise InputError(f"{what} {text!r}: the mesh takes only factor")
+    else:
+        if resample == MESH[0] or trace == MESH[1]:
+            raise InputError(f"{what} {text!r}: the mesh competitor is {MESH_LABEL!r}")
+        registry.get_tracer(trace)
+        try:
+            params = registry.get_resampler(resample).check_params(params)
+        except InputError as exc:
+            raise InputError(f"{what} {text!r}: {exc}") from None
+    return MethodSpec(resample, trace, float(factor), tuple(sorted(params.items())),
+                      ("matrix",), float(default_factor))
 
 
 def _all_methods(default_factor) -> list[str]:
     registry.load_entry_points()
     return [f"{r}/{t}" for r in registry.RESAMPLERS for t in registry.TRACERS] + ["mesh"]
+
+
+def param_sweeps() -> dict[str, str]:
+    """Parameter name -> its default series' method (``RESAMPLE/tricubic``), for every declared
+    parameter with sweep values (:attr:`methods.registry.Param.sweep`)."""
+    registry.load_entry_points()
+    return {p.name: f"{spec.name}/tricubic" for spec in registry.RESAMPLERS.values()
+            for p in spec.params if p.sweep}
+
+
+def default_sweeps() -> dict:
+    """The sweeps of a scene that asks for them without values (module docstring)."""
+    out = dict(DEFAULT_SWEEPS)
+    for name, method in param_sweeps().items():
+        spec = registry.get_resampler(method.partition("/")[0])
+        out[name] = list(spec.param(name).sweep)
+        out[f"{name}_method"] = method
+    return out
 
 
 def expand_methods(items, default_factor: float, sweeps: dict, what: str = "methods"
@@ -288,16 +331,28 @@ def expand_methods(items, default_factor: float, sweeps: dict, what: str = "meth
         base = parse_method(sweeps["factor_method"], default_factor, f"{what}: sweeps")
         for f in sweeps.get("factor", []):
             add(replace(base, factor=float(f)), "factor")
-        base = parse_method(sweeps["r2_method"], default_factor, f"{what}: sweeps")
-        if base.resample != "hardy":
-            raise InputError(f"sweeps.r2_method: expected a hardy/... method, got "
-                             f"{sweeps['r2_method']!r}")
-        from isobench.methods.resamplers.hardy import default_r2
-        add(base, "r2")                       # Franke's default R^2 belongs to the series
-        for r2 in sweeps.get("r2", []):
-            if not math.isclose(r2, default_r2()):
-                add(replace(base, r2=float(r2)), "r2")
+        for name in _swept_params(sweeps):
+            _add_param_series(add, name, sweeps, default_factor, what)
     return tuple(specs)
+
+
+def _swept_params(sweeps: dict) -> list[str]:
+    return [k for k in sweeps if k not in SWEEP_KEYS and not k.endswith("_method")]
+
+
+def _add_param_series(add, name: str, sweeps: dict, default_factor: float, what: str) -> None:
+    """The series of parameter ``name``: its method at the default and at each swept value."""
+    key = f"{name}_method"
+    base = parse_method(sweeps.get(key, ""), default_factor, f"{what}: sweeps.{key}")
+    spec = base.resampler
+    if name not in {p.name for p in spec.params}:
+        raise InputError(f"sweeps.{key}: expected a method whose resampler declares {name!r}, "
+                         f"got {sweeps.get(key)!r}")
+    default = spec.param(name).default_for()
+    add(base, name)                           # the default value belongs to the series
+    for v in sweeps.get(name, []):
+        if not math.isclose(v, default):
+            add(base.with_param(name, spec.param(name).check(v, name)), name)
 
 
 def _parse_sweeps(d, src) -> dict:
@@ -305,20 +360,22 @@ def _parse_sweeps(d, src) -> dict:
         return {}
     if d is True:
         d = {}
-    _check_keys(d, SWEEP_KEYS, _where(src, "sweeps"))
+    params = param_sweeps()
+    allowed = SWEEP_KEYS + tuple(params) + tuple(f"{k}_method" for k in params)
+    _check_keys(d, allowed, _where(src, "sweeps"))
     if d.get("enabled", True) is False:
         return {}
     if "enabled" in d and not isinstance(d["enabled"], bool):
         raise InputError(f"{_where(src, 'sweeps.enabled')}: expected true or false")
-    out = dict(DEFAULT_SWEEPS)
-    for key in ("factor", "r2", "mesh"):
+    out = default_sweeps()
+    for key in ("factor", "mesh", *params):
         if key in d:
             v = d[key]
             if not isinstance(v, list):
                 raise InputError(f"{_where(src, 'sweeps.' + key)}: expected a list of numbers, "
                                  f"got {v!r}")
             out[key] = [_number(x, _where(src, f"sweeps.{key}"), positive=True) for x in v]
-    for key in ("factor_method", "r2_method"):
+    for key in ("factor_method", *(f"{k}_method" for k in params)):
         if key in d:
             if not isinstance(d[key], str):
                 raise InputError(f"{_where(src, 'sweeps.' + key)}: expected a method string")
@@ -408,7 +465,7 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
                          positive=True, integer=True)
     if ref_factor > 8:
         raise InputError(f"{_where(src, 'ref_factor')}: expected at most 8, got {ref_factor}")
-    solver = _choice(d.get("solver", "robust"), ("robust", "cardano"), _where(src, "solver"))
+    solver = _choice(d.get("solver", "robust"), registry.solver_names(), _where(src, "solver"))
     precision = _choice(d.get("precision", "float32"), ("float32", "float64"),
                         _where(src, "precision"))
     skip = d.get("skip", True)

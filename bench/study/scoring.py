@@ -42,18 +42,9 @@ from isobench.methods.shading import Material, shade
 from isobench.methods.tgrid import DEFAULT_FACTOR, MAX_BYTES, available_memory
 from isobench.methods.view import View
 from isobench.methods.volume import Volume
-from isobench.metrics.image import (
-    coverage,
-    delta_e_2000,
-    depth_error,
-    flip_error,
-    lightness,
-    normal_error,
-    sobel,
-    sobel_energy,
-)
+from isobench.metrics import metric
+from isobench.metrics.image import lightness, sobel
 from isobench.metrics.reference import DEFAULT_REF_FACTOR, ReferenceMesh, reference_for
-from isobench.metrics.temporal import flicker, flicker_free
 
 DEFAULT_VIEW = View()
 
@@ -203,14 +194,16 @@ def score_frames(frames: list[Frame]) -> tuple[dict, dict]:
     Lr = np.stack([f.ref_L for f in frames])
     common = M & R
     either = M | R
-    cov = coverage(M, R)
-    de = depth_error(d, dr, common)
-    ne = normal_error(n, nr, common)
-    dE = delta_e_2000(rgb, rgb_r, either)
-    fl = flip_error(rgb, rgb_r, either)
+    # every metric through the registry (isobench.metrics.METRICS)
+    cov = metric("coverage")(M, R)
+    de = metric("depth_error")(d, dr, common)
+    ne = metric("normal_error")(n, nr, common)
+    dE = metric("delta_e_2000")(rgb, rgb_r, either)
+    fl = metric("flip")(rgb, rgb_r, either)
+    flicker_free = metric("flicker_free")
     metrics = {
-        "sobel_energy": sobel_energy(L, Lr, common),
-        "flicker": flicker(L, Lr, M, R),
+        "sobel_energy": metric("sobel_energy")(L, Lr, common),
+        "flicker": metric("flicker")(L, Lr, M, R),
         "flicker_free": flicker_free(L, M),
         "depth_err_mean": de["mean"],
         "depth_err_p95": de["p95"],

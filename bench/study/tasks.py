@@ -198,7 +198,9 @@ class _PeakMemory:
 
 
 def _method_params(scene: Scene, method: MethodSpec) -> dict:
-    return {"r2": method.r2} if method.r2 is not None else {}
+    """The resampler parameters the scene gives (checked when it was read); the others take
+    the defaults their spec declares."""
+    return dict(method.params)
 
 
 def _build_mesh(scene: Scene, method: MethodSpec, vol):
@@ -284,12 +286,12 @@ def _append(out, hits, rgb):
 # -- scoring a method ----------------------------------------------------------------------
 
 def _resolved_params(scene: Scene, method: MethodSpec, vol) -> dict:
-    p = {"factor": float(method.factor), "r2": None, "solver": scene.solver,
+    p = {"factor": float(method.factor), "solver": scene.solver,
          "precision": scene.precision, "skip": scene.skip}
-    if method.resample == "hardy":
-        from isobench.methods.resamplers.hardy import default_r2
-        p["r2"] = float(method.r2 if method.r2 is not None else default_r2(vol.world_scale))
-    if method.kind == "mesh":
+    if method.kind != "mesh":
+        # every parameter the resampler declares, given or its default for this volume
+        p.update(method.resampler.resolve_params(dict(method.params), vol.world_scale))
+    else:
         p.update(solver=None, precision="float64", skip=None,
                  upsample="none" if method.factor == 1 else "catmull-rom",
                  normals="catmull-rom gradient at the vertices")

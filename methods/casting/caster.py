@@ -40,8 +40,9 @@ hit), and a T plane exactly at iso (iso equal to grid values) gives a root exact
 one cell and t = 1 of the previous one, so no crack opens between cells.
 
 The caster is specialised per (tracer, root solver) at build time: :func:`kernel_for` renders
-``KERNEL_TEMPLATE`` with the tracer's module into a file in the kernel cache directory and imports
-it, so numba compiles one kernel per combination (no per-pixel branching) and ``cache=True``
+``KERNEL_TEMPLATE`` with the tracer's module and the solver's function (as its
+:class:`~methods.registry.SolverSpec` names them) into a file in the kernel cache directory and
+imports it, so numba compiles one kernel per combination (no per-pixel branching) and ``cache=True``
 caches it on disk like any module-level function.
 """
 
@@ -54,6 +55,7 @@ import re
 import sys
 from pathlib import Path
 
+from isobench.methods import registry
 from isobench.methods.parallel import run_rows
 
 KERNEL_TEMPLATE = '''\
@@ -67,7 +69,7 @@ from {module} import dweights as _dweights
 from {module} import segment as _segment
 from {module} import weights as _weights
 from isobench.methods.resamplers.shared import clampi
-from isobench.methods.casting.roots import {solver}_in as _solve
+from {solver_module} import {solver_attr} as _solve
 
 BOX_EPS = 1e-6
 
@@ -272,15 +274,15 @@ def kernel_cache_dir() -> Path:
 
 
 _KERNELS: dict = {}
-_DEPENDENCIES = ("isobench.methods.casting.roots", "isobench.methods.resamplers.shared",
-                 "isobench.methods.catmull_rom", "isobench.methods.casting.bounds")
+_DEPENDENCIES = ("isobench.methods.resamplers.shared", "isobench.methods.catmull_rom",
+                 "isobench.methods.casting.bounds")
 
 
-def _dependency_digest(tracer_module: str) -> str:
+def _dependency_digest(tracer_module: str, solver_module: str) -> str:
     """A digest of the sources a generated kernel calls into, so that editing any of them
     changes the kernel's file and hence invalidates numba's on-disk cache."""
     h = hashlib.sha1()
-    for name in (tracer_module, *_DEPENDENCIES):
+    for name in (tracer_module, solver_module, *_DEPENDENCIES):
         spec = importlib.util.find_spec(name)
         if spec is not None and spec.origin and os.path.exists(spec.origin):
             h.update(Path(spec.origin).read_bytes())
@@ -295,15 +297,19 @@ def _remove_stale(folder: Path, prefix: str) -> None:
         old.unlink(missing_ok=True)
 
 
-def kernel_for(tracer_module: str, solver: str):
-    """The compiled caster kernel for a tracer module and a root solver name (cached)."""
-    key = (tracer_module, solver)
+def kernel_for(tracer_module: str, solver="robust"):
+    """The compiled caster kernel for a tracer module and a root solver (a name or a
+    :class:`~methods.registry.SolverSpec`, resolved in :mod:`methods.registry`; cached)."""
+    solver = registry.get_solver(solver)
+    key = (tracer_module, solver.function)
     if key in _KERNELS:
         return _KERNELS[key]
-    source = KERNEL_TEMPLATE.format(module=tracer_module, solver=solver,
-                                    dependencies=_dependency_digest(tracer_module))
+    source = KERNEL_TEMPLATE.format(
+        module=tracer_module, solver=solver.name, solver_module=solver.module,
+        solver_attr=solver.attribute,
+        dependencies=_dependency_digest(tracer_module, solver.module))
     digest = hashlib.sha1(source.encode()).hexdigest()[:10]
-    stem = re.sub(r"\W", "_", f"isobench_cast_{tracer_module}_{solver}_{digest}")
+    stem = re.sub(r"\W", "_", f"isobench_cast_{tracer_module}_{solver.name}_{digest}")
     path = kernel_cache_dir() / f"{stem}.py"
     if not path.exists() or path.read_text() != source:
         _remove_stale(path.parent, stem[:-len(digest)])

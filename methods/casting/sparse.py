@@ -5,17 +5,19 @@ decide *before* resampling which T cells can hold the isosurface, from intervals
 and then resample, bound and trace only those (cost grows with the surface, not the volume).
 
 Exactness. Let a resampler's value at a point of S cell c lie within c's interval
-[lo_c, hi_c] (true for Catmull-Rom, whose value lies in the hull of c's 64 Bernstein-Bezier
-coefficients, and for trilinear, whose value lies between c's 8 vertex values; not for Hardy's
-multiquadric, which has no such bound and stays dense). A T cell's tracer stencil (offsets
-``LO .. LO + N_TAPS - 1``) spans at most ``h sqrt(3) / factor`` world units, h = (N_TAPS-1)/2,
-from the cell's centre, hence only S cells within Chebyshev distance r = ceil(that) of the S cell
-holding the centre (S index units never exceed world units; the + 1 covers points on S's
-upper faces, which the resamplers clamp into the last cell). Over those, the union U of the
+[lo_c, hi_c], the resampler's declared *S-side bound*
+(:attr:`methods.registry.ResamplerSpec.s_bound`; for Catmull-Rom the hull of c's 64
+Bernstein-Bezier coefficients, for trilinear c's 8 vertex values; Hardy's multiquadric has no
+such bound and stays dense). A T cell's tracer stencil (offsets ``LO .. LO + N_TAPS - 1``)
+spans at most ``h sqrt(3) / factor`` world units, h = (N_TAPS-1)/2, from the cell's centre,
+hence only S cells within Chebyshev distance r = ceil(that) of the S cell holding the centre
+(S index units never exceed world units; the + 1 covers points on S's upper faces, which the
+resamplers clamp into the last cell). Over those, the union U of the
 intervals (with T's background for S cells outside S) holds all 64 (or 8) T values, so the T
 cell's interpolant lies within ``[mid(U) - W half(U), mid(U) + W half(U)]``, W the sum of the
-absolute Bernstein weights of the tracer ((4/3)^3 for tricubic, 1 for trilinear). A T cell whose
-range excludes the isovalue cannot hold a root, with or without skipping, so leaving it out
+absolute Bernstein weights of the tracer, its declared overshoot factor
+(:attr:`methods.registry.TracerSpec.overshoot`: (4/3)^3 for tricubic, 1 for trilinear). A T cell
+whose range excludes the isovalue cannot hold a root, with or without skipping, so leaving it out
 changes no image (tested against dense resampling). S cells outside S (the padding) take the
 union of the nearest edge cell's interval and the background, as T there holds the clamped
 extension or the background; and cells within r of S's faces whose range reaches above the
@@ -25,22 +27,25 @@ The plan gives, per ray-major row of T cells, the k range [start, stop) of cells
 the surface (one interval per row: the first to the last such cell), and per row of T vertices
 the k range the stencils of those cells read. T, the intervals and the caster touch nothing
 else; T's other entries are left unwritten (``np.empty``: the memory is never touched).
+
+No guessing: a resampler without an S-side bound, or a tracer without an overshoot factor,
+gets no plan (:func:`why_dense` says why, once per pair, as a :class:`PluginWarning`).
 """
 
 from __future__ import annotations
 
 import importlib
 import math
+import warnings
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
 from isobench.methods.parallel import run_rows
+from isobench.methods.registry import PluginWarning, ResamplerSpec, TracerSpec, resolve
 
-#: resampler -> the tracer module whose cell intervals bound that resampler's values in S
-S_INTERVALS = {"catmull-rom": "isobench.methods.tracers.tricubic",
-               "trilinear": "isobench.methods.tracers.trilinear"}
+_WARNED: set = set()
 
 
 @dataclass
@@ -64,9 +69,19 @@ class SparsePlan:
         return int((self.vert_stop - self.vert_start).sum())
 
 
-def overshoot(n_taps: int) -> float:
-    """Sum of the absolute Bernstein weights of a tracer's 3-D patch: (4/3)^3 or 1."""
-    return (4.0 / 3.0) ** 3 if n_taps == 4 else 1.0
+def why_dense(resampler: ResamplerSpec, tracer: TracerSpec) -> str | None:
+    """Why this pair cannot resample sparsely (None: it can); warns once per pair."""
+    reason = None
+    if resampler.s_bound is None:
+        reason = f"resampler {resampler.name!r} declares no S-side bound"
+    elif tracer.overshoot is None:
+        reason = f"tracer {tracer.name!r} declares no overshoot factor"
+    if reason is not None:
+        reason = f"sparse T off: {reason}; T is resampled densely"
+        if (resampler.name, tracer.name) not in _WARNED:
+            _WARNED.add((resampler.name, tracer.name))
+            warnings.warn(reason, PluginWarning, stacklevel=3)
+    return reason
 
 
 @nb.njit(cache=True, nogil=True)
@@ -251,14 +266,15 @@ def _vertex_ranges(j0, j1, cstart, cstop, lo_off, n_taps, nk, vstart, vstop):
                 vstop[j, i] = min(e, nk)
 
 
-def plan(volume, grid, resampler: str, tracer_module: str, iso: float,
+def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: float,
          background: float) -> SparsePlan | None:
-    """The sparse plan for one view, or None where the resampler has no S-side bound."""
-    if resampler not in S_INTERVALS:
+    """The sparse plan for one view, or None where the pair declares no bound
+    (:func:`why_dense`)."""
+    if why_dense(resampler, tracer_spec) is not None:
         return None
+    tracer_module = tracer_spec.module
     tracer = importlib.import_module(tracer_module)
-    s_bounds = importlib.import_module(S_INTERVALS[resampler]).cell_bounds
-    s_lo, s_hi = s_bounds(volume.values)
+    s_lo, s_hi = resolve(resampler.s_bound)(volume.values)
     h = (tracer.N_TAPS - 1) / 2.0
     # +1: the resamplers clamp a point on S's upper faces into the last cell
     r = int(math.ceil(h * math.sqrt(3.0) / grid.factor - 1e-12)) + 1
@@ -266,7 +282,7 @@ def plan(volume, grid, resampler: str, tracer_module: str, iso: float,
     # cells outside S hold T vertices of the clamped extension (the edge cells' values) or,
     # farther out, the background (methods.resamplers.shared): their interval is the union of both
     active = _active_s_cells(s_lo, s_hi, pad, r, np.float32(background), float(iso),
-                             overshoot(tracer.N_TAPS))
+                             float(tracer_spec.overshoot))
     nk, nj, ni = grid.shape
     cstart = np.empty((nj - 1, ni - 1), np.int64)
     cstop = np.empty_like(cstart)

@@ -69,7 +69,7 @@ def _inverse(world_scale: tuple, r2: float):
     if inv is None or not np.isfinite(cond) or not np.isfinite(inv).all():
         # For R^2 >> the stencil's squared diameter every entry rounds to R: singular in float64
         from isobench.methods.errors import InputError
-        raise InputError(f"hardy r2: the 64x64 multiquadric system is singular in float64 for "
+        raise InputError(f"r2: Hardy's 64x64 multiquadric system is singular in float64 for "
                          f"R^2 = {r2:g} (condition number {cond:.3g}); expected an R^2 for "
                          f"which it is invertible, e.g. Franke's default "
                          f"{default_r2(world_scale):.3g}")
@@ -82,7 +82,7 @@ def hardy_inverse(world_scale=(1.0, 1.0, 1.0), r2: float | None = None):
     r2 = default_r2(ws) if r2 is None else float(r2)
     if not (np.isfinite(r2) and r2 > 0):
         from isobench.methods.errors import InputError
-        raise InputError(f"hardy r2: expected a positive number, got {r2!r}")
+        raise InputError(f"r2: expected a positive number, got {r2!r}")
     return _inverse(ws, r2)
 
 
