@@ -84,7 +84,7 @@ def environment() -> dict:
 def catalog() -> dict:
     registry.load_entry_points()
     return {"resamplers": {n: {"description": s.description, "citation": s.citation,
-                               "params": {k: float(v) for k, v in s.params.items()}}
+                               "params": {p.name: p.default_for() for p in s.params}}
                            for n, s in registry.RESAMPLERS.items()},
             "tracers": {n: {"description": s.description, "citation": s.citation}
                         for n, s in registry.TRACERS.items()},

@@ -182,12 +182,14 @@ def test_default_scenes_and_all_methods():
 
 def test_parse_method_strings():
     m = parse_method("hardy/tricubic@factor=3,r2=0.5")
-    assert (m.resample, m.trace, m.factor, m.r2) == ("hardy", "tricubic", 3.0, 0.5)
+    assert (m.resample, m.trace, m.factor, m.params) == ("hardy", "tricubic", 3.0,
+                                                         (("r2", 0.5),))
     assert m.label == "hardy/tricubic@factor=3,r2=0.5"
     assert parse_method("catmull-rom/trilinear").label == "catmull-rom/trilinear"
     assert parse_method("marching-cubes/embree").label == "marching-cubes/embree@factor=1"
     for bad in ("trilinear", "trilinear/tricubic@factor=-1", "trilinear/tricubic@r2=1",
-                "trilinear/tricubic@foo=1", "marching-cubes/embree@factor=1.5", "mc/embree"):
+                "trilinear/tricubic@foo=1", "marching-cubes/embree@factor=1.5", "mc/embree",
+                "hardy/tricubic@r2=0", "hardy/tricubic@r2=abc", "marching-cubes/embree@r2=1"):
         with pytest.raises(InputError):
             parse_method(bad)
 

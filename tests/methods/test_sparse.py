@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from isobench.bench.volumes.phantoms import get_phantom
+from isobench.methods.registry import PluginWarning
 from isobench.methods.render import render, resample
 from isobench.methods.view import View
 
@@ -22,8 +23,9 @@ COMBOS = [("catmull-rom", "tricubic"), ("trilinear", "trilinear"),
 def test_sparse_images_identical_to_dense(name, view, factor, resampler, tracer):
     ph = get_phantom(name)
     vol = ph.volume()
-    dense = render(vol, ph.default_iso, view, resampler, tracer, factor)
+    dense = render(vol, ph.default_iso, view, resampler, tracer, factor, sparse=False)
     sparse = render(vol, ph.default_iso, view, resampler, tracer, factor, sparse=True)
+    assert sparse.hits.stats["sparse"] == "on" and dense.hits.stats["sparse"] == "off"
     assert np.array_equal(dense.hits.mask, sparse.hits.mask)
     assert np.array_equal(dense.hits.depth[dense.hits.mask], sparse.hits.depth[sparse.hits.mask])
     assert np.array_equal(dense.hits.normal, sparse.hits.normal)
@@ -42,5 +44,8 @@ def test_sparse_models_a_fraction_of_t_on_the_skull():
 
 def test_hardy_stays_dense():
     ph = get_phantom("sphere")
-    res = resample(ph.volume(), View(10, 0, 0), "hardy", 1.0, sparse_for=(0.0, "tricubic"))
-    assert res.plan is None
+    with pytest.warns(PluginWarning, match="no S-side bound") as record:
+        res = resample(ph.volume(), View(10, 0, 0), "hardy", 1.0, sparse_for=(0.0, "tricubic"))
+        resample(ph.volume(), View(20, 0, 0), "hardy", 1.0, sparse_for=(0.0, "tricubic"))
+    assert res.plan is None and "hardy" in res.sparse_note
+    assert len(record) == 1                          # said once, not per view
