@@ -23,11 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from isobench.methods.defaults import DEFAULT_FACTOR  # noqa: F401 - re-exported
 from isobench.methods.errors import InputError
 from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
 
-DEFAULT_FACTOR = 2.0
 MAX_T_BYTES = int(float(os.environ.get("ISOBENCH_MAX_T_BYTES", 8 * 2**30)))
 #: The most memory one render may plan to use, whatever the machine has (ISOBENCH_MAX_BYTES).
 MAX_BYTES = int(float(os.environ.get("ISOBENCH_MAX_BYTES", 32 * 2**30)))

@@ -19,6 +19,10 @@ from __future__ import annotations
 from isobench.methods.errors import InputError
 from isobench.methods.registry import resolve
 
+#: refinement of the reference mesh over S (metrics.reference; here, so that the command line
+#: shows it without importing numpy)
+DEFAULT_REF_FACTOR = 4
+
 _IMAGE = "isobench.metrics.image"
 _TEMPORAL = "isobench.metrics.temporal"
 

@@ -64,8 +64,8 @@ from isobench.methods.errors import InputError
 from isobench.methods.hits import HitBuffer
 from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
+from isobench.metrics import DEFAULT_REF_FACTOR  # noqa: F401 - re-exported
 
-DEFAULT_REF_FACTOR = 4
 DEFAULT_MAX_POINTS = 1 << 22
 DEFAULT_NEWTON_STEPS = 2
 

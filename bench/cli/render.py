@@ -12,8 +12,8 @@ import math
 from pathlib import Path
 
 from isobench.methods import registry
+from isobench.methods.defaults import DEFAULT_FACTOR
 from isobench.methods.errors import InputError
-from isobench.methods.tgrid import DEFAULT_FACTOR
 
 
 def positive_float(text: str) -> float:

@@ -15,7 +15,6 @@ from isobench.bench.cli.render import add_view_arguments, finite_float, positive
 from isobench.bench.study.animation import check_frames
 from isobench.methods import registry
 from isobench.methods.errors import InputError
-from isobench.methods.view import parse_size, parse_triplet
 
 
 def _positive_int(text: str) -> int:
@@ -80,6 +79,7 @@ def _run_args(p) -> None:
 
 def overrides(args) -> dict:
     """The scene keys the command line sets (None: the scene's own)."""
+    from isobench.methods.view import parse_size, parse_triplet
     size = parse_size(args.size) if args.size else None
     if args.frames is not None:
         check_frames(args.frames)

@@ -30,8 +30,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from isobench.bench.cli.render import (
     add_method_arguments,
@@ -46,8 +45,10 @@ from isobench.bench.cli.render import (
 from isobench.bench.study.animation import AXES, check_frames
 from isobench.methods import registry
 from isobench.methods.errors import InputError
-from isobench.methods.view import View, parse_size, parse_triplet
-from isobench.metrics.reference import DEFAULT_REF_FACTOR
+from isobench.metrics import DEFAULT_REF_FACTOR
+
+if TYPE_CHECKING:                     # numpy is imported where used: the CLI starts without it
+    import numpy as np
 
 ERROR_SCALE = 5.0       # L* units at the ends of the error colour map
 SOBEL_SCALE = 10.0      # L* per pixel shown as white in the Sobel maps
@@ -86,6 +87,7 @@ def _animate_args(p) -> None:
 
 def _setup(args):
     """Validate the arguments (cheap checks first), load the volume and its field."""
+    from isobench.methods.view import View, parse_size, parse_triplet
     yaw, pitch, roll = parse_triplet(args.rotate)
     w, h = parse_size(args.size)
     view = View(yaw, pitch, roll, w, h, args.zoom)
@@ -125,6 +127,7 @@ def _run(args, keep_frames: bool):
 
 def _clean(x):
     """JSON-safe: NaN and infinities to None, numpy scalars to Python numbers."""
+    import numpy as np
     if isinstance(x, dict):
         return {str(k): _clean(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -160,6 +163,7 @@ _LABELS = {
 
 
 def _fmt(v) -> str:
+    import numpy as np
     if v is None:
         return "n/a"
     if isinstance(v, (int, np.integer)):
@@ -192,6 +196,7 @@ def run_score(args) -> int:
 
 def error_image(frame) -> np.ndarray:
     """The 8-bit sRGB error image of a :class:`bench.study.scoring.Frame` (module docstring)."""
+    import numpy as np
     from matplotlib import colormaps
 
     m, r = frame.hits.mask, frame.ref_hits.mask
@@ -205,12 +210,14 @@ def error_image(frame) -> np.ndarray:
 
 def sobel_image(frame) -> np.ndarray:
     """The 8-bit grey Sobel map of the method's L* (module docstring)."""
+    import numpy as np
     return np.round(np.clip(frame.sobel / SOBEL_SCALE, 0.0, 1.0) * 255.0).astype(np.uint8)
 
 
 def write_animation(path: Path, frames_8bit: list[np.ndarray]) -> Path:
     """Write 8-bit frames (grey or RGB) as an animated GIF or lossless WebP (by suffix),
     looping, FRAME_MS per frame (atomically)."""
+    import numpy as np
     from PIL import Image
 
     from isobench.bench.imageio import atomic_path

@@ -13,9 +13,12 @@ vertical axis: a turntable.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 from isobench.methods.errors import InputError
-from isobench.methods.view import View
+
+if TYPE_CHECKING:
+    from isobench.methods.view import View
 
 AXES = ("yaw", "pitch", "roll")
 MAX_FRAMES = 10000

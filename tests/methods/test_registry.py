@@ -206,7 +206,7 @@ def test_cli_maps_numerics_errors_to_flags(capsys):
 def test_the_cli_imports_no_heavy_library_before_parsing():
     code = ("import sys\nfrom isobench.bench.cli.main import build_parser\n"
             "build_parser().parse_args(['methods'])\n"
-            "print(' '.join(m for m in ('numba', 'matplotlib', 'colour', 'scipy', "
+            "print(' '.join(m for m in ('numpy', 'numba', 'matplotlib', 'colour', 'scipy', "
             "'OpenImageIO', 'embreex', 'skimage') if m in sys.modules))")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        timeout=120)
