@@ -67,6 +67,7 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 
 def main(argv=None) -> int:
     args = None
+    saved_format = warnings.formatwarning
     warnings.formatwarning = _one_line_warning
     try:
         args = build_parser().parse_args(argv)
@@ -88,6 +89,8 @@ def main(argv=None) -> int:
         print(f"isobench: internal error: {type(exc).__name__}: {exc} "
               f"(set ISOBENCH_DEBUG=1 for a traceback)", file=sys.stderr)
         return 1
+    finally:
+        warnings.formatwarning = saved_format
 
 
 if __name__ == "__main__":
