@@ -182,11 +182,21 @@ _GROUPS = (("isobench.resamplers", RESAMPLERS, ResamplerSpec),
            ("isobench.solvers", SOLVERS, SolverSpec))
 
 
+#: parameter names a method cannot declare: the scenes' and the record's own method keys
+RESERVED_PARAMS = ("factor", "solver", "precision", "skip")
+
+
 def _register(table: dict, spec, origin: str = "built-in"):
+    reason = None
     if spec.name in table and table[spec.name] is not spec:
-        warnings.warn(f"{origin}: refused {type(spec).__name__} {spec.name!r}: the name is "
-                      f"already registered", PluginWarning, stacklevel=3)
-        return table[spec.name]
+        reason = "the name is already registered"
+    taken = [p.name for p in getattr(spec, "params", ()) if p.name in RESERVED_PARAMS]
+    if taken:
+        reason = f"parameter {taken[0]!r} is reserved ({', '.join(RESERVED_PARAMS)})"
+    if reason is not None:
+        warnings.warn(f"{origin}: refused {type(spec).__name__} {spec.name!r}: {reason}",
+                      PluginWarning, stacklevel=3)
+        return table.get(spec.name)
     table[spec.name] = spec
     return spec
 
@@ -204,14 +214,22 @@ def register_solver(spec: SolverSpec) -> SolverSpec:
 
 
 def _specs_of(ep, kind) -> list:
-    obj = ep.load()
-    if not isinstance(obj, (kind, list, tuple)) and callable(obj):
-        obj = obj()
+    """The specs an entry point gives; one that cannot be loaded is skipped with a warning
+    line (a broken plugin must not break every command)."""
+    try:
+        obj = ep.load()
+        if not isinstance(obj, (kind, list, tuple)) and callable(obj):
+            obj = obj()
+    except Exception as exc:  # noqa: BLE001 - any error of a third-party module
+        warnings.warn(f"plugin entry point {ep.name!r} in {ep.group}: not loaded "
+                      f"({type(exc).__name__}: {exc})", PluginWarning, stacklevel=3)
+        return []
     specs = list(obj) if isinstance(obj, (list, tuple)) else [obj]
-    for spec in specs:
-        if not isinstance(spec, kind):
-            raise InputError(f"entry point {ep.name!r} in {ep.group}: expected a "
-                             f"{kind.__name__}, got {type(spec).__name__}")
+    wrong = [type(x).__name__ for x in specs if not isinstance(x, kind)]
+    if wrong:
+        warnings.warn(f"plugin entry point {ep.name!r} in {ep.group}: not loaded (expected a "
+                      f"{kind.__name__}, got {wrong[0]})", PluginWarning, stacklevel=3)
+        return []
     return specs
 
 
@@ -221,16 +239,18 @@ def load_entry_points() -> None:
     if _LOADED_ENTRY_POINTS:
         return
     _LOADED_ENTRY_POINTS = True
+    installed = entry_points()                   # one scan of the installed distributions
     for group, table, kind in _GROUPS:
-        for ep in entry_points(group=group):
+        for ep in installed.select(group=group):
             dist = ep.dist.name if getattr(ep, "dist", None) is not None else ep.module
             for spec in _specs_of(ep, kind):
                 if _register(table, spec, f"plugin {dist} ({group})") is spec:
                     PLUGIN_MODULES.add(ep.module)
                     for ref in (getattr(spec, "function", None), getattr(spec, "module", None),
                                 getattr(spec, "s_bound", None)):
-                        if ref is not None and ref_module(ref):
-                            PLUGIN_MODULES.add(ref_module(ref))
+                        module = ref_module(ref) if ref is not None else None
+                        if module and not module.startswith("isobench."):
+                            PLUGIN_MODULES.add(module)
 
 
 def _lookup(table: dict, name, kind: str):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import warnings
 from pathlib import Path
 
 from isobench.methods import registry
@@ -47,10 +48,16 @@ def declared_params() -> dict:
 
 
 def add_param_arguments(p) -> None:
-    """One flag ``--NAME`` per parameter a registered resampler declares (its spec's help)."""
+    """One flag ``--NAME`` per parameter a registered resampler declares (its spec's help);
+    a parameter whose flag the command already has is left out (say so: a warning line)."""
     for name, (param, owners) in declared_params().items():
-        p.add_argument(f"--{name.replace('_', '-')}", dest=f"param_{name}", default=None,
-                       metavar="V", help=f"{param.help} ({', '.join(owners)} only)")
+        flag = f"--{name.replace('_', '-')}"
+        if flag in p._option_string_actions:
+            warnings.warn(f"{p.prog}: parameter {name!r} of {', '.join(owners)} has no flag: "
+                          f"{flag} is the command's own", registry.PluginWarning, stacklevel=2)
+            continue
+        p.add_argument(flag, dest=f"param_{name}", default=None, metavar="V",
+                       help=f"{param.help} ({', '.join(owners)} only)")
 
 
 def method_params(args, resampler) -> dict:

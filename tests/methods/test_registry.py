@@ -95,6 +95,30 @@ def test_plugin_reusing_a_builtin_name_is_refused_with_one_line(tmp_path, monkey
     assert len(lines) == 1 and lines[0].startswith("isobench: warning: plugin dup_plugin")
 
 
+def test_a_broken_or_reserved_plugin_is_skipped_with_one_line(tmp_path, monkeypatch):
+    _entry_point_dist(tmp_path, "broken_plugin", 'raise ImportError("no such numerics")\n',
+                      "isobench.tracers", "broken = broken_plugin:SPEC")
+    _entry_point_dist(tmp_path, "reserved_plugin", (
+        "from isobench.methods.registry import Param, ResamplerSpec\n"
+        "SPEC = ResamplerSpec('reserved', 'reserved_plugin:f', 'x', 'test',\n"
+        "                     (Param('factor', 1),))\n"),
+        "isobench.resamplers", "reserved = reserved_plugin:SPEC")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(registry, "_LOADED_ENTRY_POINTS", False)
+    try:
+        with pytest.warns(registry.PluginWarning) as record:
+            registry.load_entry_points()
+        text = [str(w.message) for w in record]
+        assert any("'broken' in isobench.tracers: not loaded (ImportError: no such numerics)"
+                   in t for t in text)
+        assert any("refused ResamplerSpec 'reserved': parameter 'factor' is reserved" in t
+                   for t in text)
+        assert "broken" not in registry.TRACERS and "reserved" not in registry.RESAMPLERS
+    finally:
+        sys.modules.pop("broken_plugin", None)
+        sys.modules.pop("reserved_plugin", None)
+
+
 def test_every_solver_list_is_the_registry():
     from isobench.bench.cli.main import build_parser
     from isobench.bench.study.scenes import scene_from_dict
