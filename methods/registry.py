@@ -98,8 +98,9 @@ class Param:
                      else d)
 
 
-@dataclass(frozen=True)
-class _Spec:
+class _DeclaresParams:
+    """What a spec with ``name`` and ``params`` (a tuple of :class:`Param`) can do."""
+
     def param(self, name: str) -> Param:
         for p in self.params:
             if p.name == name:
@@ -119,7 +120,7 @@ class _Spec:
 
 
 @dataclass(frozen=True)
-class ResamplerSpec(_Spec):
+class ResamplerSpec(_DeclaresParams):
     """A resampler: ``function(values, t_to_s, shape, background, dtype, world_scale, ranges,
     **params)`` returns T's values (``ranges``: the sparse plan's vertex ranges or None).
 
@@ -136,7 +137,7 @@ class ResamplerSpec(_Spec):
 
 
 @dataclass(frozen=True)
-class TracerSpec(_Spec):
+class TracerSpec:
     """A tracer: ``module`` holds its numba interpolant (:mod:`methods.casting.caster`).
 
     ``overshoot`` W: for T values in ``[m - h, m + h]`` over a cell's stencil, the cell's
@@ -149,7 +150,6 @@ class TracerSpec(_Spec):
     description: str
     citation: str
     overshoot: float | None = None
-    params: tuple[Param, ...] = ()
 
 
 @dataclass(frozen=True)
