@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from isobench.bench.volumes.phantoms import get_phantom
+from isobench.methods.casting import sparse as sparse_module
 from isobench.methods.registry import PluginWarning
 from isobench.methods.render import render, resample
 from isobench.methods.view import View
@@ -42,7 +43,8 @@ def test_sparse_models_a_fraction_of_t_on_the_skull():
     assert res.plan.cells < res.plan.vertices
 
 
-def test_hardy_stays_dense():
+def test_hardy_stays_dense(monkeypatch):
+    monkeypatch.setattr(sparse_module, "_WARNED", set())    # earlier tests may have said it
     ph = get_phantom("sphere")
     with pytest.warns(PluginWarning, match="no S-side bound") as record:
         res = resample(ph.volume(), View(10, 0, 0), "hardy", 1.0, sparse_for=(0.0, "tricubic"))
