@@ -1,8 +1,12 @@
 """Continuous scalar fields: value and gradient at arbitrary world points.
 
-DESIGN.md: the reference renderer takes a *field*; phantoms supply their analytic field, real
-data the Catmull-Rom interpolant of S. Points and gradients are world (z, y, x) arrays of shape
-(N, 3), in the world frame of the volume (S index times ``Volume.world_scale``).
+DESIGN.md: the reference renderer takes a *field*; phantoms supply their analytic field. Here
+are S's own interpolants of the built-in schemes (trilinear, Catmull-Rom, Hardy), which the
+resamplers' specs declare as their ``field`` (the resampling error compares T's interpolant with
+them, :mod:`metrics.resampling_error`; the tracers' specs declare :func:`trilinear_points` and
+:func:`catmull_rom_points`, the same interpolants over T at fractional indices). Points and
+gradients are world (z, y, x) arrays of shape (N, 3), in the world frame of the volume (S index
+times ``Volume.world_scale``).
 """
 
 from __future__ import annotations
@@ -87,6 +91,118 @@ class CatmullRomField:
         grad = np.empty((len(idx), 3))
         run_rows(_catmull_rom_points, len(idx), self.values, idx, val, grad)
         return val, grad / self.scale
+
+    def value(self, points):
+        return self._eval(points)[0]
+
+    def gradient(self, points):
+        return self._eval(points)[1]
+
+
+# -- the point interpolants of the built-in schemes (resampling error, paper Sec. 8) -----------
+
+HARDY_CHUNK = 4096
+
+
+def _cells(idx: np.ndarray, shape) -> tuple[np.ndarray, np.ndarray]:
+    """Per axis, the cell c in [0, n-2] and fraction t in [0, 1] of clamped fractional indices
+    (as :func:`methods.resamplers.shared.cell_and_fraction`)."""
+    n = np.asarray(shape, np.float64)
+    s = np.clip(idx, 0.0, n - 1.0)
+    c = np.minimum(np.floor(s), n - 2.0).astype(np.int64)
+    return c, s - c
+
+
+def trilinear_points(values: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Trilinear interpolant of ``values`` (z, y, x) at fractional indices ``idx`` (N, 3):
+    values (N,) and the gradient d/d index (N, 3). Indices are clamped to the grid (VTK's border
+    rule, :mod:`methods.resamplers.shared`). LaMar et al. (1999), Section 4, eq. (3)."""
+    idx = np.asarray(idx, np.float64).reshape(-1, 3)
+    c, t = _cells(idx, values.shape)
+    val = np.zeros(len(idx))
+    grad = np.zeros((len(idx), 3))
+    for a in (0, 1):
+        for b in (0, 1):
+            for d in (0, 1):
+                f = np.asarray(values[c[:, 0] + a, c[:, 1] + b, c[:, 2] + d], np.float64)
+                wz = t[:, 0] if a else 1.0 - t[:, 0]
+                wy = t[:, 1] if b else 1.0 - t[:, 1]
+                wx = t[:, 2] if d else 1.0 - t[:, 2]
+                val += wz * wy * wx * f
+                grad[:, 0] += (1.0 if a else -1.0) * wy * wx * f
+                grad[:, 1] += (1.0 if b else -1.0) * wz * wx * f
+                grad[:, 2] += (1.0 if d else -1.0) * wz * wy * f
+    return val, grad
+
+
+def catmull_rom_points(values: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Tensor Catmull-Rom interpolant of ``values`` at fractional indices (N, 3): values and
+    gradient d/d index (clamped borders; the kernel of :class:`methods.field.CatmullRomField`)."""
+    idx = np.ascontiguousarray(np.asarray(idx, np.float64).reshape(-1, 3))
+    val = np.empty(len(idx))
+    grad = np.empty((len(idx), 3))
+    run_rows(_catmull_rom_points, len(idx), np.ascontiguousarray(values), idx, val, grad)
+    return val, grad
+
+
+class TrilinearField:
+    """S's trilinear interpolant as a :class:`methods.field.Field` (world points)."""
+
+    def __init__(self, volume):
+        self.values = volume.values
+        self.scale = volume.world_scale
+
+    def _eval(self, points):
+        p = np.asarray(points, np.float64).reshape(-1, 3)
+        val, grad = trilinear_points(self.values, p / self.scale)
+        return val, grad / self.scale
+
+    def value(self, points):
+        return self._eval(points)[0]
+
+    def gradient(self, points):
+        return self._eval(points)[1]
+
+
+class HardyField:
+    """S's Hardy multiquadric interpolant as a :class:`methods.field.Field` (world points).
+
+    Exactly the estimate of :func:`methods.resamplers.hardy.resample_hardy` at any point p of
+    S cell c (fraction w): ``f(p) = sum_m alpha_m sqrt(|w ws - p_m|^2 + R^2)`` with the cell's
+    coefficients ``alpha = A^-1 f_stencil`` (64 clamped stencil values), and its gradient
+    ``sum_m alpha_m (w ws - p_m) / sqrt(...)``. LaMar et al. (1999), Section 4; Hardy (1971).
+    """
+
+    def __init__(self, volume, r2: float | None = None):
+        from isobench.methods.resamplers.hardy import default_r2, hardy_inverse, stencil_sites
+        self.values = volume.values
+        self.scale = np.asarray(volume.world_scale, np.float64)
+        ws = tuple(float(x) for x in self.scale)
+        self.r2 = default_r2(ws) if r2 is None else float(r2)
+        self.ainv = hardy_inverse(ws, self.r2)[0]
+        self.sites = stencil_sites(ws)
+        off = np.arange(4) - 1
+        self.offsets = np.stack(np.meshgrid(off, off, off, indexing="ij"), -1).reshape(64, 3)
+
+    def _eval(self, points):
+        p = np.asarray(points, np.float64).reshape(-1, 3)
+        val, grad = np.empty(len(p)), np.empty((len(p), 3))
+        for a in range(0, len(p), HARDY_CHUNK):      # (chunk, 64, 3) temporaries
+            val[a:a + HARDY_CHUNK], grad[a:a + HARDY_CHUNK] = self._eval_chunk(
+                p[a:a + HARDY_CHUNK])
+        return val, grad
+
+    def _eval_chunk(self, p):
+        shape = np.asarray(self.values.shape)
+        c, t = _cells(p / self.scale, shape)
+        ix = np.clip(c[:, None, :] + self.offsets[None], 0, shape - 1)       # (N, 64, 3)
+        stencil = np.asarray(self.values[ix[..., 0], ix[..., 1], ix[..., 2]], np.float64)
+        alpha = stencil @ self.ainv.T
+        diff = (t * self.scale)[:, None, :] - self.sites[None]                # (N, 64, 3)
+        root = np.sqrt((diff ** 2).sum(-1) + self.r2)
+        val = (alpha * root).sum(-1)
+        grad = ((alpha / root)[..., None] * diff).sum(1)
+        return val, grad
 
     def value(self, points):
         return self._eval(points)[0]

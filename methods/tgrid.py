@@ -23,11 +23,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from isobench.methods.defaults import DEFAULT_FACTOR  # noqa: F401 - re-exported
 from isobench.methods.errors import InputError
 from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
 
-DEFAULT_FACTOR = 2.0
 MAX_T_BYTES = int(float(os.environ.get("ISOBENCH_MAX_T_BYTES", 8 * 2**30)))
 #: The most memory one render may plan to use, whatever the machine has (ISOBENCH_MAX_BYTES).
 MAX_BYTES = int(float(os.environ.get("ISOBENCH_MAX_BYTES", 32 * 2**30)))
@@ -124,7 +124,7 @@ def make_tgrid(volume: Volume, view: View, factor: float = DEFAULT_FACTOR,
         raise InputError(f"factor, size: rendering {view.width}x{view.height} pixels from T of "
                          f"shape {tuple(int(x) for x in n)} needs about {need / 2**30:.1f} GiB, "
                          f"over the {budget / 2**30:.1f} GiB available (ISOBENCH_MAX_BYTES, free "
-                         f"memory); use a smaller --size or --factor")
+                         f"memory); use a smaller size or factor")
     origin = 0.5 * (lo + hi) - 0.5 * (n - 1) / factor
     a = np.eye(4)
     lin = (m / factor) / sw[:, None]

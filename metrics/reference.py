@@ -86,11 +86,10 @@ from isobench.methods.errors import InputError
 from isobench.methods.hits import HitBuffer
 from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
+from isobench.metrics import DEFAULT_REF_FACTOR, REFERENCE_KINDS  # noqa: F401 - re-exported
 
-DEFAULT_REF_FACTOR = 4
 DEFAULT_MAX_POINTS = 1 << 22
 DEFAULT_NEWTON_STEPS = 2
-REFERENCE_KINDS = ("analytic", "decimated", "neutral", "catmull-rom")
 
 
 def fine_shape(volume: Volume, ref_factor: int) -> tuple[int, int, int]:

@@ -6,15 +6,15 @@ definitions", *resampling error*.
 
 Definitions. For a render with resampler R at T factor F and tracer P:
 
-* the *tracer's field* ``g`` is T's interpolant of the tracer: trilinear over T (tracer
-  ``trilinear``) or tensor Catmull-Rom over T (``tricubic``; clamped borders), evaluated at
-  fractional T index (k, j, i). At a T vertex it is T's stored value.
+* the *tracer's field* ``g`` is T's interpolant of the tracer, the ``points`` its spec declares:
+  trilinear over T (tracer ``trilinear``) or tensor Catmull-Rom over T (``tricubic``; clamped
+  borders), evaluated at fractional T index (k, j, i). At a T vertex it is T's stored value.
 * a *reference field* ``f`` is one of
 
-  - ``scheme``: S's own interpolant of R's scheme: trilinear (:class:`TrilinearField`),
-    Catmull-Rom (:class:`methods.field.CatmullRomField`) or Hardy's multiquadric over the same
-    64-point stencils with the same R^2 (:class:`HardyField`; cheap: one 64 x 64 product per
-    point). A resampler without a registered point interpolant gets None (n/a).
+  - ``scheme``: S's own interpolant of R's scheme, the ``field`` R's spec declares: trilinear
+    (:class:`methods.field.TrilinearField`), Catmull-Rom (:class:`methods.field.CatmullRomField`)
+    or Hardy's multiquadric over the same 64-point stencils with the same R^2
+    (:class:`methods.field.HardyField`). A resampler that declares none gets None (n/a).
   - ``truth``: the scene's reference field (the phantom's analytic field, or for data whatever
     field the scene's reference is built from), any :class:`methods.field.Field`.
 
@@ -50,10 +50,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from isobench.methods import registry
 from isobench.methods.errors import InputError
-from isobench.methods.field import CatmullRomField, _catmull_rom_points
-from isobench.methods.parallel import run_rows
-from isobench.methods.resamplers.hardy import default_r2, hardy_inverse, stencil_sites
+from isobench.methods.field import (  # noqa: F401 - the point interpolants, re-exported
+    CatmullRomField,
+    HardyField,
+    TrilinearField,
+    catmull_rom_points,
+    trilinear_points,
+)
 
 VERTEX_SAMPLES = 20000
 HIT_SAMPLES = 65536
@@ -62,7 +67,6 @@ INSET = 1.0
 NEWTON_STEPS = 3
 GRAZING = 0.1
 MAX_SHIFT = 2.0
-HARDY_CHUNK = 4096
 REFERENCES = ("scheme", "truth")
 #: The metric keys this module fills (reports.schema.METRIC_FIELDS defines them).
 METRIC_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
@@ -75,128 +79,24 @@ DETAIL_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
     ("resample_hit_residual_max",)
 
 
-# -- point interpolants of S ---------------------------------------------------------------
+# -- the two fields -----------------------------------------------------------------------
 
-def _cells(idx: np.ndarray, shape) -> tuple[np.ndarray, np.ndarray]:
-    """Per axis, the cell c in [0, n-2] and fraction t in [0, 1] of clamped fractional indices
-    (as :func:`methods.resamplers.shared.cell_and_fraction`)."""
-    n = np.asarray(shape, np.float64)
-    s = np.clip(idx, 0.0, n - 1.0)
-    c = np.minimum(np.floor(s), n - 2.0).astype(np.int64)
-    return c, s - c
-
-
-def trilinear_points(values: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Trilinear interpolant of ``values`` (z, y, x) at fractional indices ``idx`` (N, 3):
-    values (N,) and the gradient d/d index (N, 3). Indices are clamped to the grid (VTK's border
-    rule, :mod:`methods.resamplers.shared`). LaMar et al. (1999), Section 4, eq. (3)."""
-    idx = np.asarray(idx, np.float64).reshape(-1, 3)
-    c, t = _cells(idx, values.shape)
-    val = np.zeros(len(idx))
-    grad = np.zeros((len(idx), 3))
-    for a in (0, 1):
-        for b in (0, 1):
-            for d in (0, 1):
-                f = np.asarray(values[c[:, 0] + a, c[:, 1] + b, c[:, 2] + d], np.float64)
-                wz = t[:, 0] if a else 1.0 - t[:, 0]
-                wy = t[:, 1] if b else 1.0 - t[:, 1]
-                wx = t[:, 2] if d else 1.0 - t[:, 2]
-                val += wz * wy * wx * f
-                grad[:, 0] += (1.0 if a else -1.0) * wy * wx * f
-                grad[:, 1] += (1.0 if b else -1.0) * wz * wx * f
-                grad[:, 2] += (1.0 if d else -1.0) * wz * wy * f
-    return val, grad
+def scheme_field(volume, resampler, params: dict | None = None):
+    """S's own interpolant of ``resampler``'s scheme as a Field: the ``field`` its spec
+    declares (:class:`methods.registry.ResamplerSpec`), made with the resampler's parameters;
+    None where the spec declares none (n/a)."""
+    spec = registry.get_resampler(resampler)
+    if spec.field is None:
+        return None
+    return registry.resolve(spec.field)(volume, **spec.resolve_params(params or {},
+                                                                      volume.world_scale))
 
 
-def catmull_rom_points(values: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Tensor Catmull-Rom interpolant of ``values`` at fractional indices (N, 3): values and
-    gradient d/d index (clamped borders; the kernel of :class:`methods.field.CatmullRomField`)."""
-    idx = np.ascontiguousarray(np.asarray(idx, np.float64).reshape(-1, 3))
-    val = np.empty(len(idx))
-    grad = np.empty((len(idx), 3))
-    run_rows(_catmull_rom_points, len(idx), np.ascontiguousarray(values), idx, val, grad)
-    return val, grad
-
-
-class TrilinearField:
-    """S's trilinear interpolant as a :class:`methods.field.Field` (world points)."""
-
-    def __init__(self, volume):
-        self.values = volume.values
-        self.scale = volume.world_scale
-
-    def _eval(self, points):
-        p = np.asarray(points, np.float64).reshape(-1, 3)
-        val, grad = trilinear_points(self.values, p / self.scale)
-        return val, grad / self.scale
-
-    def value(self, points):
-        return self._eval(points)[0]
-
-    def gradient(self, points):
-        return self._eval(points)[1]
-
-
-class HardyField:
-    """S's Hardy multiquadric interpolant as a :class:`methods.field.Field` (world points).
-
-    Exactly the estimate of :func:`methods.resamplers.hardy.resample_hardy` at any point p of
-    S cell c (fraction w): ``f(p) = sum_m alpha_m sqrt(|w ws - p_m|^2 + R^2)`` with the cell's
-    coefficients ``alpha = A^-1 f_stencil`` (64 clamped stencil values), and its gradient
-    ``sum_m alpha_m (w ws - p_m) / sqrt(...)``. LaMar et al. (1999), Section 4; Hardy (1971).
-    """
-
-    def __init__(self, volume, r2: float | None = None):
-        self.values = volume.values
-        self.scale = np.asarray(volume.world_scale, np.float64)
-        ws = tuple(float(x) for x in self.scale)
-        self.r2 = default_r2(ws) if r2 is None else float(r2)
-        self.ainv = hardy_inverse(ws, self.r2)[0]
-        self.sites = stencil_sites(ws)
-        off = np.arange(4) - 1
-        self.offsets = np.stack(np.meshgrid(off, off, off, indexing="ij"), -1).reshape(64, 3)
-
-    def _eval(self, points):
-        p = np.asarray(points, np.float64).reshape(-1, 3)
-        val, grad = np.empty(len(p)), np.empty((len(p), 3))
-        for a in range(0, len(p), HARDY_CHUNK):      # (chunk, 64, 3) temporaries
-            val[a:a + HARDY_CHUNK], grad[a:a + HARDY_CHUNK] = self._eval_chunk(
-                p[a:a + HARDY_CHUNK])
-        return val, grad
-
-    def _eval_chunk(self, p):
-        shape = np.asarray(self.values.shape)
-        c, t = _cells(p / self.scale, shape)
-        ix = np.clip(c[:, None, :] + self.offsets[None], 0, shape - 1)       # (N, 64, 3)
-        stencil = np.asarray(self.values[ix[..., 0], ix[..., 1], ix[..., 2]], np.float64)
-        alpha = stencil @ self.ainv.T
-        diff = (t * self.scale)[:, None, :] - self.sites[None]                # (N, 64, 3)
-        root = np.sqrt((diff ** 2).sum(-1) + self.r2)
-        val = (alpha * root).sum(-1)
-        grad = ((alpha / root)[..., None] * diff).sum(1)
-        return val, grad
-
-    def value(self, points):
-        return self._eval(points)[0]
-
-    def gradient(self, points):
-        return self._eval(points)[1]
-
-
-def scheme_field(volume, resampler: str, r2: float | None = None):
-    """S's own interpolant of ``resampler``'s scheme as a Field, or None where isobench has no
-    point interpolant for it (a third-party resampler)."""
-    if resampler == "trilinear":
-        return TrilinearField(volume)
-    if resampler == "catmull-rom":
-        return CatmullRomField(volume)
-    if resampler == "hardy":
-        return HardyField(volume, r2)
-    return None
-
-
-#: Tracer name -> the point interpolant over T it traces.
-TRACER_INTERPOLANTS = {"trilinear": trilinear_points, "tricubic": catmull_rom_points}
+def tracer_points(tracer):
+    """The tracer's interpolant over T at fractional T indices (its spec's ``points``), or
+    None where the spec declares none."""
+    spec = registry.get_tracer(tracer)
+    return None if spec.points is None else registry.resolve(spec.points)
 
 
 # -- sample points -------------------------------------------------------------------------
@@ -300,7 +200,7 @@ def measure(resampled, hits, volume, iso: float, tracer: str, references: dict,
     t_idx = vertex_samples(resampled, h_t, vertex_n, seed, inset)
     v_world = _t_to_s(resampled, t_idx) * scale
     v_vals = np.asarray(t[t_idx[:, 0], t_idx[:, 1], t_idx[:, 2]], np.float64)
-    interp = TRACER_INTERPOLANTS.get(tracer)
+    interp = tracer_points(tracer)
     h_vals = None if interp is None else interp(t, h_t)[0]
     lo, hi = volume.value_range
     out = {"vertices": {}, "hits": {}, "shift": {}, "hit_residual_max": None}
@@ -379,8 +279,9 @@ def pooled(frames: list[dict] | None, value_range: float) -> tuple[dict, dict]:
 
 
 def measure_render(render, volume, iso: float, resampler: str, tracer: str, truth=None,
-                   r2: float | None = None, **kwargs) -> dict:
+                   params: dict | None = None, **kwargs) -> dict:
     """:func:`measure` of a :class:`methods.render.Render` (call it before the next render:
-    T's buffer is reused) against S's own interpolant of ``resampler`` and ``truth``."""
-    refs = {"scheme": scheme_field(volume, resampler, r2), "truth": truth}
+    T's buffer is reused) against S's own interpolant of ``resampler`` (with its ``params``)
+    and ``truth``."""
+    refs = {"scheme": scheme_field(volume, resampler, params), "truth": truth}
     return measure(render.resampled, render.hits, volume, iso, tracer, refs, **kwargs)

@@ -10,6 +10,10 @@ that their output can be written before they start the work. Exit codes (README,
 codes"): 0 success (``check``: pass), 1 an internal error (a bug; ``check``: warn), 2 bad input
 or an unwritable output (``check``: fail), 130 interrupted. Set ``ISOBENCH_DEBUG=1`` to see
 tracebacks.
+
+The numerics name what is wrong by its parameter (``iso: ...``, ``r2: ...``); only here is that
+name mapped to the command's flag (:func:`flag_message`). Warnings (a refused plugin, a method
+that falls back to dense T) print as one line each.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import importlib
 import os
 import re
 import sys
+import warnings
 
 from isobench.methods.errors import InputError
 
@@ -45,7 +50,8 @@ def build_parser() -> argparse.ArgumentParser:
         for cmd, help_, add_arguments, run in module.COMMANDS:
             p = sub.add_parser(cmd, help=help_, description=help_)
             add_arguments(p)
-            p.set_defaults(_run=run)
+            flags = {o for a in p._actions for o in a.option_strings if o.startswith("--")}
+            p.set_defaults(_run=run, _flags=frozenset(flags))
     return parser
 
 
@@ -74,13 +80,34 @@ def join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+def flag_message(message: str, flags) -> str:
+    """``message`` with a leading parameter name (``"iso: ..."``, ``"factor, size: ..."``)
+    written as the command's flags (``"--iso: ..."``) where the command has them."""
+    m = re.match(r"([a-z][a-z0-9_]*(?:, [a-z][a-z0-9_]*)*)(?=: )", message)
+    if not m:
+        return message
+    names = m.group(1).split(", ")
+    as_flags = [f"--{n.replace('_', '-')}" for n in names]
+    if not all(f in flags for f in as_flags):
+        return message
+    return ", ".join(as_flags) + message[m.end():]
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None):
+    return f"isobench: warning: {message}\n"
+
+
 def main(argv=None) -> int:
     argv = join_negative_values(list(sys.argv[1:] if argv is None else argv))
+    args = None
+    saved_format = warnings.formatwarning
+    warnings.formatwarning = _one_line_warning
     try:
         args = build_parser().parse_args(argv)
         return int(args._run(args) or 0)
     except InputError as exc:
-        print(f"isobench: error: {exc}", file=sys.stderr)
+        msg = flag_message(str(exc), getattr(args, "_flags", ()))
+        print(f"isobench: error: {msg}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("isobench: interrupted", file=sys.stderr)
@@ -91,10 +118,13 @@ def main(argv=None) -> int:
         print(f"isobench: error: {_os_error_line(exc)}", file=sys.stderr)
         return 2
     except MemoryError:
-        print("isobench: error: out of memory; use a smaller --size or --factor", file=sys.stderr)
+        print("isobench: error: out of memory; use a smaller --size or --factor",
+              file=sys.stderr)
         return 2
     except Exception as exc:  # noqa: BLE001 - the CLI never shows a traceback by default
         return _internal(exc)
+    finally:
+        warnings.formatwarning = saved_format
 
 
 def _os_error_line(exc: OSError) -> str:

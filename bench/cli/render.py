@@ -1,19 +1,20 @@
-"""``isobench render``, ``resample``, ``methods`` and ``phantoms``."""
+"""``isobench render``, ``resample``, ``methods`` and ``phantoms``.
+
+Start-up: this module, like every command module, imports only the registry and the standard
+library at the top; the numerics (numba), image IO and plotting are imported by the command
+that uses them, so ``isobench --help`` parses at once (``python -m isobench.bench.perf.startup``).
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
+import warnings
 from pathlib import Path
 
-import numpy as np
-
-from isobench.bench.imageio import atomic_path, write_exr, write_png
 from isobench.methods import registry
+from isobench.methods.defaults import DEFAULT_FACTOR
 from isobench.methods.errors import InputError
-from isobench.methods.render import SOLVERS, check_iso, render, resample
-from isobench.methods.tgrid import DEFAULT_FACTOR
-from isobench.methods.view import View, parse_size, parse_triplet
-from isobench.reports.files import check_writable
 
 
 def positive_float(text: str) -> float:
@@ -21,7 +22,7 @@ def positive_float(text: str) -> float:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}") from None
-    if not np.isfinite(v) or v <= 0:
+    if not math.isfinite(v) or v <= 0:
         raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
     return v
 
@@ -31,9 +32,41 @@ def finite_float(text: str) -> float:
         v = float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-    if not np.isfinite(v):
+    if not math.isfinite(v):
         raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
     return v
+
+
+def declared_params() -> dict:
+    """Parameter name -> (its :class:`~methods.registry.Param`, the resamplers declaring it)."""
+    registry.load_entry_points()
+    out: dict = {}
+    for spec in registry.RESAMPLERS.values():
+        for p in spec.params:
+            out.setdefault(p.name, (p, []))[1].append(spec.name)
+    return out
+
+
+def add_param_arguments(p) -> None:
+    """One flag ``--NAME`` per parameter a registered resampler declares (its spec's help);
+    a parameter whose flag the command already has is left out (say so: a warning line)."""
+    for name, (param, owners) in declared_params().items():
+        flag = f"--{name.replace('_', '-')}"
+        if flag in p._option_string_actions:
+            warnings.warn(f"{p.prog}: parameter {name!r} of {', '.join(owners)} has no flag: "
+                          f"{flag} is the command's own", registry.PluginWarning, stacklevel=2)
+            continue
+        p.add_argument(flag, dest=f"param_{name}", default=None, metavar="V",
+                       help=f"{param.help} ({', '.join(owners)} only)")
+
+
+def method_params(args, resampler) -> dict:
+    """The parameters given as flags, checked against the resampler's spec: a flag for a
+    parameter the resampler does not declare is an error naming it."""
+    spec = registry.get_resampler(resampler)
+    given = {k[len("param_"):]: v for k, v in vars(args).items()
+             if k.startswith("param_") and v is not None}
+    return spec.check_params(given)
 
 
 def add_volume_arguments(p) -> None:
@@ -53,13 +86,12 @@ def add_view_arguments(p) -> None:
 def add_method_arguments(p) -> None:
     p.add_argument("--resample", default="catmull-rom", help="resampler (isobench methods)")
     p.add_argument("--trace", default="tricubic", help="tracer (isobench methods)")
-    p.add_argument("--solver", default="robust", choices=list(SOLVERS),
-                   help="cubic root solver of the tracer (default robust; robust32 and "
-                        "cardano32 are float32 variants, see methods.casting.roots)")
+    p.add_argument("--solver", default="robust", choices=list(registry.solver_names()),
+                   help="cubic root solver of the tracer (default robust; see "
+                        "'isobench methods')")
     p.add_argument("--precision", default="float32", choices=["float32", "float64"],
                    help="storage precision of T (default float32)")
-    p.add_argument("--r2", type=positive_float, default=None,
-                   help="Hardy's R^2 in squared S voxel units (default: Franke's rule)")
+    add_param_arguments(p)
     p.add_argument("--no-skip", action="store_true", help="disable interval skipping")
     p.add_argument("--dense", action="store_true",
                    help="resample all of T, not only the part the isosurface can reach")
@@ -69,6 +101,7 @@ def view_defaults(args) -> tuple[tuple[float, float, float], float]:
     """``(rotate, zoom)`` of the command: ``--rotate`` / ``--zoom`` where given, else the
     volume's default camera (:func:`bench.volumes.sources.default_camera`)."""
     from isobench.bench.volumes.sources import default_camera
+    from isobench.methods.view import parse_triplet
     rotate, zoom = default_camera(args.volume)
     if getattr(args, "rotate", None) is not None:
         rotate = parse_triplet(args.rotate)
@@ -80,6 +113,7 @@ def view_defaults(args) -> tuple[tuple[float, float, float], float]:
 def volume_iso(args, vol) -> float:
     """``--iso``, else the phantom's or known volume's default isovalue, else InputError."""
     from isobench.bench.volumes.sources import default_iso
+    from isobench.methods.render import check_iso
     iso = args.iso if args.iso is not None else default_iso(args.volume)
     if iso is None:
         raise InputError(f"--iso: required for the volume {args.volume} (only phantoms and "
@@ -89,6 +123,7 @@ def volume_iso(args, vol) -> float:
 
 def load(args):
     from isobench.bench.volumes.sources import load_volume
+    from isobench.methods.view import parse_triplet
     spacing = None
     if getattr(args, "spacing", None) is not None:
         try:
@@ -101,11 +136,8 @@ def load(args):
     return load_volume(args.volume, spacing=spacing)
 
 
-def method_params(args) -> dict:
-    return {"r2": args.r2} if args.r2 is not None and args.resample == "hardy" else {}
-
-
 def output_path(text: str, suffixes: tuple[str, ...], what: str = "-o") -> Path:
+    from isobench.reports.files import check_writable
     path = Path(text)
     if path.suffix.lower() not in suffixes:
         raise InputError(f"{what} {text}: expected a file name ending in {' or '.join(suffixes)}")
@@ -117,6 +149,7 @@ def output_path(text: str, suffixes: tuple[str, ...], what: str = "-o") -> Path:
 
 def output_dir(text: str, what: str = "-o") -> Path:
     """A new or empty output folder whose parent exists, or :class:`InputError`."""
+    from isobench.reports.files import check_writable
     out = Path(text)
     if not out.parent.exists():
         raise InputError(f"{what} {text}: folder {out.parent} does not exist")
@@ -139,16 +172,20 @@ def _render_args(p):
 
 
 def run_render(args) -> int:
+    from isobench.bench.imageio import write_exr, write_png
+    from isobench.methods.render import render
+    from isobench.methods.view import View, parse_size
     out = output_path(args.output, (".png",))
     (yaw, pitch, roll), zoom = view_defaults(args)
     w, h = parse_size(args.size)
-    registry.get_resampler(args.resample)
-    registry.get_tracer(args.trace)
+    resampler = registry.get_resampler(args.resample)
+    tracer = registry.get_tracer(args.trace)
+    params = method_params(args, resampler)
     vol = load(args)
     iso = volume_iso(args, vol)
-    r = render(vol, iso, View(yaw, pitch, roll, w, h, zoom), args.resample, args.trace,
+    r = render(vol, iso, View(yaw, pitch, roll, w, h, zoom), resampler, tracer,
                args.factor, args.solver, not args.no_skip, args.precision,
-               sparse=not args.dense, **method_params(args))
+               sparse=not args.dense, **params)
     write_png(out, r.rgb)
     try:
         write_exr(out.with_suffix(".exr"), r.rgb, r.hits)
@@ -164,6 +201,8 @@ def run_render(args) -> int:
         print(f"{key[:-2]:<9} {t[key]:.4f}")
     print(f"pixels hit {s['pixels_hit']}, cells tested {s['cells_tested']}, "
           f"cells skipped {s['cells_skipped']}, columns skipped {s['columns_skipped']}")
+    if s["sparse"] not in ("on", "off"):
+        print(s["sparse"])
     print(f"wrote {out} and {out.with_suffix('.exr')}")
     return 0
 
@@ -172,18 +211,23 @@ def _resample_args(p):
     add_volume_arguments(p)
     p.add_argument("--method", default="catmull-rom", help="resampler (isobench methods)")
     p.add_argument("--precision", default="float32", choices=["float32", "float64"])
-    p.add_argument("--r2", type=positive_float, default=None, help="Hardy's R^2")
+    add_param_arguments(p)
     add_view_arguments(p)
     p.add_argument("-o", "--output", required=True, help="output .npz (values, t_to_s)")
 
 
 def run_resample(args) -> int:
+    import numpy as np
+
+    from isobench.bench.imageio import atomic_path
+    from isobench.methods.render import resample
+    from isobench.methods.view import View
     out = output_path(args.output, (".npz",))
     (yaw, pitch, roll), _ = view_defaults(args)
-    registry.get_resampler(args.method)
+    resampler = registry.get_resampler(args.method)
+    params = method_params(args, resampler)
     vol = load(args)
-    params = {"r2": args.r2} if args.r2 is not None and args.method == "hardy" else {}
-    res = resample(vol, View(yaw, pitch, roll), args.method, args.factor, args.precision,
+    res = resample(vol, View(yaw, pitch, roll), resampler, args.factor, args.precision,
                    **params)
     with atomic_path(out) as tmp:
         with open(tmp, "wb") as fh:
@@ -194,14 +238,23 @@ def run_resample(args) -> int:
 
 
 def run_methods(args) -> int:
+    """Every registered resampler (its parameters and S-side bound), tracer (its overshoot
+    factor) and root solver, from the registry."""
     registry.load_entry_points()
     print("resamplers:")
     for spec in registry.RESAMPLERS.values():
-        print(f"  {spec.name:<12} {spec.description} [{spec.citation}]")
+        sparse = "sparse T" if spec.s_bound is not None else "dense T only (no S-side bound)"
+        print(f"  {spec.name:<12} {spec.description} [{spec.citation}]; {sparse}")
+        for p in spec.params:
+            print(f"    --{p.name.replace('_', '-'):<10} {p.help}")
     print("tracers:")
     for spec in registry.TRACERS.values():
-        print(f"  {spec.name:<12} {spec.description} [{spec.citation}]")
-    print("root solvers: robust (default), cardano; float32 variants: robust32, cardano32")
+        w = (f"overshoot {spec.overshoot:.6g}" if spec.overshoot is not None
+             else "no overshoot factor: dense T only")
+        print(f"  {spec.name:<12} {spec.description} [{spec.citation}]; {w}")
+    print("root solvers:")
+    for spec in registry.SOLVERS.values():
+        print(f"  {spec.name:<12} {spec.description}")
     return 0
 
 

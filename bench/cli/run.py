@@ -20,9 +20,8 @@ from isobench.bench.cli.history import (
 )
 from isobench.bench.cli.render import add_view_arguments, finite_float, positive_float
 from isobench.bench.study.animation import check_frames
+from isobench.methods import registry
 from isobench.methods.errors import InputError
-from isobench.methods.view import parse_size, parse_triplet
-from isobench.reports.files import check_writable
 
 
 def _positive_int(text: str) -> int:
@@ -44,12 +43,13 @@ def _matrix_arguments(p) -> None:
     add_view_arguments(p)                      # --rotate, --factor
     p.set_defaults(rotate=None, factor=None)  # "not given" must not override a scene
     p.add_argument("--methods", nargs="+", metavar="METHOD",
-                   help="'all', 'mesh' or RESAMPLE/TRACE[@factor=F,r2=R] ... (default: the "
+                   help="'all', 'mesh' or RESAMPLE/TRACE[@factor=F,NAME=V] ... (default: the "
                         "scene's; giving methods turns the sweeps off unless --sweeps)")
     p.add_argument("--sweeps", action=argparse.BooleanOptionalAction, default=None,
                    help="add (or drop) the T-factor and Hardy R^2 sweeps (default: the "
                         "scene's; on in the default scenes)")
-    p.add_argument("--solver", choices=["robust", "cardano"], help="cubic root solver")
+    p.add_argument("--solver", choices=list(registry.solver_names()),
+                   help="cubic root solver (isobench methods)")
     p.add_argument("--precision", choices=["float32", "float64"], help="storage of T")
     p.add_argument("--ref-factor", type=_positive_int, help="reference mesh refinement")
     p.add_argument("--decimate", type=_positive_int, metavar="D",
@@ -93,6 +93,7 @@ def _run_args(p) -> None:
 
 def overrides(args) -> dict:
     """The scene keys the command line sets (None: the scene's own)."""
+    from isobench.methods.view import parse_size, parse_triplet
     size = parse_size(args.size) if args.size else None
     if args.frames is not None:
         check_frames(args.frames)
@@ -220,6 +221,7 @@ def run_check(args) -> int:
     from isobench.bench.study.scene_files import builtin_scenes, load_scenes
     from isobench.bench.study.scenes import scene_from_dict, scene_to_dict
     from isobench.reports.check import compare, format_table, make_baseline, provenance
+    from isobench.reports.files import check_writable
     path = Path(args.baseline)
     if args.update:
         if not path.parent.exists():

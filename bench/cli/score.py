@@ -41,8 +41,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-
-import numpy as np
+from typing import TYPE_CHECKING
 
 from isobench.bench.cli.render import (
     add_method_arguments,
@@ -56,15 +55,13 @@ from isobench.bench.cli.render import (
     view_defaults,
     volume_iso,
 )
-from isobench.bench.imageio import atomic_dir, atomic_path, to_srgb8, write_png, write_srgb8_png
-from isobench.bench.study import pictures
 from isobench.bench.study.animation import AXES, check_frames
-from isobench.bench.study.pictures import SCALES, colormap, error_map
-from isobench.bench.study.scenes import DEFAULT_DECIMATE
 from isobench.methods import registry
 from isobench.methods.errors import InputError
-from isobench.methods.view import View, parse_size
-from isobench.metrics.reference import DEFAULT_REF_FACTOR, REFERENCE_KINDS
+from isobench.metrics import DEFAULT_REF_FACTOR, REFERENCE_KINDS
+
+if TYPE_CHECKING:                     # numpy is imported where used: the CLI starts without it
+    import numpy as np
 
 MAX_REF_FACTOR = 16
 FRAME_MS = 80
@@ -121,6 +118,7 @@ def _animate_args(p) -> None:
 def truth(args, vol):
     """``(S, full, kind, decimate)``: what the method sees and what the reference is built
     from (module docstring); ``full`` is the trimmed full-resolution volume or None."""
+    from isobench.bench.study.scenes import DEFAULT_DECIMATE
     from isobench.bench.volumes.sources import decimate_volume, parse_prefilter
     phantom = vol.meta.get("source") == "phantom"
     d = args.decimate if args.decimate is not None else (1 if phantom else DEFAULT_DECIMATE)
@@ -151,6 +149,7 @@ def _setup(args):
     """Validate the arguments (cheap checks first), load the volume, decimate it and build the
     reference: ``(S, fld, iso, view, reference mesh, reference entry)``."""
     from isobench.bench.study.truth import reference_words
+    from isobench.methods.view import View, parse_size
     from isobench.metrics.reference import reference_for
 
     (yaw, pitch, roll), zoom = view_defaults(args)
@@ -160,8 +159,9 @@ def _setup(args):
     if args.ref_factor is not None and not 1 <= args.ref_factor <= MAX_REF_FACTOR:
         raise InputError(f"--ref-factor: expected an integer in 1..{MAX_REF_FACTOR}, "
                          f"got {args.ref_factor}")
-    registry.get_resampler(args.resample)
-    registry.get_tracer(args.trace)
+    args.resample = registry.get_resampler(args.resample).name
+    args.trace = registry.get_tracer(args.trace).name
+    args.params = method_params(args, args.resample)
     vol, full, kind, d = truth(args, load(args))
     iso = volume_iso(args, vol)
     fld = None
@@ -185,7 +185,7 @@ def _run(args, keep_frames: bool):
     s = score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
               axis=args.axis, factor=args.factor, solver=args.solver,
               precision=args.precision, skip=not args.no_skip, ref_factor=mesh.ref_factor,
-              reference=mesh, keep_frames=keep_frames, **method_params(args))
+              reference=mesh, keep_frames=keep_frames, **args.params)
     s.timings["reference_build_s"] = mesh.build_s
     s.params["reference"] = f"{entry['kind']}: {entry['built_from']}"
     s.reference = entry
@@ -194,6 +194,7 @@ def _run(args, keep_frames: bool):
 
 def _clean(x):
     """JSON-safe: NaN and infinities to None, numpy scalars to Python numbers."""
+    import numpy as np
     if isinstance(x, dict):
         return {str(k): _clean(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
@@ -237,6 +238,7 @@ _LABELS.update({f"resample_{key}_vs_{ref}": (f"{label} vs {ref}", unit)
 
 
 def _fmt(v) -> str:
+    import numpy as np
     if v is None:
         return "n/a"
     if isinstance(v, (int, np.integer)):
@@ -270,22 +272,32 @@ def run_score(args) -> int:
 def error_image(frame) -> np.ndarray:
     """The 8-bit RGB error map of a :class:`bench.study.scoring.Frame`
     (:func:`bench.study.pictures.error_map`)."""
+    from isobench.bench.study.pictures import error_map
     return error_map(frame.L, frame.ref_L, frame.hits.mask, frame.ref_hits.mask)
 
 
 def sobel_image(frame) -> np.ndarray:
     """The 8-bit RGB Sobel map of the method's L* (``SCALES["sobel_fixed"]``, everywhere)."""
+    from isobench.bench.study.pictures import SCALES, colormap
     return colormap(frame.sobel, SCALES["sobel_fixed"])
 
 
 def write_animation(path: Path, frames_8bit: list[np.ndarray]) -> Path:
     """Write 8-bit frames as an animated GIF or lossless WebP (by suffix), looping, FRAME_MS
     per frame (atomically; :func:`bench.study.pictures.write_animation`)."""
+    from isobench.bench.study import pictures
     pictures.write_animation(path, frames_8bit, FRAME_MS)
     return path
 
 
 def run_animate(args) -> int:
+    from isobench.bench.imageio import (
+        atomic_dir,
+        atomic_path,
+        to_srgb8,
+        write_png,
+        write_srgb8_png,
+    )
     out = output_dir(args.output)
     s = _run(args, keep_frames=True)
     with atomic_dir(out) as tmp:

@@ -48,19 +48,10 @@ from isobench.methods.shading import Material, shade
 from isobench.methods.tgrid import DEFAULT_FACTOR, MAX_BYTES, available_memory
 from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
-from isobench.metrics.image import (
-    coverage,
-    delta_e_2000,
-    depth_error,
-    flip_error,
-    lightness,
-    normal_error,
-    sobel,
-    sobel_energy,
-)
+from isobench.metrics import metric
+from isobench.metrics.image import lightness, sobel
 from isobench.metrics.reference import DEFAULT_REF_FACTOR, ReferenceMesh, reference_for
 from isobench.metrics.resampling_error import measure_render, pooled
-from isobench.metrics.temporal import flicker, flicker_free
 from isobench.reports.schema import METRIC_KEYS  # noqa: F401  (re-exported: one definition)
 
 DEFAULT_VIEW = View()
@@ -142,8 +133,7 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
     for v in views:
         r = render(volume, iso, v, resample, trace, factor, solver, skip, precision, material,
                    **params)
-        errors.append(measure_render(r, volume, iso, resample, trace, ref.field,
-                                     params.get("r2")))
+        errors.append(measure_render(r, volume, iso, resample, trace, ref.field, params))
         r.resampled = None              # T's buffer is reused by the next frame
         renders.append(r)
     result = compare(renders, trace_path(ref, views, material), views,
@@ -223,17 +213,19 @@ def score_frames(frames: list[Frame], resampling: tuple[list, float] | None = No
     either = M | R
     planes = [f.plane for f in frames]
     has_planes = all(p is not None for p in planes)
+    # every metric through the registry (isobench.metrics.METRICS)
+    flicker_free = metric("flicker_free")
     ff = flicker_free(M, d, n, planes) if has_planes else None
     ff_ref = flicker_free(R, dr, nr, planes) if has_planes else None
     rs_metrics, rs_details = pooled(*resampling) if resampling else pooled(None, 0.0)
-    cov = coverage(M, R)
-    de = depth_error(d, dr, common)
-    ne = normal_error(n, nr, common)
-    dE = delta_e_2000(rgb, rgb_r, either)
-    fl = flip_error(rgb, rgb_r, either)
+    cov = metric("coverage")(M, R)
+    de = metric("depth_error")(d, dr, common)
+    ne = metric("normal_error")(n, nr, common)
+    dE = metric("delta_e_2000")(rgb, rgb_r, either)
+    fl = metric("flip")(rgb, rgb_r, either)
     metrics = {
-        "sobel_energy": sobel_energy(L, Lr, common),
-        "flicker": flicker(L, Lr, M, R),
+        "sobel_energy": metric("sobel_energy")(L, Lr, common),
+        "flicker": metric("flicker")(L, Lr, M, R),
         "flicker_free": ff,
         "depth_err_mean": de["mean"],
         "depth_err_p95": de["p95"],

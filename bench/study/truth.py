@@ -5,11 +5,12 @@ explicit ``reference = "catmull-rom"``), no such verdict is silent. :func:`refer
 ``reference`` object of each scene in results.json; :func:`judged_by_own_interpolant` is each
 record's flag.
 
-A method's interpolants (:func:`method_interpolants`): its resampler's and its tracer's
-(trilinear resampler and tracer: ``trilinear``; Catmull-Rom resampler and tricubic tracer:
-``catmull-rom``, the tricubic tracer being the Catmull-Rom spline through T; Hardy:
-``hardy``), and for the marching-cubes competitor the interpolant it meshes (factor 1: S's
-samples, piecewise ``trilinear``; factor > 1: S upsampled with ``catmull-rom``). A reference's
+A method's interpolants (:func:`method_interpolants`): the ``interpolant`` its resampler's and
+its tracer's specs declare (:mod:`methods.registry`; trilinear resampler and tracer:
+``trilinear``; Catmull-Rom resampler and tricubic tracer: ``catmull-rom``, the tricubic tracer
+being the Catmull-Rom spline through T; Hardy: ``hardy``), and for the marching-cubes
+competitor the interpolant it meshes (factor 1: S's samples, piecewise ``trilinear``; factor
+> 1: S upsampled with ``catmull-rom``). A reference's
 interpolant (:data:`REFERENCE_INTERPOLANT`): ``catmull-rom`` for the Catmull-Rom reference,
 ``quintic-bspline`` for the decimated and neutral ones (not a method under test), none for an
 analytic field.
@@ -21,8 +22,6 @@ from isobench.bench.study.scenes import MethodSpec, Scene
 
 REFERENCE_INTERPOLANT = {"analytic": None, "decimated": "quintic-bspline",
                          "neutral": "quintic-bspline", "catmull-rom": "catmull-rom"}
-_INTERPOLANT_OF = {"trilinear": "trilinear", "catmull-rom": "catmull-rom", "hardy": "hardy",
-                   "tricubic": "catmull-rom"}
 _WORDS = {None: "the phantom's analytic field and gradient",
           "quintic-bspline": "quintic B-spline (scipy spline_filter, order 5) and its gradient",
           "catmull-rom": "tricubic Catmull-Rom spline of S (the catmull-rom resampler's and the "
@@ -33,8 +32,7 @@ def method_interpolants(method: MethodSpec) -> set[str]:
     """The interpolants a method evaluates (module docstring)."""
     if method.kind == "mesh":
         return {"trilinear" if method.factor == 1 else "catmull-rom"}
-    return {_INTERPOLANT_OF.get(method.resample, method.resample),
-            _INTERPOLANT_OF.get(method.trace, method.trace)}
+    return {method.resampler.interpolant_name, method.tracer.interpolant_name}
 
 
 def judged_by_own_interpolant(scene: Scene, method: MethodSpec) -> bool:

@@ -167,3 +167,10 @@ def test_a_mesh_rebuilt_from_its_arrays_traces_the_same(scene):
         assert np.array_equal(a.mask, b.mask)
         np.testing.assert_array_equal(a.depth[a.mask], b.depth[b.mask])
         np.testing.assert_array_equal(a.normal, b.normal)
+
+
+def test_reference_kinds_are_the_schemas():
+    """The results schema (reports, which may not import metrics) lists the same kinds."""
+    from isobench.metrics import REFERENCE_KINDS
+    from isobench.reports.schema import REFERENCE_KINDS as SCHEMA_KINDS
+    assert SCHEMA_KINDS == REFERENCE_KINDS
