@@ -23,7 +23,8 @@ field                meaning
 ``run``              how the run went (not part of any result): ``{"wall_s"`` (seconds from
                      the start to the results, before the report), ``"tasks"`` (tasks
                      executed), ``"cached_records"``, ``"computed_records"``, ``"executor"``,
-                     ``"command"``, ``"cache"`` (the cache folder or null)``}``
+                     ``"command"``, ``"cache"`` (the cache folder or null), ``"load"``
+                     (:data:`LOAD_FIELDS`)``}``
 ``scenes``           list of scene objects (:data:`SCENE_FIELDS`), in run order
 ``catalog``          the methods' descriptions and citations: ``{"resamplers": {name: entry},
                      "tracers": {name: entry}, "competitors": {name: entry}}`` with
@@ -38,16 +39,21 @@ method, marching cubes of S traced with Embree, is ``"marching-cubes/embree@fact
 label is unique within its scene, so (scene, label) identifies a record; (scene, resample,
 trace) does too for the main matrix (``"matrix" in series``).
 
-All metrics are "lower is better". Timings are per-frame means in seconds unless stated.
+All metrics are "lower is better". Timings are in seconds unless stated: every timed stage is
+measured over repeats (every frame rendered ``timings.repeats`` times) and reported as the
+median of its samples, with the min, max and the samples themselves in ``timings.spread``
+(:data:`SPREAD_FIELDS`). The run records the machine's load (``run.load``,
+:data:`LOAD_FIELDS`), since a timing is only as good as the machine was quiet.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import statistics
 
 SCHEMA_NAME = "isobench.results"
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 #: The metric keys of every record, with their definitions (see ``bench/scoring.py``).
 METRIC_FIELDS: dict[str, str] = {
@@ -71,7 +77,7 @@ METRIC_FIELDS: dict[str, str] = {
 }
 METRIC_KEYS = tuple(METRIC_FIELDS)
 
-#: The timing keys of every record.
+#: The timing keys of every record: numbers (the medians of the spread's samples).
 TIMING_FIELDS: dict[str, str] = {
     "resample_s": "resampling S into T, per frame (mesh: the one-off mesh build divided by the "
                   "number of frames, i.e. amortised over the animation)",
@@ -82,12 +88,26 @@ TIMING_FIELDS: dict[str, str] = {
                "the time per frame of the Pareto charts",
     "build_s": "one-off preparation that does not depend on the view (mesh: sampling, marching "
                "cubes and the Embree BVH); 0 for ray-cast methods, which resample per view",
-    "peak_mem_mb": "largest over frames of the peak of memory allocated through Python's "
-                   "allocators (tracemalloc: numpy arrays and Python objects, not numba's "
-                   "internal temporaries) while the method renders one frame, above the level "
-                   "at its start; MiB",
+    "peak_mem_mb": "largest over frames and repeats of the peak of memory allocated through "
+                   "Python's allocators (tracemalloc: numpy arrays and Python objects, not "
+                   "numba's internal temporaries) while the method renders one frame, above the "
+                   "level at its start; MiB (a maximum: no spread)",
+    "repeats": "how many times every frame was rendered (and the mesh built): an integer >= 1",
 }
 TIMING_KEYS = tuple(TIMING_FIELDS)
+
+#: The timed stages that carry a spread: ``timings.spread[stage]``.
+SPREAD_STAGES = ("resample_s", "bounds_s", "trace_s", "shade_s", "total_s", "build_s")
+#: The fields of ``timings.spread[stage]``.
+SPREAD_FIELDS: dict[str, str] = {
+    "median": "the median of the samples (statistics.median); equals timings[stage]",
+    "min": "the smallest sample",
+    "max": "the largest sample",
+    "samples": "every measurement, seconds: for the per-frame stages one per frame and repeat, "
+               "frame-major (samples[f * repeats + r] is frame f of pass r; frames x repeats "
+               "values); for build_s one per repeat (ray-cast methods: zeros)",
+}
+SPREAD_KEYS = tuple(SPREAD_FIELDS)
 
 #: The fields of a record (one per scene and method).
 RECORD_FIELDS: dict[str, str] = {
@@ -103,7 +123,9 @@ RECORD_FIELDS: dict[str, str] = {
               "> 1) and 'normals'",
     "frames": "number of frames rendered",
     "metrics": "object with exactly the keys of METRIC_FIELDS: number or null",
-    "timings": "object with exactly the keys of TIMING_FIELDS: number or null",
+    "timings": "object with exactly the keys of TIMING_FIELDS (numbers or null; 'repeats' "
+               "an integer) and 'spread': {stage: SPREAD_FIELDS} for every stage of "
+               "SPREAD_STAGES",
     "details": "further statistics (object of numbers or null): maxima, pixel counts, mesh size",
     "key": "the content hash the record is cached under",
 }
@@ -141,6 +163,19 @@ ENVIRONMENT_FIELDS: dict[str, str] = {
     "numba_threads": "numba's thread count (NUMBA_NUM_THREADS)",
     "packages": "object: package name -> version (null if not installed)",
 }
+
+#: The fields of ``run.load``: how busy the machine was during the run.
+LOAD_FIELDS: dict[str, str] = {
+    "loadavg_start": "os.getloadavg() (1, 5, 15 minutes) when the run started",
+    "loadavg_end": "os.getloadavg() when the results were complete",
+    "cpus": "logical CPUs of the machine (os.cpu_count())",
+    "cpu_affinity": "the CPUs this process may run on (os.sched_getaffinity)",
+    "wall_s": "seconds from the start of the run to the results",
+    "cpu_s": "CPU seconds (user + system) of this process and its waited-for children over "
+             "the same span (resource.getrusage); work on Dask workers is not counted",
+    "cpu_per_wall": "cpu_s / wall_s: the cores the run kept busy on average",
+}
+LOAD_KEYS = tuple(LOAD_FIELDS)
 
 TOP_LEVEL_KEYS = ("schema", "schema_version", "generated", "isobench_version", "code_version",
                   "paper", "environment", "run", "scenes", "catalog", "records")
@@ -213,6 +248,40 @@ def _numbers(d, where):
         _num_or_null(v, f"{where}.{k}")
 
 
+def validate_timings(t, frames: int, where: str = ".records[?].timings") -> None:
+    """Check a record's timings: :data:`TIMING_KEYS` and ``spread`` exactly; per stage of
+    :data:`SPREAD_STAGES` the :data:`SPREAD_KEYS`, with ``frames x repeats`` samples (``build_s``:
+    ``repeats``), finite and >= 0, min / max / median those of the samples, the median the
+    stage's scalar."""
+    _obj(t, where)
+    _exact_keys(t, TIMING_KEYS + ("spread",), where)
+    for k in TIMING_KEYS:
+        _num_or_null(t[k], f"{where}.{k}")
+    reps = t["repeats"]
+    if not isinstance(reps, int) or isinstance(reps, bool) or reps < 1:
+        _fail(f"{where}.repeats", f"expected a positive integer, got {reps!r}")
+    spreads = _obj(t["spread"], f"{where}.spread")
+    _exact_keys(spreads, SPREAD_STAGES, f"{where}.spread")
+    for k in SPREAD_STAGES:
+        w = f"{where}.spread.{k}"
+        sp = _obj(spreads[k], w)
+        _exact_keys(sp, SPREAD_KEYS, w)
+        samples = sp["samples"]
+        n = reps if k == "build_s" else frames * reps
+        if not isinstance(samples, list) or len(samples) != n or \
+                not all(_is_num(x) and math.isfinite(x) and x >= 0 for x in samples):
+            _fail(f"{w}.samples", f"expected {n} finite non-negative numbers, got {samples!r}")
+        for stat, value in (("min", min(samples)), ("max", max(samples)),
+                            ("median", statistics.median(samples))):
+            if not _is_num(sp[stat]) or not math.isclose(sp[stat], value, rel_tol=1e-12,
+                                                        abs_tol=1e-15):
+                _fail(f"{w}.{stat}", f"expected the {stat} of the samples, {value!r}, got "
+                      f"{sp[stat]!r}")
+        if t[k] is None or not math.isclose(t[k], sp["median"], rel_tol=1e-12, abs_tol=1e-15):
+            _fail(f"{where}.{k}", f"expected the spread's median {sp['median']!r}, got "
+                  f"{t[k]!r}")
+
+
 def validate_record(rec, where: str = ".records[?]") -> None:
     """Check one record (:data:`RECORD_FIELDS`); raise :class:`SchemaError` if it is off."""
     _obj(rec, where)
@@ -237,10 +306,7 @@ def validate_record(rec, where: str = ".records[?]") -> None:
     _exact_keys(m, METRIC_KEYS, f"{where}.metrics")
     for k, v in m.items():
         _num_or_null(v, f"{where}.metrics.{k}")
-    t = _obj(rec["timings"], f"{where}.timings")
-    _exact_keys(t, TIMING_KEYS, f"{where}.timings")
-    for k, v in t.items():
-        _num_or_null(v, f"{where}.timings.{k}")
+    validate_timings(rec["timings"], rec["frames"], f"{where}.timings")
     _numbers(_obj(rec["details"], f"{where}.details"), f"{where}.details")
 
 
@@ -292,7 +358,15 @@ def validate(results) -> dict:
         if k not in env:
             _fail(".environment", f"missing key {k}")
     _obj(env["packages"], ".environment.packages")
-    _obj(results["run"], ".run")
+    run = _obj(results["run"], ".run")
+    load = _obj(run.get("load"), ".run.load")
+    _exact_keys(load, LOAD_KEYS, ".run.load")
+    for k in ("loadavg_start", "loadavg_end"):
+        if load[k] is not None and (not isinstance(load[k], list) or len(load[k]) != 3
+                                    or not all(_is_num(x) for x in load[k])):
+            _fail(f".run.load.{k}", f"expected 3 numbers or null, got {load[k]!r}")
+    for k in ("cpus", "wall_s", "cpu_s", "cpu_per_wall"):
+        _num_or_null(load[k], f".run.load.{k}")
     cat = _obj(results["catalog"], ".catalog")
     _exact_keys(cat, ("resamplers", "tracers", "competitors"), ".catalog")
     for group, entries in cat.items():
@@ -335,22 +409,23 @@ def records_by_scene(results) -> dict[str, list[dict]]:
 
 
 #: The columns of ``results.csv``: one row per record, the same numbers as results.json
-#: (empty cell = null). ``params.*`` flattens the record's params.
+#: (empty cell = null). ``params.*`` flattens the record's params; ``timings.spread.S.min`` /
+#: ``.max`` are each timed stage's spread (the samples stay in results.json).
 CSV_COLUMNS = (("scene", "label", "resample", "trace", "kind", "series", "frames",
                 "params.factor", "params.r2", "params.solver", "params.precision")
                + tuple(f"metrics.{k}" for k in METRIC_KEYS)
-               + tuple(f"timings.{k}" for k in TIMING_KEYS))
+               + tuple(f"timings.{k}" for k in TIMING_KEYS)
+               + tuple(f"timings.spread.{k}.{stat}" for k in SPREAD_STAGES
+                       for stat in ("min", "max")))
 
 
 def csv_row(rec: dict) -> list:
     """One record as the values of :data:`CSV_COLUMNS` (lists joined by '+', null -> '')."""
     row = []
     for col in CSV_COLUMNS:
-        if "." in col:
-            group, key = col.split(".", 1)
-            v = rec[group].get(key)
-        else:
-            v = rec[col]
+        v = rec
+        for part in col.split("."):
+            v = v.get(part) if isinstance(v, dict) else None
         if isinstance(v, list):
             v = "+".join(map(str, v))
         row.append("" if v is None else v)

@@ -60,6 +60,9 @@ def _matrix_arguments(p) -> None:
     p.add_argument("--scheduler-timeout", type=positive_float, default=10.0, metavar="S",
                    help="seconds to wait for the --scheduler to answer and for a worker "
                         "(default 10)")
+    p.add_argument("--repeats", type=_positive_int,
+                   help="renders of every frame (and builds of the mesh), for the timings' "
+                        "median and min-max (default: the scene's; 3)")
     p.add_argument("--frame-batch", type=_positive_int,
                    help="frames per render task (default: all frames of a method)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -88,7 +91,8 @@ def overrides(args) -> dict:
             "size": list(size) if size else None, "zoom": args.zoom,
             "rotate": list(parse_triplet(args.rotate)) if args.rotate else None,
             "factor": args.factor, "methods": args.methods, "sweeps": sweeps,
-            "solver": args.solver, "precision": args.precision, "ref_factor": args.ref_factor}
+            "solver": args.solver, "precision": args.precision, "ref_factor": args.ref_factor,
+            "repeats": args.repeats}
 
 
 def _executor(args):

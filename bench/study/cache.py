@@ -89,7 +89,8 @@ def refframes_key(scene: Scene) -> str:
 
 def record_key(scene: Scene, method: MethodSpec) -> str:
     return _digest("record", refframes_key(scene), scene.name, method.label, method.identity(),
-                   scene.solver, scene.precision, scene.skip, list(scene.metrics))
+                   scene.solver, scene.precision, scene.skip, list(scene.metrics),
+                   scene.repeats)
 
 
 class Cache:

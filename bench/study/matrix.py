@@ -66,8 +66,8 @@ def environment() -> dict:
     from isobench.bench.perf.timing import environment as base
     env = base()
     env["platform"] = platform.platform()
-    env["cpus_available"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
-        else os.cpu_count()
+    env["cpus_available"] = len(_affinity())
+    env["cpu_affinity"] = _affinity()
     pkgs = {}
     for name in ("isobench", "numpy", "numba", "scipy", "scikit-image", "colour-science",
                  "OpenImageIO", "embreex", "flip-evaluator", "matplotlib", "jinja2", "pillow",
@@ -79,6 +79,44 @@ def environment() -> dict:
     env["packages"] = pkgs
     env["memory_measure"] = "tracemalloc peak per frame (Python allocators)"
     return env
+
+
+def _affinity() -> list[int]:
+    if hasattr(os, "sched_getaffinity"):
+        return sorted(os.sched_getaffinity(0))
+    return list(range(os.cpu_count() or 1))
+
+
+def _loadavg():
+    try:
+        return [float(x) for x in os.getloadavg()]
+    except OSError:            # not available on this platform
+        return None
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and of its children that were waited for."""
+    import resource
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), \
+        resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+class LoadMeter:
+    """The machine's load over a run (:data:`reports.schema.LOAD_FIELDS`): the load average at
+    the start and at the end, the CPUs, and this process's CPU time against the wall time."""
+
+    def __init__(self):
+        self.loadavg_start = _loadavg()
+        self.t0 = time.perf_counter()
+        self.cpu0 = _cpu_seconds()
+
+    def result(self) -> dict:
+        wall = time.perf_counter() - self.t0
+        cpu = _cpu_seconds() - self.cpu0
+        return {"loadavg_start": self.loadavg_start, "loadavg_end": _loadavg(),
+                "cpus": os.cpu_count(), "cpu_affinity": _affinity(), "wall_s": wall,
+                "cpu_s": cpu, "cpu_per_wall": cpu / wall if wall > 0 else None}
 
 
 def catalog() -> dict:
@@ -150,6 +188,7 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
     from isobench.reports.schema import validate
 
     t_start = time.perf_counter()
+    load = LoadMeter()
     out_dir = Path(out_dir)
     for sc in scenes:
         check_scene(sc)
@@ -237,7 +276,7 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
             "run": {"wall_s": time.perf_counter() - t_start, "tasks": n_tasks,
                     "cached_records": len(jobs) - len(todo), "computed_records": len(todo),
                     "executor": executor.describe(), "command": command,
-                    "cache": cache_root if use_cache else None},
+                    "cache": cache_root if use_cache else None, "load": load.result()},
             "scenes": [scene_info(sc, refs[sc.name]["stats"]) for sc in scenes],
             "catalog": catalog(), "records": records}
         from isobench.reports.schema import json_safe
@@ -305,7 +344,8 @@ def write_results(out_dir, results: dict) -> None:
 
 
 def summary_rows(results: dict) -> list[dict]:
-    """Rows for the end-of-run table: scene, method, a few metrics, ms per frame."""
+    """Rows for the end-of-run table: scene, method, a few metrics, ms per frame (the median
+    over frames and repeats, and its min-max)."""
     rows = []
     for rec in results["records"]:
         m, t = rec["metrics"], rec["timings"]
@@ -314,14 +354,19 @@ def summary_rows(results: dict) -> list[dict]:
                      "depth": m["depth_err_mean"], "normal": m["normal_err_deg_mean"],
                      "dE": m["delta_e_mean"], "flip": m["flip_mean"],
                      "ms": None if t["total_s"] is None else 1000.0 * t["total_s"],
-                     "mem": t["peak_mem_mb"]})
+                     "ms_range": _range_ms(t["spread"]["total_s"]), "mem": t["peak_mem_mb"]})
     return rows
 
 
 SUMMARY_COLUMNS = [("scene", "scene", ""), ("method", "method", ""), ("sobel", "sobel", ".3f"),
                    ("flicker", "flicker", ".3f"), ("depth", "depth", ".4f"),
                    ("normal", "normal deg", ".2f"), ("dE", "dE2000", ".3f"),
-                   ("flip", "FLIP", ".4f"), ("ms", "ms/frame", ".1f"), ("mem", "MiB", ".1f")]
+                   ("flip", "FLIP", ".4f"), ("ms", "ms/frame", ".1f"),
+                   ("ms_range", "min-max ms", ""), ("mem", "MiB", ".1f")]
+
+
+def _range_ms(spread: dict) -> str:
+    return f"{1000.0 * spread['min']:.1f}-{1000.0 * spread['max']:.1f}"
 
 
 

@@ -25,6 +25,7 @@ key                 meaning (default)
 ``ref_factor``      refinement of the reference mesh over S (4)
 ``solver``          "robust" or "cardano" ("robust"); ``precision``: "float32" | "float64";
                     ``skip``: interval skipping (true)
+``repeats``         renders of every frame, for the timings' spread (3; bench.study.spread)
 ``[camera]``        ``rotate`` [yaw, pitch, roll] degrees ([0, 0, 0]), ``frames`` (1), ``step``
                     degrees between frames (1.0), ``axis`` "yaw" | "pitch" | "roll" ("yaw"),
                     ``zoom`` (1.0): an animation of small rotation steps (bench.study.animation)
@@ -55,6 +56,7 @@ from pathlib import Path
 
 from isobench.bench.study.animation import AXES, check_frames
 from isobench.bench.study.scoring import METRIC_KEYS
+from isobench.bench.study.spread import DEFAULT_REPEATS
 from isobench.methods import registry
 from isobench.methods.errors import InputError
 from isobench.methods.tgrid import DEFAULT_FACTOR
@@ -69,12 +71,13 @@ DEFAULT_SWEEPS = {"factor": [1.0, 2.0, 3.0], "factor_method": "catmull-rom/tricu
                   "r2": [0.25, 2.5], "r2_method": "hardy/tricubic", "mesh": [1.0, 2.0]}
 SCENE_KEYS = ("name", "description", "volume", "shape", "spacing", "iso", "size", "factor",
               "methods", "metrics", "reference", "ref_factor", "solver", "precision", "skip",
-              "camera", "sweeps")
+              "camera", "sweeps", "repeats")
 CAMERA_KEYS = ("rotate", "frames", "step", "axis", "zoom")
 SWEEP_KEYS = ("enabled", "factor", "factor_method", "r2", "r2_method", "mesh")
 REFERENCES = ("analytic", "catmull-rom")
 METHOD_PARAMS = ("factor", "r2")
 MAX_FACTOR = 8.0
+MAX_REPEATS = 50
 
 
 @dataclass(frozen=True)
@@ -132,6 +135,7 @@ class Scene:
     solver: str = "robust"
     precision: str = "float32"
     skip: bool = True
+    repeats: int = DEFAULT_REPEATS
     rotate: tuple[float, float, float] = (0.0, 0.0, 0.0)
     frames: int = 1
     step: float = 1.0
@@ -414,6 +418,11 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
     skip = d.get("skip", True)
     if not isinstance(skip, bool):
         raise InputError(f"{_where(src, 'skip')}: expected true or false, got {skip!r}")
+    repeats = _number(d.get("repeats", DEFAULT_REPEATS), _where(src, "repeats"),
+                      positive=True, integer=True)
+    if repeats > MAX_REPEATS:
+        raise InputError(f"{_where(src, 'repeats')}: expected at most {MAX_REPEATS}, got "
+                         f"{repeats}")
     description = d.get("description", "")
     if not isinstance(description, str):
         raise InputError(f"{_where(src, 'description')}: expected a string")
@@ -428,7 +437,8 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
     return Scene(name=sc_name.strip(), volume=volume, iso=iso, description=description,
                  shape=shape, spacing=spacing, size=size, factor=factor, methods=methods,
                  metrics=tuple(metrics), reference=reference, ref_factor=ref_factor,
-                 solver=solver, precision=precision, skip=skip, rotate=rotate, frames=frames,
+                 solver=solver, precision=precision, skip=skip, repeats=repeats,
+                 rotate=rotate, frames=frames,
                  step=step, axis=axis, zoom=zoom, sweeps=sweeps,
                  method_strings=tuple([items] if isinstance(items, str) else items))
 
@@ -510,8 +520,8 @@ def scene_to_dict(scene: Scene) -> dict:
          "iso": scene.iso, "size": list(scene.size), "factor": scene.factor,
          "methods": [m.label for m in scene.methods], "metrics": list(scene.metrics),
          "reference": scene.reference, "ref_factor": scene.ref_factor, "solver": scene.solver,
-         "precision": scene.precision, "skip": scene.skip, "camera": scene.camera(),
-         "sweeps": False}
+         "precision": scene.precision, "skip": scene.skip, "repeats": scene.repeats,
+         "camera": scene.camera(), "sweeps": False}
     if scene.shape is not None:
         d["shape"] = list(scene.shape)
     if scene.spacing is not None:

@@ -17,11 +17,15 @@ the Catmull-Rom interpolant (:func:`metrics.reference.catmull_rom_fine_sampler`)
 from the Catmull-Rom gradient at the vertices, no Newton polishing, traced with Embree on the
 same views and scored with the same metrics.
 
-*Timings* are per-frame means of :func:`methods.render.render`'s stages, measured after a
-warm-up render (an 8 x 8 image with the same kernels) so no numba JIT load is counted. *Peak
-memory*: :mod:`tracemalloc` (Python's allocators: numpy arrays and Python objects, not numba's
-internal temporaries), the peak above the level at the start of each frame's render, the
-largest over frames. tracemalloc is on only while the method renders.
+*Timings* are :func:`methods.render.render`'s stages, measured after a warm-up render (an
+8 x 8 image with the same kernels) so no numba JIT load is counted, over ``scene.repeats``
+passes: every frame is rendered that many times, the first pass's images are kept (the others
+must be bit-identical; ``details.repeat_mismatches`` counts those that are not), and each
+stage is reported as the median of its samples with min and max (:mod:`bench.study.spread`).
+*Peak memory*: :mod:`tracemalloc` (Python's allocators: numpy arrays and Python objects, not
+numba's internal temporaries), the peak above the level at the start of each render, the
+largest over frames and repeats. tracemalloc is on only while the method renders (every
+repeat alike).
 """
 
 from __future__ import annotations
@@ -39,6 +43,7 @@ from isobench.bench.study import pictures as _assets
 from isobench.bench.study.animation import camera_path
 from isobench.bench.study.cache import Cache, _save_npz
 from isobench.bench.study.scenes import MethodSpec, Scene
+from isobench.bench.study.spread import FRAME_STAGES, timing_record
 from isobench.methods.hits import HitBuffer
 from isobench.methods.render import check_iso, render
 from isobench.methods.shading import Material, shade
@@ -225,53 +230,86 @@ def _warm_mesh(vol, factor: int) -> None:
 
 def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
                 ref_path: str) -> dict:
-    """Stage 2: render ``frames`` (indices into the camera path) with ``method``; returns the
-    stacked hit buffers, RGB and per-frame timings (picklable arrays and numbers)."""
+    """Stage 2: render ``frames`` (indices into the camera path) with ``method``, in
+    ``scene.repeats`` passes (:mod:`bench.study.spread`); returns the first pass's stacked hit
+    buffers and RGB, per frame the stage timings of every pass, and ``repeat_mismatches``:
+    renders of a later pass not bit-identical to the first pass's (picklable arrays and
+    numbers)."""
     vol = scene_volume(scene)
     views = [scene_views(scene)[i] for i in frames]
     material = Material()
     out = {"frames": list(frames), "mask": [], "depth": [], "normal": [], "rgb": [],
-           "timings": [], "stats": {}}
+           "timings": [{"peak_mem_mb": 0.0} for _ in views], "stats": {}}
+    firsts = []
+    mismatches = 0
     if method.kind == "mesh":
         _warm_mesh(vol, int(method.factor))
-        with _PeakMemory() as pm:
-            mesh = _build_mesh(scene, method, vol)
-        build_peak = pm.peak_mb
-        out["stats"].update(build_s=float(mesh.build_s), triangles=int(len(mesh.triangles)),
-                            vertices=int(len(mesh.vertices)))
-        for v in views:
+        builds = []
+        for rep in range(scene.repeats):
             with _PeakMemory() as pm:
-                t0 = time.perf_counter()
-                hits = mesh.trace(v, newton_steps=0)
-                t1 = time.perf_counter()
-                rgb = shade(hits, material)
-                t2 = time.perf_counter()
-            out["timings"].append({"resample_s": mesh.build_s / scene.frames, "bounds_s": 0.0,
-                                   "trace_s": t1 - t0, "shade_s": t2 - t1,
-                                   "total_s": mesh.build_s / scene.frames + (t2 - t0),
-                                   "peak_mem_mb": max(pm.peak_mb, build_peak)})
-            _append(out, hits, rgb)
+                mesh = _build_mesh(scene, method, vol)
+            builds.append(float(mesh.build_s))
+            if rep == 0:
+                out["stats"].update(triangles=int(len(mesh.triangles)),
+                                    vertices=int(len(mesh.vertices)))
+            build_peak = pm.peak_mb
+            amortised = mesh.build_s / scene.frames
+            for f, v in enumerate(views):
+                with _PeakMemory() as pm:
+                    t0 = time.perf_counter()
+                    hits = mesh.trace(v, newton_steps=0)
+                    t1 = time.perf_counter()
+                    rgb = shade(hits, material)
+                    t2 = time.perf_counter()
+                _add_sample(out["timings"][f], {
+                    "resample_s": amortised, "bounds_s": 0.0, "trace_s": t1 - t0,
+                    "shade_s": t2 - t1, "total_s": amortised + (t2 - t0)},
+                    max(pm.peak_mb, build_peak))
+                mismatches += _keep_or_compare(firsts, f, hits, rgb)
+        out["stats"].update(build_s=float(np.median(builds)), build_samples=builds)
     else:
         params = _method_params(scene, method)
         warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
         render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
                scene.solver, scene.skip, scene.precision, material, **params)
         tested = skipped = 0
-        for v in views:
-            with _PeakMemory() as pm:
-                r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
-                           scene.solver, scene.skip, scene.precision, material, **params)
-            t = dict(r.timings)
-            t["peak_mem_mb"] = pm.peak_mb
-            out["timings"].append(t)
-            tested += r.hits.stats["cells_tested"]
-            skipped += r.hits.stats["cells_skipped"]
-            out["stats"].setdefault("t_shape", list(r.grid.shape))   # of the batch's first frame
-            _append(out, r.hits, r.rgb)
+        for rep in range(scene.repeats):
+            for f, v in enumerate(views):
+                with _PeakMemory() as pm:
+                    r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
+                               scene.solver, scene.skip, scene.precision, material, **params)
+                _add_sample(out["timings"][f], r.timings, pm.peak_mb)
+                mismatches += _keep_or_compare(firsts, f, r.hits, r.rgb)
+                if rep == 0:
+                    tested += r.hits.stats["cells_tested"]
+                    skipped += r.hits.stats["cells_skipped"]
+                    out["stats"].setdefault("t_shape", list(r.grid.shape))  # batch's first
         out["stats"].update(cells_tested=int(tested), cells_skipped=int(skipped))
+    for hits, rgb in firsts:
+        _append(out, hits, rgb)
+    out["stats"]["repeat_mismatches"] = int(mismatches)
     for k in ("mask", "depth", "normal", "rgb"):
         out[k] = np.stack(out[k])
     return out
+
+
+def _add_sample(frame_timings: dict, stages: dict, peak_mb: float) -> None:
+    """Append one repeat's stage times to a frame's samples; keep the largest peak memory."""
+    for k in FRAME_STAGES:
+        frame_timings.setdefault(k, []).append(float(stages[k]))
+    frame_timings["peak_mem_mb"] = max(frame_timings["peak_mem_mb"], float(peak_mb))
+
+
+def _keep_or_compare(firsts: list, f: int, hits: HitBuffer, rgb) -> int:
+    """Keep frame ``f``'s first render; for a repeat, 1 if it is not bit-identical to it."""
+    if f == len(firsts):
+        firsts.append((hits, rgb))
+        return 0
+    h0, rgb0 = firsts[f]
+    same = all(np.asarray(a).tobytes() == np.asarray(b).tobytes()
+               for a, b in ((h0.mask, hits.mask), (h0.depth, hits.depth),
+                            (h0.normal, hits.normal), (rgb0, rgb)))
+    return 0 if same else 1
 
 
 def _append(out, hits, rgb):
@@ -324,13 +362,12 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
                             S[t], ref["sobel"][t]))
     metrics, details = score_frames(frames)
     metrics = {k: (metrics[k] if k in scene.metrics else None) for k in METRIC_KEYS}
-    mean_t = {k: float(np.mean([t[k] for t in timings]))
-              for k in ("resample_s", "bounds_s", "trace_s", "shade_s", "total_s")}
-    mean_t["build_s"] = float(batches[0]["stats"].get("build_s", 0.0))
-    mean_t["peak_mem_mb"] = float(max(t["peak_mem_mb"] for t in timings))
+    mean_t = timing_record(timings, batches[0]["stats"].pop("build_samples", None),
+                           scene.repeats)
     for b in batches[1:]:
+        b["stats"].pop("build_samples", None)
         for k, v in b["stats"].items():
-            if k.startswith("cells_"):
+            if k.startswith("cells_") or k == "repeat_mismatches":
                 batches[0]["stats"][k] += v
     details.update({k: v for k, v in batches[0]["stats"].items()})
     details["reference_triangles"] = meta["triangles"]

@@ -1,0 +1,54 @@
+"""Timings with their spread: repeated measurements reported as median, min and max.
+
+A benchmark's rule: every number carries its spread, and an ordering is claimed only where it
+exceeds the spread. The matrix (:func:`bench.study.tasks.task_frames`) renders every frame of a
+method ``repeats`` times (:data:`DEFAULT_REPEATS`), in passes over the batch's frames (pass r
+renders frame 0, 1, ... as an animation would, so each sample is measured as an animation's
+frame is, and a slow spell of a shared machine is spread over frames instead of hitting every
+repeat of one frame). The mesh competitor builds its mesh once per pass.
+
+For a stage of :data:`FRAME_STAGES` the *samples* are one per frame and repeat, frame-major
+(``samples[f * repeats + r]``: frame f of pass r), and the record's scalar is their median; the
+one-off ``build_s`` has one sample per pass. Peak memory is a maximum, not a timing: no spread.
+"""
+
+from __future__ import annotations
+
+import statistics
+
+DEFAULT_REPEATS = 3
+FRAME_STAGES = ("resample_s", "bounds_s", "trace_s", "shade_s", "total_s")
+SPREAD_STAGES = FRAME_STAGES + ("build_s",)
+
+
+def spread(samples) -> dict:
+    """``{"median", "min", "max", "samples"}`` of a non-empty sequence of seconds; the median
+    is :func:`statistics.median` (the mean of the two middle values for an even count)."""
+    values = [float(s) for s in samples]
+    if not values:
+        raise ValueError("spread: expected at least one sample")
+    return {"median": statistics.median(values), "min": min(values), "max": max(values),
+            "samples": values}
+
+
+def frame_samples(per_frame: list[dict], stage: str) -> list[float]:
+    """The samples of ``stage`` in frame-major order from per-frame dicts ``{stage: [one
+    sample per repeat]}`` (module docstring)."""
+    return [float(s) for t in per_frame for s in t[stage]]
+
+
+def timing_record(per_frame: list[dict], build_samples, repeats: int) -> dict:
+    """A record's ``timings`` (:data:`reports.schema.TIMING_FIELDS`): per stage the median of
+    its samples, the one-off build's median, the largest peak memory, ``repeats`` and
+    ``spread`` (per stage :func:`spread`). ``per_frame``: ``{stage: [seconds per repeat],
+    "peak_mem_mb": MiB}`` per frame; ``build_samples``: one build time per repeat (None: no
+    build, zeros)."""
+    out = {}
+    spreads = {k: spread(frame_samples(per_frame, k)) for k in FRAME_STAGES}
+    spreads["build_s"] = spread(build_samples if build_samples else [0.0] * repeats)
+    for k, s in spreads.items():
+        out[k] = s["median"]
+    out["peak_mem_mb"] = float(max(t["peak_mem_mb"] for t in per_frame))
+    out["repeats"] = int(repeats)
+    out["spread"] = spreads
+    return out
