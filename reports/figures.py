@@ -1,11 +1,14 @@
 """The report's charts (matplotlib, SVG), drawn from plain results data (:mod:`reports.schema`).
 
-* :func:`pareto_figure`: per scene, time per frame (``timings.total_s``) against each error
-  metric, one small multiple per metric. Every record is a point (colour: resampler; marker:
-  tracer). Points on the *Pareto front* (no other method is both faster and more accurate on
-  that metric) are ringed and joined by a step line. The sweeps are their own series, joined
-  in parameter order: the T factor (``factor``), Hardy's R^2 (``r2``) and the marching-cubes
-  competitor's factor (``mesh``).
+* :func:`pareto_figure`: per scene, time per frame (``timings.total_s``, the median over
+  frames and repeats) against each error metric, one small multiple per metric. Every record
+  is a point (colour: resampler; marker: tracer) with a horizontal bar from the min to the max
+  of its time samples (``timings.spread.total_s``). Points on the *Pareto front with its
+  spread* (:func:`pareto_front`: no other method is at least as accurate and faster beyond the
+  spread, nor equally fast and more accurate) are ringed and joined by a step line. Point
+  labels are placed so that no two overlap (:func:`place_labels`). The sweeps are their own
+  series, joined in parameter order: the T factor (``factor``), Hardy's R^2 (``r2``) and the
+  marching-cubes competitor's factor (``mesh``).
 * :func:`colorbar_figure`: a horizontal colour bar of a scale
   ``{"cmap", "vmin", "vmax", "label"}``, the same numbers the runner used for its heat maps.
 
@@ -61,17 +64,36 @@ def _marker(name, cache={}):  # noqa: B006
     return cache[name]
 
 
-def pareto_front(points: list[tuple[float, float, object]]) -> list:
-    """The items of ``points`` ``(x, y, item)`` not dominated by another point (one with
-    ``x' <= x`` and ``y' <= y``, one of them strictly), sorted by x."""
-    pts = sorted((p for p in points if _finite(p[0]) and _finite(p[1])),
-                 key=lambda p: (p[0], p[1]))
-    front, best = [], math.inf
-    for x, y, item in pts:
-        if y < best:
-            front.append((x, y, item))
-            best = y
-    return front
+def dominates(a, b) -> bool:
+    """Whether point ``a`` dominates point ``b`` beyond the timing spread; points are
+    ``(time, t_min, t_max, error, item)``.
+
+    ``a`` dominates ``b`` when it is at least as accurate (``error_a <= error_b``), not slower
+    beyond the spread (``t_min_a <= t_max_b``: the ranges overlap or ``a`` is faster), and
+    better in one of the two: faster beyond the spread (``t_max_a < t_min_b``) or strictly
+    more accurate. So an ordering in time is claimed only where the min-max ranges do not
+    overlap; where they overlap the two are equally fast and the more accurate one wins.
+    """
+    _, lo_a, hi_a, ya, _ = a
+    _, lo_b, hi_b, yb, _ = b
+    return ya <= yb and lo_a <= hi_b and (hi_a < lo_b or ya < yb)
+
+
+def pareto_front(points: list[tuple]) -> list:
+    """The points ``(time, t_min, t_max, error, item)`` that no other point
+    :func:`dominates` (the front with its spread), sorted by (time, error); points with a
+    non-finite time or error are left out.
+
+    A method is on the front only if no other method is both at least as accurate and faster
+    by more than the spread (its ``t_max`` below this one's ``t_min``), nor equally fast
+    (overlapping ranges) and strictly more accurate. The relation has no cycles, so a
+    non-empty set of points has a non-empty front. Among front points, a faster one (beyond
+    the spread) is strictly less accurate, and overlapping ones are equally accurate, so
+    sorted by time their errors do not increase (a step line).
+    """
+    pts = [p for p in points if all(_finite(v) for v in p[:4])]
+    front = [p for p in pts if not any(q is not p and dominates(q, p) for q in pts)]
+    return sorted(front, key=lambda p: (p[0], p[3]))
 
 
 def _finite(v) -> bool:
@@ -114,76 +136,79 @@ def _atomic_write(path: Path, data: bytes) -> None:
             os.unlink(tmp)
 
 
-def pareto_figure(records: list[dict], path, title: str = "",
-                  metrics=PARETO_METRICS) -> str:
-    """Write the speed / accuracy small multiples of one scene's ``records`` as SVG (module
-    docstring); returns the path."""
-    from matplotlib.figure import Figure
-    from matplotlib.lines import Line2D
+def _timed_points(records: list[dict], metric: str) -> list[tuple]:
+    """``(ms, ms_min, ms_max, error, record)`` of the records with a finite time and error."""
+    pts = []
+    for r in records:
+        t, y = r["timings"].get("total_s"), r["metrics"].get(metric)
+        sp = (r["timings"].get("spread") or {}).get("total_s") or {}
+        lo, hi = sp.get("min", t), sp.get("max", t)
+        if all(_finite(v) for v in (t, lo, hi, y)):
+            pts.append((1000.0 * t, 1000.0 * lo, 1000.0 * hi, y, r))
+    return pts
 
-    metrics = [m for m in metrics if any(_finite(r["metrics"].get(m)) for r in records)] \
-        or list(metrics[:1])
-    ncols = 3 if len(metrics) > 4 else min(2, len(metrics))
-    nrows = math.ceil(len(metrics) / ncols)
-    fig = Figure(figsize=(4.0 * ncols, 3.1 * nrows + 0.9), layout="constrained")
-    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
-    for ax in axes[len(metrics):]:
-        ax.set_visible(False)
-    for ax, metric in zip(axes, metrics):
-        pts = []
-        for r in records:
-            x = r["timings"].get("total_s")
-            y = r["metrics"].get(metric)
-            if _finite(x) and _finite(y):
-                pts.append((1000.0 * x, y, r))
-        if not pts:
-            ax.text(0.5, 0.5, "not measured", ha="center", va="center",
-                    transform=ax.transAxes, color="#777")
-            ax.set_title(METRIC_LABELS.get(metric, metric), fontsize=10)
-            continue
-        for series, (ls, _) in SERIES_STYLE.items():
-            groups: dict[tuple, list] = {}
-            for x, y, r in pts:
-                if series in r["series"]:
-                    base = (r["resample"], r["trace"]) if series != "factor" else \
-                        (r["resample"], r["trace"], r["params"].get("r2"))
-                    groups.setdefault(base, []).append((_series_key(r, series), x, y, r))
-            for g in groups.values():
-                if len(g) < 2:
-                    continue
-                g.sort(key=lambda t: (t[0] is None, t[0]))
-                ax.plot([t[1] for t in g], [t[2] for t in g], ls, lw=1.0,
-                        color=_colour(g[0][3]["resample"]), alpha=0.8, zorder=1)
-                ends = g if series != "r2" else [g[0], g[-1]]    # R^2 points crowd
-                for k, x, y, _ in ends:
-                    tag = f"×{k:g}" if series != "r2" else f"R²={k:.2g}"
-                    ax.annotate(tag, (x, y), xytext=(4, 3), textcoords="offset points",
-                                fontsize=6.5, color="#555")
-        front = pareto_front(pts)
-        if len(front) > 1:
-            xs, ys = [p[0] for p in front], [p[1] for p in front]
-            ax.step(xs, ys, where="post", color="#222", lw=0.8, alpha=0.55, zorder=2)
-        on_front = {id(p[2]) for p in front}
-        for x, y, r in pts:
-            ax.scatter([x], [y], s=34, marker=_marker(r["trace"]),
-                       color=_colour(r["resample"]), edgecolor="white", linewidth=0.5,
-                       zorder=3)
-            if id(r) in on_front:
-                ax.scatter([x], [y], s=110, marker="o", facecolor="none", edgecolor="#222",
-                           linewidth=0.9, zorder=4)
-        xs = [p[0] for p in pts]
-        if max(xs) / max(min(xs), 1e-9) > 4:
-            ax.set_xscale("log")
-            _plain_log_ticks(ax.xaxis)
-        ys = [p[1] for p in pts]
-        if min(ys) > 0 and max(ys) / min(ys) > 20:
-            ax.set_yscale("log")
-            _plain_log_ticks(ax.yaxis)
-        ax.set_title(METRIC_LABELS.get(metric, metric), fontsize=10)
-        ax.set_xlabel("time per frame (ms)", fontsize=8.5)
-        ax.tick_params(labelsize=7.5)
-        ax.grid(True, lw=0.4, alpha=0.4)
-        ax.spines[["top", "right"]].set_visible(False)
+
+def _draw_series(ax, pts) -> None:
+    """The sweeps (module docstring): each joined in parameter order, its ends tagged."""
+    for series, (ls, _) in SERIES_STYLE.items():
+        groups: dict[tuple, list] = {}
+        for x, _, _, y, r in pts:
+            if series in r["series"]:
+                base = (r["resample"], r["trace"]) if series != "factor" else \
+                    (r["resample"], r["trace"], r["params"].get("r2"))
+                groups.setdefault(base, []).append((_series_key(r, series), x, y, r))
+        for g in groups.values():
+            if len(g) < 2:
+                continue
+            g.sort(key=lambda t: (t[0] is None, t[0]))
+            ax.plot([t[1] for t in g], [t[2] for t in g], ls, lw=1.0,
+                    color=_colour(g[0][3]["resample"]), alpha=0.8, zorder=1)
+            ends = g if series != "r2" else [g[0], g[-1]]    # R^2 points crowd
+            for k, x, y, _ in ends:
+                tag = f"×{k:g}" if series != "r2" else f"R²={k:.2g}"
+                ax.annotate(tag, (x, y), xytext=LABEL_OFFSETS[0], textcoords="offset points",
+                            fontsize=6.5, color="#555", gid="point-label")
+
+
+def _draw_panel(ax, records: list[dict], metric: str) -> None:
+    """One small multiple: the points with their min-max time bars, the sweeps, the front."""
+    ax.set_title(METRIC_LABELS.get(metric, metric), fontsize=10)
+    pts = _timed_points(records, metric)
+    if not pts:
+        ax.text(0.5, 0.5, "not measured", ha="center", va="center",
+                transform=ax.transAxes, color="#777")
+        return
+    _draw_series(ax, pts)
+    front = pareto_front(pts)
+    if len(front) > 1:
+        ax.step([p[0] for p in front], [p[3] for p in front], where="post", color="#222",
+                lw=0.8, alpha=0.55, zorder=2)
+    on_front = {id(p[4]) for p in front}
+    for x, lo, hi, y, r in pts:
+        colour = _colour(r["resample"])
+        ax.errorbar([x], [y], xerr=[[x - lo], [hi - x]], fmt="none", ecolor=colour,
+                    elinewidth=0.9, capsize=2.0, alpha=0.9, zorder=2.5)
+        ax.scatter([x], [y], s=34, marker=_marker(r["trace"]), color=colour,
+                   edgecolor="white", linewidth=0.5, zorder=3)
+        if id(r) in on_front:
+            ax.scatter([x], [y], s=110, marker="o", facecolor="none", edgecolor="#222",
+                       linewidth=0.9, zorder=4)
+    xs = [p[1] for p in pts] + [p[2] for p in pts]
+    if max(xs) / max(min(xs), 1e-9) > 4:
+        ax.set_xscale("log")
+        _plain_log_ticks(ax.xaxis)
+    ys = [p[3] for p in pts]
+    if min(ys) > 0 and max(ys) / min(ys) > 20:
+        ax.set_yscale("log")
+        _plain_log_ticks(ax.yaxis)
+    ax.set_xlabel("time per frame (ms): median, bar min-max", fontsize=8.5)
+    ax.tick_params(labelsize=7.5)
+    ax.grid(True, lw=0.4, alpha=0.4)
+    ax.spines[["top", "right"]].set_visible(False)
+
+
+def _legend(fig, records: list[dict]) -> None:
+    from matplotlib.lines import Line2D
     handles = []
     for name in dict.fromkeys(r["resample"] for r in records):
         handles.append(Line2D([], [], ls="", marker="o", color=_colour(name), label=name))
@@ -194,12 +219,81 @@ def pareto_figure(records: list[dict], path, title: str = "",
         if sum(series in r["series"] for r in records) > 1:
             handles.append(Line2D([], [], ls=ls, color="#666", label=f"sweep: {text}"))
     handles.append(Line2D([], [], ls="-", marker="o", mfc="none", color="#222",
-                          label="Pareto front"))
+                          label="Pareto front (beyond the timing spread)"))
     fig.legend(handles=handles, loc="outside lower center", ncols=min(6, len(handles)),
                fontsize=8, frameon=False)
+
+
+def build_pareto_figure(records: list[dict], title: str = "", metrics=PARETO_METRICS):
+    """The speed / accuracy small multiples of one scene's ``records`` (module docstring) as a
+    matplotlib Figure, laid out and with its point labels placed (:func:`place_labels`)."""
+    from matplotlib.figure import Figure
+
+    metrics = [m for m in metrics if any(_finite(r["metrics"].get(m)) for r in records)] \
+        or list(metrics[:1])
+    ncols = 3 if len(metrics) > 4 else min(2, len(metrics))
+    nrows = math.ceil(len(metrics) / ncols)
+    fig = Figure(figsize=(4.0 * ncols, 3.1 * nrows + 0.9), layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False).ravel()
+    for ax in axes[len(metrics):]:
+        ax.set_visible(False)
+    for ax, metric in zip(axes, metrics):
+        _draw_panel(ax, records, metric)
+    _legend(fig, records)
     if title:
         fig.suptitle(title, fontsize=11)
-    return _save_svg(fig, Path(path))
+    place_labels(fig)
+    return fig
+
+
+def pareto_figure(records: list[dict], path, title: str = "",
+                  metrics=PARETO_METRICS) -> str:
+    """Write :func:`build_pareto_figure` as SVG; returns the path."""
+    return _save_svg(build_pareto_figure(records, title, metrics), Path(path))
+
+
+#: Offsets (points) tried in turn for a point label, then the same at twice and three times.
+LABEL_OFFSETS = ((4, 3), (4, -9), (-4, 3), (-4, -9), (0, 9), (0, -15), (10, -3), (-10, -3))
+
+
+def label_boxes(fig) -> list:
+    """The display-space bounding boxes of the figure's point labels (annotations with
+    ``gid="point-label"``), after a layout pass."""
+    renderer = _renderer(fig)
+    return [t.get_window_extent(renderer) for ax in fig.axes for t in ax.texts
+            if t.get_gid() == "point-label" and t.get_visible()]
+
+
+def _renderer(fig):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        FigureCanvasAgg(fig)
+    fig.canvas.draw()
+    return fig.canvas.get_renderer()
+
+
+def place_labels(fig, pad: float = 1.0) -> None:
+    """Nudge point labels so that no two overlap: each label, in order, takes the first of
+    :data:`LABEL_OFFSETS` (at 1x, 2x, 3x) whose box (grown by ``pad`` px) meets no box placed
+    before it; the layout is then frozen so that saving does not move the axes again."""
+    renderer = _renderer(fig)
+    fig.set_layout_engine("none")
+    for ax in fig.axes:
+        placed = []
+        for t in (t for t in ax.texts if t.get_gid() == "point-label"):
+            for scale in (1, 2, 3):
+                ok = False
+                for dx, dy in LABEL_OFFSETS:
+                    t.set_position((dx * scale, dy * scale))
+                    t.set_horizontalalignment("left" if dx > 0 else "right" if dx < 0
+                                              else "center")
+                    box = t.get_window_extent(renderer).padded(pad)
+                    if not any(box.overlaps(b) for b in placed):
+                        ok = True
+                        break
+                if ok:
+                    break
+            placed.append(t.get_window_extent(renderer).padded(pad))
 
 
 def colorbar_figure(scale: dict, path) -> str:

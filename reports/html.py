@@ -104,11 +104,65 @@ def _ms(seconds):
     return {"text": fmt_ms(v), "v": "" if v is None else v, "best": False}
 
 
+def _ms_spread(timings: dict, key: str) -> dict:
+    """A timing cell ``median (min–max)`` in ms, sorted by the median."""
+    cell = _ms(timings[key])
+    sp = timings["spread"][key]
+    cell["text"] += f" ({fmt_ms(1000.0 * sp['min'])}–{fmt_ms(1000.0 * sp['max'])})"
+    cell["title"] = (f"median of {len(sp['samples'])} samples (frames × repeats); min–max "
+                     "in brackets")
+    return cell
+
+
+def _s_spread(timings: dict, key: str) -> dict:
+    """A one-off time in seconds, ``median (min–max)``."""
+    sp = timings["spread"][key]
+    cell = _cell(timings[key], 3)
+    if sp["max"] > 0:
+        cell["text"] += f" ({fmt(sp['min'], 3)}–{fmt(sp['max'], 3)})"
+    cell["title"] = f"median of {len(sp['samples'])} builds; min–max in brackets"
+    return cell
+
+
+def undominated(records: list[dict], metric_keys) -> dict[str, list[str]]:
+    """Label -> the metrics (of ``metric_keys``) on which the method is on the front with its
+    spread (:func:`reports.figures.pareto_front`: no other method is at least as accurate and
+    faster beyond the timing spread, nor equally fast and strictly more accurate)."""
+    out = {r["label"]: [] for r in records}
+    for k in metric_keys:
+        pts = [(r["timings"]["total_s"], r["timings"]["spread"]["total_s"]["min"],
+                r["timings"]["spread"]["total_s"]["max"], r["metrics"][k], r["label"])
+               for r in records]
+        for p in pareto_front(pts):
+            out[p[4]].append(k)
+    return out
+
+
+LOAD_LABELS = (("loadavg_start", "load average at the start (1, 5, 15 min)"),
+               ("loadavg_end", "load average at the end (1, 5, 15 min)"),
+               ("cpus", "CPUs of the machine"), ("cpu_affinity", "CPUs the run may use"),
+               ("cpu_per_wall", "CPU time / wall time of the run (busy cores)"))
+
+
+def _load_rows(run: dict) -> list[tuple[str, str]]:
+    """The environment block's rows of the run's load (:data:`reports.schema.LOAD_FIELDS`)."""
+    load = run.get("load") or {}
+    rows = []
+    for k, label in LOAD_LABELS:
+        v = load.get(k)
+        if isinstance(v, list):
+            v = ", ".join(fmt(x, 3) for x in v)
+        rows.append((label, fmt(v, 3)))
+    return rows
+
+
 def _env_rows(env: dict) -> list[tuple[str, str]]:
     rows = []
     for k, v in env.items():
         if k == "packages":
             continue
+        if isinstance(v, list):
+            v = ", ".join(map(str, v))
         rows.append((k, fmt(v)))
     return rows
 
@@ -141,22 +195,21 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
     for k in metric_cols:
         vals = [r["metrics"][k] for r in records if r["metrics"][k] is not None]
         best[k] = min(vals) if vals else None
-    fronts = {}
-    for k in metric_cols:
-        pts = [(r["timings"]["total_s"], r["metrics"][k], r["label"]) for r in records]
-        fronts[k] = {p[2] for p in pareto_front(pts)}
+    fronts = undominated(records, metric_cols)
     rows = []
     for r in records:
-        on_front = sum(r["label"] in fronts[k] for k in metric_cols)
         rows.append({"label": r["label"], "series": ", ".join(r["series"]),
-                     "kind": r["kind"], "front": on_front,
+                     "kind": r["kind"], "front": len(fronts[r["label"]]),
+                     "front_metrics": ", ".join(METRIC_SHORT.get(k, k)
+                                                for k in fronts[r["label"]]) or "none",
                      "metrics": [_cell(r["metrics"][k], best=(r["metrics"][k] is not None
                                                                and r["metrics"][k] == best[k]))
                                  for k in metric_cols],
-                     "ms": _ms(r["timings"]["total_s"]),
-                     "stages": [_ms(r["timings"][k]) for k, _ in STAGES],
-                     "build": _cell(r["timings"]["build_s"], 3),
-                     "mem": _cell(r["timings"]["peak_mem_mb"], 3)})
+                     "ms": _ms_spread(r["timings"], "total_s"),
+                     "stages": [_ms_spread(r["timings"], k) for k, _ in STAGES],
+                     "build": _s_spread(r["timings"], "build_s"),
+                     "mem": _cell(r["timings"]["peak_mem_mb"], 3),
+                     "repeats": r["timings"]["repeats"]})
     method_assets = a.get("methods", {})
 
     def card(r):
@@ -214,7 +267,8 @@ def render_report(results: dict, assets: dict, out_dir) -> Path:
     perf = perf_section(out_dir, env_)
     html = env.get_template("report.html").render(
         results=results, scenes=scenes, views=VIEWS, catalog=cat, paper=results["paper"],
-        env_rows=_env_rows(env_), packages=sorted((env_.get("packages") or {}).items()),
+        env_rows=_env_rows(env_), load_rows=_load_rows(run),
+        packages=sorted((env_.get("packages") or {}).items()),
         metric_defs=[(k, METRIC_LABELS.get(k, k), v) for k, v in METRIC_FIELDS.items()],
         timing_defs=list(TIMING_FIELDS.items()), run=run, fmt=fmt,
         n_records=len(results["records"]), perf=perf)
