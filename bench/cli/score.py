@@ -9,7 +9,10 @@ the Catmull-Rom interpolant of S for a file) over a turntable camera path
 
 ``score --json`` prints one JSON object: ``params`` (the scene and method), ``metrics`` (exactly
 :data:`bench.study.scoring.METRIC_KEYS`), ``details`` (further statistics) and ``timings``
-(seconds).
+(seconds; with ``--repeats N``, default 3, every frame is rendered N times, each stage is the
+median over the N passes of the path's total, ``timings.spread`` holds per stage
+``{median, min, max, samples}`` (one sample per pass) and ``details.repeat_mismatches`` counts
+repeated renders that were not bit-identical to the first).
 A metric that cannot be measured is ``null``: ``flicker`` with fewer than 2 frames,
 ``flicker_free`` with fewer than 3 (a single frame does not show the absence of flicker), a
 statistic over an empty pixel set.
@@ -27,6 +30,7 @@ partial output.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from pathlib import Path
@@ -45,6 +49,7 @@ from isobench.bench.cli.render import (
 )
 from isobench.bench.imageio import atomic_dir, atomic_path, to_srgb8, write_png, write_srgb8_png
 from isobench.bench.study.animation import AXES, check_frames
+from isobench.bench.study.spread import DEFAULT_REPEATS
 from isobench.methods import registry
 from isobench.methods.errors import InputError
 from isobench.methods.render import check_iso
@@ -76,8 +81,23 @@ def _args(p, frames: int, size: str) -> None:
                    help=f"reference mesh resolution relative to S (default {DEFAULT_REF_FACTOR})")
 
 
+def _repeats(text: str) -> int:
+    from isobench.bench.study.scenes import MAX_REPEATS
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if not 1 <= v <= MAX_REPEATS:
+        raise argparse.ArgumentTypeError(f"expected an integer in 1..{MAX_REPEATS}, got "
+                                         f"{text!r}")
+    return v
+
+
 def _score_args(p) -> None:
     _args(p, 1, "256")
+    p.add_argument("--repeats", type=_repeats, default=DEFAULT_REPEATS,
+                   help=f"render every frame this many times; timings are the median with "
+                        f"min-max (default {DEFAULT_REPEATS})")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -120,7 +140,8 @@ def _run(args, keep_frames: bool):
     return score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
                  axis=args.axis, factor=args.factor, solver=args.solver,
                  precision=args.precision, skip=not args.no_skip, ref_factor=args.ref_factor,
-                 keep_frames=keep_frames, **method_params(args))
+                 keep_frames=keep_frames, repeats=getattr(args, "repeats", 1),
+                 **method_params(args))
 
 
 def _clean(x):
@@ -178,7 +199,14 @@ def print_score(s) -> None:
         label, unit = _LABELS[key]
         print(f"{label:<28} {key:<20} {_fmt(value):>12}  {unit}")
     t = s.timings
-    print("seconds: " + ", ".join(f"{k[:-2]} {v:.3f}" for k, v in t.items()))
+    spread = t.get("spread", {})
+
+    def cell(k, v):
+        sp = spread.get(k)
+        return f"{k[:-2]} {v:.3f}" + (f" ({sp['min']:.3f}-{sp['max']:.3f})" if sp else "")
+    print("seconds: " + ", ".join(cell(k, v) for k, v in t.items() if k.endswith("_s")))
+    if "repeats" in t:
+        print(f"(median over {t['repeats']} passes, min-max in brackets)")
 
 
 def run_score(args) -> int:

@@ -36,6 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from isobench.bench.study.animation import camera_path
+from isobench.bench.study.spread import FRAME_STAGES, bit_identical, path_timings
 from isobench.methods.errors import InputError
 from isobench.methods.render import check_iso, render
 from isobench.methods.shading import Material, shade
@@ -118,13 +119,15 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
           factor: float = DEFAULT_FACTOR, solver: str = "robust", precision: str = "float32",
           skip: bool = True, ref_factor: int = DEFAULT_REF_FACTOR,
           reference: ReferenceMesh | None = None, material: Material = Material(),
-          keep_frames: bool = True, **params) -> Score:
+          keep_frames: bool = True, repeats: int = 1, **params) -> Score:
     """Render ``resample``/``trace`` and the reference over the camera path of ``view``
     (``frames`` views, ``step`` degrees of ``axis`` apart) and score them (module docstring).
 
     ``fld`` is the analytic field (phantoms) or None (S's Catmull-Rom interpolant); ``size``
     (W, H) overrides the view's image size; ``reference`` reuses a mesh already built for this
     volume and isovalue (else one is built with ``ref_factor``); ``params`` go to the resampler.
+    ``repeats`` renders every view that many times (:func:`render_path`); the timings are then
+    the median over passes with their spread (:func:`bench.study.spread.path_timings`).
     """
     iso = check_iso(volume, iso)
     if size is not None:
@@ -134,8 +137,10 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
     t0 = time.perf_counter()
     ref = reference if reference is not None else build_reference(volume, fld, iso, ref_factor)
     renders = render_path(volume, iso, views, resample, trace, factor, solver, skip,
-                          precision, material, **params)
+                          precision, material, repeats=repeats, **params)
     result = compare(renders, trace_path(ref, views, material), views)
+    result.timings.update(path_timings(renders, repeats))
+    result.details["repeat_mismatches"] = sum(r.timings["repeat_mismatches"] for r in renders)
     result.timings["reference_build_s"] = ref.build_s if reference is None else 0.0
     result.timings["total_s"] = time.perf_counter() - t0
     p = {"volume": volume.name, "shape": list(volume.shape), "spacing": list(volume.spacing),
@@ -156,10 +161,27 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
 def render_path(volume: Volume, iso: float, views: list[View], resample: str = "catmull-rom",
                 trace: str = "tricubic", factor: float = DEFAULT_FACTOR, solver: str = "robust",
                 skip: bool = True, precision: str = "float32", material: Material = Material(),
-                **params) -> list:
-    """The method's :class:`methods.render.Render` of every view of a camera path."""
-    return [render(volume, iso, v, resample, trace, factor, solver, skip, precision, material,
-                   **params) for v in views]
+                repeats: int = 1, **params) -> list:
+    """The method's :class:`methods.render.Render` of every view of a camera path, rendered in
+    ``repeats`` passes over the path (:mod:`bench.study.spread`): the first pass's renders,
+    each with ``timings["samples"]`` (stage -> seconds of every pass) and
+    ``timings["repeat_mismatches"]`` (later passes not bit-identical to the first)."""
+    renders = []
+    for rep in range(int(repeats)):
+        for i, v in enumerate(views):
+            r = render(volume, iso, v, resample, trace, factor, solver, skip, precision,
+                       material, **params)
+            if rep == 0:
+                r.timings["samples"] = {k: [r.timings[k]] for k in FRAME_STAGES}
+                r.timings["repeat_mismatches"] = 0
+                renders.append(r)
+                continue
+            first = renders[i]
+            for k in FRAME_STAGES:
+                first.timings["samples"][k].append(r.timings[k])
+            first.timings["repeat_mismatches"] += not bit_identical(first.hits, first.rgb,
+                                                                    r.hits, r.rgb)
+    return renders
 
 
 def trace_path(ref: ReferenceMesh, views: list[View], material: Material = Material()) -> list:

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import statistics
 
+import numpy as np
+
 DEFAULT_REPEATS = 3
 FRAME_STAGES = ("resample_s", "bounds_s", "trace_s", "shade_s", "total_s")
 SPREAD_STAGES = FRAME_STAGES + ("build_s",)
@@ -49,6 +51,29 @@ def timing_record(per_frame: list[dict], build_samples, repeats: int) -> dict:
     for k, s in spreads.items():
         out[k] = s["median"]
     out["peak_mem_mb"] = float(max(t["peak_mem_mb"] for t in per_frame))
+    out["repeats"] = int(repeats)
+    out["spread"] = spreads
+    return out
+
+
+def bit_identical(hits_a, rgb_a, hits_b, rgb_b) -> bool:
+    """Whether two renders of one view are identical bit for bit: hit mask, depth, normal and
+    RGB (their bytes, so NaNs and signed zeros count too)."""
+    return all(np.ascontiguousarray(a).tobytes() == np.ascontiguousarray(b).tobytes()
+               for a, b in ((hits_a.mask, hits_b.mask), (hits_a.depth, hits_b.depth),
+                            (hits_a.normal, hits_b.normal), (rgb_a, rgb_b)))
+
+
+def path_timings(renders, repeats: int) -> dict:
+    """``score``'s timings of a camera path rendered in ``repeats`` passes (renders of the
+    first pass, each with ``timings["samples"]``: stage -> seconds per pass): per stage the
+    median over passes of the path's total, ``repeats``, and ``spread`` (per stage
+    :func:`spread` of the per-pass totals; ``render_s`` is the whole render)."""
+    stages = {"resample_s": "resample_s", "bounds_s": "bounds_s", "trace_s": "trace_s",
+              "shade_s": "shade_s", "render_s": "total_s"}
+    spreads = {name: spread([sum(r.timings["samples"][k][p] for r in renders)
+                             for p in range(repeats)]) for name, k in stages.items()}
+    out = {name: s["median"] for name, s in spreads.items()}
     out["repeats"] = int(repeats)
     out["spread"] = spreads
     return out

@@ -43,7 +43,7 @@ from isobench.bench.study import pictures as _assets
 from isobench.bench.study.animation import camera_path
 from isobench.bench.study.cache import Cache, _save_npz
 from isobench.bench.study.scenes import MethodSpec, Scene
-from isobench.bench.study.spread import FRAME_STAGES, timing_record
+from isobench.bench.study.spread import FRAME_STAGES, bit_identical, timing_record
 from isobench.methods.hits import HitBuffer
 from isobench.methods.render import check_iso, render
 from isobench.methods.shading import Material, shade
@@ -305,11 +305,7 @@ def _keep_or_compare(firsts: list, f: int, hits: HitBuffer, rgb) -> int:
     if f == len(firsts):
         firsts.append((hits, rgb))
         return 0
-    h0, rgb0 = firsts[f]
-    same = all(np.asarray(a).tobytes() == np.asarray(b).tobytes()
-               for a, b in ((h0.mask, hits.mask), (h0.depth, hits.depth),
-                            (h0.normal, hits.normal), (rgb0, rgb)))
-    return 0 if same else 1
+    return 0 if bit_identical(*firsts[f], hits, rgb) else 1
 
 
 def _append(out, hits, rgb):
