@@ -1,0 +1,144 @@
+"""Are two runs' timings and fronts the same within their spread?
+
+``python -m isobench.bench.perf.stability R1 R2 [-o OUT.json]`` compares two ``results.json``
+(two ``isobench run``s of the same matrix, :mod:`reports.schema`; R1, R2 may be the files or
+their folders). For every (scene, method) in both: each run's median time per frame
+(``timings.total_s``) and its min-max (``timings.spread.total_s``), whether each median lies
+within the *other* run's min-max, and the ratio of the medians. For every scene and metric: the
+front with its spread (:func:`reports.figures.pareto_front`) in each run, and whether it is the
+same set of methods. It prints a table, the fronts that differ and both runs' load
+(``run.load``), and writes the comparison as JSON (default ``isobench-bench/stability.json``).
+It asserts nothing: timings are data.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from isobench.bench.perf.timing import print_table, write_json
+from isobench.reports.figures import pareto_front
+from isobench.reports.schema import records_by_scene, validate
+
+
+def load_results(path) -> dict:
+    """A validated results document from a ``results.json`` or the folder holding one."""
+    from isobench.methods.errors import InputError
+    from isobench.reports.schema import SchemaError
+    p = Path(path)
+    if p.is_dir():
+        p = p / "results.json"
+    try:
+        return validate(json.loads(p.read_text()))
+    except FileNotFoundError:
+        raise InputError(f"{path}: no results.json there") from None
+    except (json.JSONDecodeError, UnicodeDecodeError, SchemaError) as exc:
+        raise InputError(f"{path}: not a valid results.json ({exc})") from None
+
+
+def _time(rec) -> tuple[float, float, float]:
+    sp = rec["timings"]["spread"]["total_s"]
+    return rec["timings"]["total_s"], sp["min"], sp["max"]
+
+
+def fronts(results: dict) -> dict[str, dict[str, list[str]]]:
+    """Scene -> metric -> the labels on that metric's front with its spread, sorted."""
+    out = {}
+    for sc in results["scenes"]:
+        recs = records_by_scene(results)[sc["name"]]
+        out[sc["name"]] = {
+            k: sorted(p[4] for p in pareto_front([(*_time(r), r["metrics"][k], r["label"])
+                                                  for r in recs]))
+            for k in sc["metrics"]}
+    return out
+
+
+def compare_runs(a: dict, b: dict) -> dict:
+    """The comparison of two results documents (module docstring): ``{"methods": [rows],
+    "fronts": [rows], "summary": {...}, "load": {"a", "b"}}``."""
+    recs_b = {(r["scene"], r["label"]): r for r in b["records"]}
+    rows = []
+    for ra in a["records"]:
+        rb = recs_b.get((ra["scene"], ra["label"]))
+        if rb is None:
+            continue
+        (ma, lo_a, hi_a), (mb, lo_b, hi_b) = _time(ra), _time(rb)
+        rows.append({"scene": ra["scene"], "method": ra["label"],
+                     "a_ms": 1e3 * ma, "a_min_ms": 1e3 * lo_a, "a_max_ms": 1e3 * hi_a,
+                     "b_ms": 1e3 * mb, "b_min_ms": 1e3 * lo_b, "b_max_ms": 1e3 * hi_b,
+                     "ratio": mb / ma if ma > 0 else None,
+                     "a_in_b": lo_b <= ma <= hi_b, "b_in_a": lo_a <= mb <= hi_a})
+    fa, fb = fronts(a), fronts(b)
+    front_rows = []
+    for scene, metrics in fa.items():
+        for k, labels in metrics.items():
+            other = fb.get(scene, {}).get(k)
+            if other is None:
+                continue
+            front_rows.append({"scene": scene, "metric": k, "a": labels, "b": other,
+                               "same": labels == other,
+                               "only_a": sorted(set(labels) - set(other)),
+                               "only_b": sorted(set(other) - set(labels))})
+    summary = {"methods": len(rows),
+               "within_both": sum(r["a_in_b"] and r["b_in_a"] for r in rows),
+               "within_either": sum(r["a_in_b"] or r["b_in_a"] for r in rows),
+               "fronts": len(front_rows),
+               "fronts_same": sum(r["same"] for r in front_rows)}
+    return {"methods": rows, "fronts": front_rows, "summary": summary,
+            "load": {"a": a["run"]["load"], "b": b["run"]["load"]}}
+
+
+METHOD_COLUMNS = [("scene", "scene", ""), ("method", "method", ""), ("a_ms", "R1 ms", ".1f"),
+                  ("a_range", "R1 min-max", ""), ("b_ms", "R2 ms", ".1f"),
+                  ("b_range", "R2 min-max", ""), ("ratio", "R2/R1", ".2f"),
+                  ("a_in_b", "R1 in R2", ""), ("b_in_a", "R2 in R1", "")]
+
+
+def print_report(cmp: dict) -> None:
+    """The comparison as text: the methods' table, the fronts that differ, the load."""
+    rows = [{**r, "a_range": f"{r['a_min_ms']:.1f}-{r['a_max_ms']:.1f}",
+             "b_range": f"{r['b_min_ms']:.1f}-{r['b_max_ms']:.1f}",
+             "a_in_b": "yes" if r["a_in_b"] else "NO", "b_in_a": "yes" if r["b_in_a"] else "NO"}
+            for r in cmp["methods"]]
+    print_table(rows, METHOD_COLUMNS)
+    s = cmp["summary"]
+    print(f"\nmedian within the other run's min-max: {s['within_both']} of {s['methods']} "
+          f"methods both ways, {s['within_either']} at least one way")
+    print(f"fronts (per scene and metric) the same in both runs: {s['fronts_same']} of "
+          f"{s['fronts']}")
+    for r in cmp["fronts"]:
+        if not r["same"]:
+            print(f"  {r['scene']} {r['metric']}: only R1 {r['only_a']}, only R2 {r['only_b']}")
+    for name, load in (("R1", cmp["load"]["a"]), ("R2", cmp["load"]["b"])):
+        print(f"{name} load: loadavg {_triple(load['loadavg_start'])} -> "
+              f"{_triple(load['loadavg_end'])}, "
+              f"{load['cpus']} CPUs, CPU/wall {load['cpu_per_wall']:.2f} over "
+              f"{load['wall_s']:.0f} s")
+
+
+def _triple(v) -> str:
+    return "n/a" if v is None else "/".join(f"{x:.2f}" for x in v)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("r1", help="the first run's results.json (or its folder)")
+    p.add_argument("r2", help="the second run's results.json (or its folder)")
+    p.add_argument("-o", "--output", default="isobench-bench/stability.json")
+    args = p.parse_args(argv)
+    from isobench.methods.errors import InputError
+    try:
+        cmp = compare_runs(load_results(args.r1), load_results(args.r2))
+    except InputError as exc:
+        print(f"stability: error: {exc}", file=sys.stderr)
+        return 2
+    cmp["inputs"] = [str(args.r1), str(args.r2)]
+    print_report(cmp)
+    print(f"wrote {write_json(args.output, cmp)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
