@@ -20,7 +20,13 @@ from isobench.bench.study.scenes import (
     scene_to_dict,
 )
 from isobench.methods.errors import InputError
-from isobench.reports.schema import CSV_COLUMNS, METRIC_KEYS, TIMING_KEYS, validate
+from isobench.reports.schema import (
+    CSV_COLUMNS,
+    METRIC_KEYS,
+    SPREAD_STAGES,
+    TIMING_KEYS,
+    validate,
+)
 
 TINY = """
 name = "tiny-torus"
@@ -68,7 +74,14 @@ def test_run_writes_results_csv_report_and_pictures(tiny):
         "marching-cubes/embree@factor=1"]
     for rec in res["records"]:
         assert set(rec["metrics"]) == set(METRIC_KEYS)
-        assert set(rec["timings"]) == set(TIMING_KEYS)
+        assert set(rec["timings"]) == set(TIMING_KEYS) | {"spread"}
+        assert rec["timings"]["repeats"] == 3
+        for k in SPREAD_STAGES:            # frames x repeats samples (the build: repeats)
+            sp = rec["timings"]["spread"][k]
+            assert len(sp["samples"]) == (3 if k == "build_s" else 2 * 3)
+            assert (sp["median"], sp["min"], sp["max"]) == (
+                rec["timings"][k], min(sp["samples"]), max(sp["samples"]))
+        assert rec["details"]["repeat_mismatches"] == 0     # repeats are bit-identical
         assert rec["frames"] == 2
         assert rec["metrics"]["flicker_free"] is None          # needs 3 frames: null, not NaN
         assert rec["metrics"]["sobel_energy"] >= 0
@@ -100,13 +113,16 @@ def test_csv_agrees_with_json(tiny):
     for row, rec in zip(rows[1:], res["records"], strict=True):
         cells = dict(zip(CSV_COLUMNS, row, strict=True))
         assert cells["scene"] == rec["scene"] and cells["label"] == rec["label"]
-        for group in ("metrics", "timings"):
-            for k, v in rec[group].items():
-                cell = cells[f"{group}.{k}"]
-                if v is None:
-                    assert cell == ""
-                else:
-                    assert float(cell) == v, (group, k)
+        flat = {f"metrics.{k}": v for k, v in rec["metrics"].items()}
+        flat.update({f"timings.{k}": v for k, v in rec["timings"].items() if k != "spread"})
+        flat.update({f"timings.spread.{k}.{s}": sp[s]
+                     for k, sp in rec["timings"]["spread"].items() for s in ("min", "max")})
+        assert set(flat) <= set(CSV_COLUMNS)
+        for key, v in flat.items():
+            if v is None:
+                assert cells[key] == ""
+            else:
+                assert float(cells[key]) == v, key
 
 
 def test_rerun_reuses_the_cache(tiny):

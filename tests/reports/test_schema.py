@@ -50,6 +50,18 @@ def _broken(res, path, value=None, delete=False):
     (("generated",), "yesterday", False, "generated"),
     (("environment", "packages"), None, True, "packages"),
     (("scenes", 0, "size"), [48], False, "scenes[0].size"),
+    # timings without their spread, or a spread that does not describe its samples
+    (("records", 0, "timings", "spread"), None, True, "missing key(s) spread"),
+    (("records", 0, "timings", "spread", "trace_s"), None, True, "missing key(s) trace_s"),
+    (("records", 0, "timings", "spread", "total_s", "min"), None, True, "missing key(s) min"),
+    (("records", 0, "timings", "spread", "total_s", "samples"), [0.1], False,
+     "timings.spread.total_s.samples"),
+    (("records", 0, "timings", "spread", "trace_s", "max"), 1e9, False,
+     "timings.spread.trace_s.max"),
+    (("records", 0, "timings", "total_s"), 123.0, False, "timings.total_s"),
+    (("records", 0, "timings", "repeats"), 0, False, "timings.repeats"),
+    (("run", "load"), None, True, "run.load"),
+    (("run", "load", "loadavg_end"), [1.0], False, "run.load.loadavg_end"),
 ])
 def test_broken_results_are_rejected_with_their_location(tiny, path, value, delete, needle):
     with pytest.raises(SchemaError) as exc:
@@ -73,3 +85,15 @@ def test_json_safe_writes_null_for_nan():
 def test_every_metric_documented():
     from isobench.bench.study.scoring import METRIC_KEYS as SCORED
     assert tuple(SCORED) == METRIC_KEYS
+
+
+def test_timings_carry_their_samples(tiny):
+    """3 frames x the default 3 repeats per stage; build_s one sample per repeat."""
+    from isobench.reports.schema import SPREAD_STAGES
+    for rec in tiny["results"]["records"]:
+        t = rec["timings"]
+        assert t["repeats"] == 3 and set(t["spread"]) == set(SPREAD_STAGES)
+        for k in SPREAD_STAGES:
+            n = 3 if k == "build_s" else rec["frames"] * 3
+            assert len(t["spread"][k]["samples"]) == n
+            assert t["spread"][k]["min"] <= t[k] <= t["spread"][k]["max"]

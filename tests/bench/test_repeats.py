@@ -1,0 +1,95 @@
+"""Repeated renders for the timings' spread: the task renders every frame ``repeats`` times,
+the images are bit-identical to a single render, the samples are frames x repeats; the scene
+key and the command-line option; the stability comparison of two runs."""
+
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from isobench.bench.cli.main import main
+from isobench.bench.perf.stability import compare_runs
+from isobench.bench.study.scenes import scene_from_dict
+from isobench.bench.study.tasks import task_frames
+from isobench.methods.errors import InputError
+
+SCENE = {"name": "rep", "volume": "torus", "shape": [20, 20, 20], "size": [32, 32],
+         "methods": ["catmull-rom/tricubic", "marching-cubes/embree@factor=1"],
+         "ref_factor": 2, "sweeps": False,
+         "camera": {"rotate": [20, 30, 0], "frames": 2, "step": 2.0}}
+
+
+@pytest.mark.parametrize("label", ["catmull-rom/tricubic", "marching-cubes/embree@factor=1"])
+def test_repeated_renders_are_bit_identical_to_one_render(label):
+    three = scene_from_dict({**SCENE, "repeats": 3})
+    one = scene_from_dict({**SCENE, "repeats": 1})
+    a = task_frames(three, three.method(label), (0, 1), "")
+    b = task_frames(one, one.method(label), (0, 1), "")
+    assert a["stats"]["repeat_mismatches"] == 0
+    for k in ("mask", "depth", "normal", "rgb"):
+        assert a[k].shape[0] == 2
+        assert a[k].tobytes() == b[k].tobytes(), k          # bit for bit
+    assert a["mask"].any()
+    for frame in a["timings"]:
+        assert all(len(frame[k]) == 3 for k in ("resample_s", "trace_s", "total_s"))
+    if label.startswith("marching"):
+        assert len(a["stats"]["build_samples"]) == 3
+        assert len(b["stats"]["build_samples"]) == 1
+
+
+def test_repeats_scene_key():
+    assert scene_from_dict(dict(SCENE)).repeats == 3
+    assert scene_from_dict({**SCENE, "repeats": 5}).repeats == 5
+    for bad in (0, 2.5, "3", 51):
+        with pytest.raises(InputError, match="repeats"):
+            scene_from_dict({**SCENE, "repeats": bad})
+
+
+@pytest.fixture(scope="module")
+def run_twice(tmp_path_factory):
+    root = tmp_path_factory.mktemp("repeats")
+    scene = root / "rep.toml"
+    scene.write_text('name = "rep"\nvolume = "torus"\nshape = [20, 20, 20]\nsize = [32, 32]\n'
+                     'methods = ["trilinear/trilinear", "catmull-rom/tricubic"]\n'
+                     'ref_factor = 2\nsweeps = false\n[camera]\nframes = 2\n')
+    out = root / "out"
+    assert main(["run", str(scene), "-q", "--no-report", "--repeats", "2", "-o",
+                 str(out)]) == 0
+    return json.loads((out / "results.json").read_text())
+
+
+def test_repeats_option_sets_the_samples(run_twice):
+    for rec in run_twice["records"]:
+        assert rec["timings"]["repeats"] == 2
+        assert len(rec["timings"]["spread"]["total_s"]["samples"]) == 2 * 2
+        assert rec["details"]["repeat_mismatches"] == 0
+    load = run_twice["run"]["load"]
+    assert len(load["loadavg_start"]) == 3 and load["cpus"] >= 1 and load["cpu_s"] > 0
+    assert load["cpu_affinity"] and load["cpu_per_wall"] > 0
+
+
+def test_stability_of_a_run_against_itself_and_a_slower_copy(run_twice):
+    same = compare_runs(run_twice, run_twice)
+    assert same["summary"]["within_both"] == same["summary"]["methods"] == 2
+    assert same["summary"]["fronts_same"] == same["summary"]["fronts"] > 0
+    slow = copy.deepcopy(run_twice)
+    for rec in slow["records"]:             # every time x10: no median within the other range
+        t = rec["timings"]
+        for k, sp in t["spread"].items():
+            sp.update(median=10 * sp["median"], min=10 * sp["min"], max=10 * sp["max"],
+                      samples=[10 * x for x in sp["samples"]])
+            t[k] = sp["median"]
+    cmp = compare_runs(run_twice, slow)
+    assert cmp["summary"]["within_either"] == 0
+    assert all(np.isclose(r["ratio"], 10.0) for r in cmp["methods"])
+    assert cmp["summary"]["fronts_same"] == cmp["summary"]["fronts"]   # scaling keeps order
+
+
+def test_score_repeats_json(capsys):
+    assert main(["score", "sphere", "--size", "32", "--repeats", "2", "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    t = doc["timings"]
+    assert t["repeats"] == 2 and len(t["spread"]["render_s"]["samples"]) == 2
+    assert t["spread"]["trace_s"]["median"] == t["trace_s"]
+    assert doc["details"]["repeat_mismatches"] == 0
