@@ -28,9 +28,22 @@ def test_report_without_pictures(tiny, tmp_path):
 
 
 def test_pareto_front():
-    pts = [(1, 5, "a"), (2, 3, "b"), (3, 4, "c"), (4, 1, "d"), (2, 3.5, "e"),
-           (5, float("nan"), "f")]
-    assert [p[2] for p in pareto_front(pts)] == ["a", "b", "d"]
+    """Without spread (min = max) the front is the classical one."""
+    pts = [(1, 1, 1, 5, "a"), (2, 2, 2, 3, "b"), (3, 3, 3, 4, "c"), (4, 4, 4, 1, "d"),
+           (2, 2, 2, 3.5, "e"), (5, 5, 5, float("nan"), "f")]
+    assert [p[4] for p in pareto_front(pts)] == ["a", "b", "d"]
+
+
+def test_report_shows_the_spread_and_the_load(tiny):
+    html = (tiny["out"] / "index.html").read_text()
+    rec = tiny["results"]["records"][0]
+    sp = rec["timings"]["spread"]["total_s"]
+    assert re.search(r"\d \(\d[\d.]*–\d[\d.]*\)</td>", html)      # median (min–max)
+    assert f"median of {len(sp['samples'])} samples" in html
+    assert ">undominated</th>" in html and "undominated on: " in html
+    assert "load average at the start" in html and "CPU time / wall time" in html
+    svg = (tiny["out"] / "figures" / "pareto-tiny-torus.svg").read_text()
+    assert "beyond the timing spread" in svg
 
 
 def test_fmt():
