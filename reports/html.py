@@ -16,12 +16,14 @@ no network, CSS and JavaScript inline, every picture a relative path. jinja2 tem
                    {"cmap", "vmin", "vmax", "label"}}}}}
 
 A scene or method missing from ``assets`` is shown without pictures. Per scene the page has:
-its parameters, the speed / accuracy chart, a sortable metric table and a stage-time table,
-the matrix of pictures (resamplers x tracers, beside the reference; the sweeps and the mesh
-competitor below) with a switch between image, Sobel map, Sobel difference, CIEDE2000 heat
-map and the looping animations of the method and of its L* error (with colour bars). Then the
-methods (descriptions and citations from ``results["catalog"]``), the metric definitions and
-the environment.
+its parameters, the speed / accuracy chart (times with min-max bars), a sortable metric table
+(with ``undominated``: on how many metrics the method is on the front with the timing spread,
+:func:`undominated`) and a stage-time table (every time ``median (min–max)`` over frames and
+repeats), the matrix of pictures (resamplers x tracers, beside the reference; the sweeps and
+the mesh competitor below) with a switch between image, Sobel map, Sobel difference, CIEDE2000
+heat map and the looping animations of the method and of its L* error (with colour bars).
+Then the methods (descriptions and citations from ``results["catalog"]``), the metric
+definitions and the environment with the machine's load during the run (``run.load``).
 
 When the output folder holds ``perf.json`` (``python -m isobench.bench.perf -o OUT/perf.json``, run
 before or after ``isobench run -o OUT``; after it, run again to refresh the page) the page

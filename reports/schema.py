@@ -160,6 +160,7 @@ ENVIRONMENT_FIELDS: dict[str, str] = {
     "processor": "CPU model",
     "cpus": "logical CPUs of the machine",
     "cpus_available": "CPUs this process may run on (sched_getaffinity)",
+    "cpu_affinity": "the list of those CPUs",
     "numba_threads": "numba's thread count (NUMBA_NUM_THREADS)",
     "packages": "object: package name -> version (null if not installed)",
 }
