@@ -211,7 +211,8 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
                      "stages": [_ms_spread(r["timings"], k) for k, _ in STAGES],
                      "build": _s_spread(r["timings"], "build_s"),
                      "mem": _cell(r["timings"]["peak_mem_mb"], 3),
-                     "repeats": r["timings"]["repeats"]})
+                     "repeats": r["timings"]["repeats"],
+                     "load": _cell(r["timings"]["loadavg"], 3)})
     method_assets = a.get("methods", {})
 
     def card(r):

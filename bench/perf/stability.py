@@ -4,7 +4,8 @@
 (two ``isobench run``s of the same matrix, :mod:`reports.schema`; R1, R2 may be the files or
 their folders). For every (scene, method) in both: each run's median time per frame
 (``timings.total_s``) and its min-max (``timings.spread.total_s``), whether each median lies
-within the *other* run's min-max, and the ratio of the medians. For every scene and metric: the
+within the *other* run's min-max, the ratio of the medians and the 1-minute load average
+each was measured under (``timings.loadavg``). For every scene and metric: the
 front with its spread (:func:`reports.figures.pareto_front`) in each run, and whether it is the
 same set of methods. It prints a table, the fronts that differ and both runs' load
 (``run.load``), and writes the comparison as JSON (default ``isobench-bench/stability.json``).
@@ -69,6 +70,7 @@ def compare_runs(a: dict, b: dict) -> dict:
                      "a_ms": 1e3 * ma, "a_min_ms": 1e3 * lo_a, "a_max_ms": 1e3 * hi_a,
                      "b_ms": 1e3 * mb, "b_min_ms": 1e3 * lo_b, "b_max_ms": 1e3 * hi_b,
                      "ratio": mb / ma if ma > 0 else None,
+                     "a_load": ra["timings"]["loadavg"], "b_load": rb["timings"]["loadavg"],
                      "a_in_b": lo_b <= ma <= hi_b, "b_in_a": lo_a <= mb <= hi_a})
     fa, fb = fronts(a), fronts(b)
     front_rows = []
@@ -93,7 +95,8 @@ def compare_runs(a: dict, b: dict) -> dict:
 METHOD_COLUMNS = [("scene", "scene", ""), ("method", "method", ""), ("a_ms", "R1 ms", ".1f"),
                   ("a_range", "R1 min-max", ""), ("b_ms", "R2 ms", ".1f"),
                   ("b_range", "R2 min-max", ""), ("ratio", "R2/R1", ".2f"),
-                  ("a_in_b", "R1 in R2", ""), ("b_in_a", "R2 in R1", "")]
+                  ("a_in_b", "R1 in R2", ""), ("b_in_a", "R2 in R1", ""),
+                  ("a_load", "R1 load", ".1f"), ("b_load", "R2 load", ".1f")]
 
 
 def print_report(cmp: dict) -> None:

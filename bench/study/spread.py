@@ -39,12 +39,13 @@ def frame_samples(per_frame: list[dict], stage: str) -> list[float]:
     return [float(s) for t in per_frame for s in t[stage]]
 
 
-def timing_record(per_frame: list[dict], build_samples, repeats: int) -> dict:
+def timing_record(per_frame: list[dict], build_samples, repeats: int,
+                  loadavg: float | None = None) -> dict:
     """A record's ``timings`` (:data:`reports.schema.TIMING_FIELDS`): per stage the median of
     its samples, the one-off build's median, the largest peak memory, ``repeats`` and
     ``spread`` (per stage :func:`spread`). ``per_frame``: ``{stage: [seconds per repeat],
     "peak_mem_mb": MiB}`` per frame; ``build_samples``: one build time per repeat (None: no
-    build, zeros)."""
+    build, zeros); ``loadavg``: the machine's 1-minute load average when the renders began."""
     out = {}
     spreads = {k: spread(frame_samples(per_frame, k)) for k in FRAME_STAGES}
     spreads["build_s"] = spread(build_samples if build_samples else [0.0] * repeats)
@@ -52,8 +53,18 @@ def timing_record(per_frame: list[dict], build_samples, repeats: int) -> dict:
         out[k] = s["median"]
     out["peak_mem_mb"] = float(max(t["peak_mem_mb"] for t in per_frame))
     out["repeats"] = int(repeats)
+    out["loadavg"] = None if loadavg is None else float(loadavg)
     out["spread"] = spreads
     return out
+
+
+def loadavg_1min() -> float | None:
+    """The machine's 1-minute load average (None where the platform has none)."""
+    import os
+    try:
+        return float(os.getloadavg()[0])
+    except (AttributeError, OSError):
+        return None
 
 
 def bit_identical(hits_a, rgb_a, hits_b, rgb_b) -> bool:

@@ -43,7 +43,12 @@ from isobench.bench.study import pictures as _assets
 from isobench.bench.study.animation import camera_path
 from isobench.bench.study.cache import Cache, _save_npz
 from isobench.bench.study.scenes import MethodSpec, Scene
-from isobench.bench.study.spread import FRAME_STAGES, bit_identical, timing_record
+from isobench.bench.study.spread import (
+    FRAME_STAGES,
+    bit_identical,
+    loadavg_1min,
+    timing_record,
+)
 from isobench.methods.hits import HitBuffer
 from isobench.methods.render import check_iso, render
 from isobench.methods.shading import Material, shade
@@ -239,7 +244,8 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
     views = [scene_views(scene)[i] for i in frames]
     material = Material()
     out = {"frames": list(frames), "mask": [], "depth": [], "normal": [], "rgb": [],
-           "timings": [{"peak_mem_mb": 0.0} for _ in views], "stats": {}}
+           "timings": [{"peak_mem_mb": 0.0} for _ in views], "stats": {},
+           "loadavg": loadavg_1min()}
     firsts = []
     mismatches = 0
     if method.kind == "mesh":
@@ -359,7 +365,7 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     metrics, details = score_frames(frames)
     metrics = {k: (metrics[k] if k in scene.metrics else None) for k in METRIC_KEYS}
     mean_t = timing_record(timings, batches[0]["stats"].pop("build_samples", None),
-                           scene.repeats)
+                           scene.repeats, batches[0].get("loadavg"))
     for b in batches[1:]:
         b["stats"].pop("build_samples", None)
         for k, v in b["stats"].items():

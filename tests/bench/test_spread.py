@@ -54,7 +54,8 @@ def test_frame_samples_are_frame_major():
 def test_timing_record_of_hand_made_samples():
     per_frame = [_frame(0.0, peak=2.0), _frame(100.0, peak=5.0)]
     t = timing_record(per_frame, [7.0, 5.0, 6.0], 3)
-    assert set(t) == set(SPREAD_STAGES) | {"peak_mem_mb", "repeats", "spread"}
+    assert set(t) == set(SPREAD_STAGES) | {"peak_mem_mb", "repeats", "loadavg", "spread"}
+    assert t["loadavg"] is None
     assert t["repeats"] == 3 and t["peak_mem_mb"] == 5.0
     # resample samples 0 1 2 100 101 102: median (2 + 100) / 2
     assert t["resample_s"] == 51.0
