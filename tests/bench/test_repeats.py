@@ -4,6 +4,7 @@ key and the command-line option; the stability comparison of two runs."""
 
 import copy
 import json
+import math
 
 import numpy as np
 import pytest
@@ -73,17 +74,22 @@ def test_stability_of_a_run_against_itself_and_a_slower_copy(run_twice):
     same = compare_runs(run_twice, run_twice)
     assert same["summary"]["within_both"] == same["summary"]["methods"] == 2
     assert same["summary"]["fronts_same"] == same["summary"]["fronts"] > 0
+    # every time times a power of two (exact in floating point) above every max / min: no
+    # median lies within the other run's range, and every ordering of the times is kept
+    ratios = [t["spread"]["total_s"]["max"] / t["spread"]["total_s"]["min"]
+              for t in (r["timings"] for r in run_twice["records"])]
+    scale = 2.0 ** math.ceil(math.log2(2 * max(ratios)))
     slow = copy.deepcopy(run_twice)
-    for rec in slow["records"]:             # every time x10: no median within the other range
+    for rec in slow["records"]:
         t = rec["timings"]
         for k, sp in t["spread"].items():
-            sp.update(median=10 * sp["median"], min=10 * sp["min"], max=10 * sp["max"],
-                      samples=[10 * x for x in sp["samples"]])
+            sp.update(median=scale * sp["median"], min=scale * sp["min"],
+                      max=scale * sp["max"], samples=[scale * x for x in sp["samples"]])
             t[k] = sp["median"]
     cmp = compare_runs(run_twice, slow)
     assert cmp["summary"]["within_either"] == 0
-    assert all(np.isclose(r["ratio"], 10.0) for r in cmp["methods"])
-    assert cmp["summary"]["fronts_same"] == cmp["summary"]["fronts"]   # scaling keeps order
+    assert all(np.isclose(r["ratio"], scale) for r in cmp["methods"])
+    assert cmp["summary"]["fronts_same"] == cmp["summary"]["fronts"]
 
 
 def test_score_repeats_json(capsys):
