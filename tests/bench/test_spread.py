@@ -6,7 +6,7 @@ import statistics
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from isobench.bench.study.spread import (
@@ -30,6 +30,7 @@ def test_spread_of_hand_made_samples():
         spread([])
 
 
+@settings(deadline=None)   # no timing in tests: a loaded machine is slow
 @given(st.lists(st.floats(0, 1e3, allow_nan=False), min_size=1, max_size=30))
 def test_spread_agrees_with_numpy(xs):
     s = spread(xs)

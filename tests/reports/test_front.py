@@ -4,7 +4,7 @@ ranges), its properties, and the Pareto chart's point labels (no two overlap).""
 import itertools
 import math
 
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from isobench.reports.figures import (
@@ -71,6 +71,7 @@ def _pts(raw):
             for i, (lo, w, y) in enumerate(raw)]
 
 
+@settings(deadline=None)   # no timing in tests: a loaded machine is slow
 @given(st.lists(_point, min_size=1, max_size=8))
 def test_front_properties(raw):
     pts = _pts(raw)
@@ -84,6 +85,7 @@ def test_front_properties(raw):
     assert ys == sorted(ys, reverse=True)                   # a step line
 
 
+@settings(deadline=None)   # no timing in tests: a loaded machine is slow
 @given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 5)), min_size=1, max_size=8))
 def test_without_spread_it_is_the_classical_front(raw):
     pts = [(float(x), float(x), float(x), float(y), i) for i, (x, y) in enumerate(raw)]
