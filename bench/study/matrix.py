@@ -218,8 +218,10 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
             if any(j[0] is sc for j in todo) or \
                     not (cache.refframes_dir(sc) / "meta.json").exists():
                 need_ref[sc.name] = sc
-        frame_tasks = [(sc, m, b) for sc, m, _, _ in todo for b in _batches(sc.frames,
-                                                                             frame_batch)]
+        passes = max((sc.repeats for sc, _, _, _ in todo), default=0)
+        frame_tasks = [(sc, m, b, rep) for rep in range(passes)     # interleaved passes
+                       for sc, m, _, _ in todo if rep < sc.repeats
+                       for b in _batches(sc.frames, frame_batch)]
         n_tasks = len(need_ref) + len(frame_tasks) + len(todo)
         prog = _Progress(n_tasks, progress)
         try:
@@ -231,10 +233,11 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
                     refs[sc.name] = task_reference(sc, cache_root)     # cached: instant
             prog.stage("render")
             batch_results = executor.map(
-                task_frames, [(sc, m, b, refs[sc.name]["path"]) for sc, m, b in frame_tasks],
+                task_frames, [(sc, m, b, refs[sc.name]["path"], rep)
+                              for sc, m, b, rep in frame_tasks],
                 prog.tick)
             grouped: dict[tuple, list] = {}
-            for (sc, m, _), res in zip(frame_tasks, batch_results):
+            for (sc, m, _, _), res in zip(frame_tasks, batch_results):
                 grouped.setdefault((sc.name, m.label), []).append(res)
             prog.stage("score")
             finished = executor.map(

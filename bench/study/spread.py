@@ -1,11 +1,13 @@
 """Timings with their spread: repeated measurements reported as median, min and max.
 
 A benchmark's rule: every number carries its spread, and an ordering is claimed only where it
-exceeds the spread. The matrix (:func:`bench.study.tasks.task_frames`) renders every frame of a
-method ``repeats`` times (:data:`DEFAULT_REPEATS`), in passes over the batch's frames (pass r
-renders frame 0, 1, ... as an animation would, so each sample is measured as an animation's
-frame is, and a slow spell of a shared machine is spread over frames instead of hitting every
-repeat of one frame). The mesh competitor builds its mesh once per pass.
+exceeds the spread. The matrix renders every frame of a method ``repeats`` times
+(:data:`DEFAULT_REPEATS`), in passes over the frames (pass r renders frame 0, 1, ... as an
+animation would, so each sample is measured as an animation's frame is); each pass is a task
+(:func:`bench.study.tasks.task_frames`) and the runner runs pass 0 of every method before pass
+1 of any (as :func:`bench.perf.timing.best_of_interleaved` does), so that a slow spell of a
+shared machine touches every method alike and each method's spread spans the whole run. The
+mesh competitor builds its mesh once per pass.
 
 For a stage of :data:`FRAME_STAGES` the *samples* are one per frame and repeat, frame-major
 (``samples[f * repeats + r]``: frame f of pass r), and the record's scalar is their median; the
@@ -65,6 +67,19 @@ def loadavg_1min() -> float | None:
         return float(os.getloadavg()[0])
     except (AttributeError, OSError):
         return None
+
+
+def render_digest(hits, rgb) -> str:
+    """SHA-256 of a render's hit mask, depth, normal and RGB (their shapes, dtypes and bytes):
+    two renders have the same digest exactly when they are identical bit for bit (but for a
+    hash collision)."""
+    import hashlib
+    h = hashlib.sha256()
+    for a in (hits.mask, hits.depth, hits.normal, rgb):
+        a = np.ascontiguousarray(a)
+        h.update(f"{a.dtype.str}{a.shape}".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 def bit_identical(hits_a, rgb_a, hits_b, rgb_b) -> bool:

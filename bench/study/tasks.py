@@ -5,8 +5,8 @@
 
 1. :func:`task_reference` (per scene): the reference mesh, traced over the scene's camera path;
    writes the reference frames and pictures to the cache, returns their path.
-2. :func:`task_frames` (per scene x method x batch of frames): the method's renders of those
-   frames (hit buffers, linear RGB, per-stage timings, peak memory).
+2. :func:`task_frames` (per scene x method x batch of frames x pass): the method's renders of
+   those frames (hit buffers, linear RGB, per-stage timings, peak memory).
 3. :func:`task_finish` (per scene x method): the metrics over all frames
    (:func:`bench.study.scoring.score_frames`) and the pictures (:mod:`bench.study.pictures`);
    returns the record (:data:`reports.schema.RECORD_FIELDS`).
@@ -19,9 +19,12 @@ same views and scored with the same metrics.
 
 *Timings* are :func:`methods.render.render`'s stages, measured after a warm-up render (an
 8 x 8 image with the same kernels) so no numba JIT load is counted, over ``scene.repeats``
-passes: every frame is rendered that many times, the first pass's images are kept (the others
-must be bit-identical; ``details.repeat_mismatches`` counts those that are not), and each
-stage is reported as the median of its samples with min and max (:mod:`bench.study.spread`).
+passes: every frame is rendered that many times, each pass its own task, and the runner
+interleaves the passes (pass 0 of every method, then pass 1 of every method, ...), so that a
+slow spell of the shared machine falls on every method alike and each method's spread spans
+the run. Pass 0's images are kept (the others must be bit-identical: their digests are
+compared, ``details.repeat_mismatches`` counts those that are not), and each stage is reported
+as the median of its samples with min and max (:mod:`bench.study.spread`).
 *Peak memory*: :mod:`tracemalloc` (Python's allocators: numpy arrays and Python objects, not
 numba's internal temporaries), the peak above the level at the start of each render, the
 largest over frames and repeats. tracemalloc is on only while the method renders (every
@@ -45,8 +48,8 @@ from isobench.bench.study.cache import Cache, _save_npz
 from isobench.bench.study.scenes import MethodSpec, Scene
 from isobench.bench.study.spread import (
     FRAME_STAGES,
-    bit_identical,
     loadavg_1min,
+    render_digest,
     timing_record,
 )
 from isobench.methods.hits import HitBuffer
@@ -234,84 +237,89 @@ def _warm_mesh(vol, factor: int) -> None:
 
 
 def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
-                ref_path: str) -> dict:
-    """Stage 2: render ``frames`` (indices into the camera path) with ``method``, in
-    ``scene.repeats`` passes (:mod:`bench.study.spread`); returns the first pass's stacked hit
-    buffers and RGB, per frame the stage timings of every pass, and ``repeat_mismatches``:
-    renders of a later pass not bit-identical to the first pass's (picklable arrays and
-    numbers)."""
+                ref_path: str, repeat: int = 0) -> dict:
+    """Stage 2: pass ``repeat`` (0 .. scene.repeats - 1, :mod:`bench.study.spread`) over
+    ``frames`` (indices into the camera path) with ``method`` (the mesh is built anew in every
+    pass); returns per frame the stage timings and a digest of the render, the pass's build
+    time (mesh) and, for pass 0 only, the stacked hit buffers and RGB (picklable arrays and
+    numbers; :func:`merge_passes` joins the passes)."""
     vol = scene_volume(scene)
     views = [scene_views(scene)[i] for i in frames]
     material = Material()
-    out = {"frames": list(frames), "mask": [], "depth": [], "normal": [], "rgb": [],
-           "timings": [{"peak_mem_mb": 0.0} for _ in views], "stats": {},
-           "loadavg": loadavg_1min()}
-    firsts = []
-    mismatches = 0
+    out = {"frames": list(frames), "repeat": int(repeat), "mask": [], "depth": [],
+           "normal": [], "rgb": [], "timings": [], "digests": [], "stats": {},
+           "build_s": None, "loadavg": loadavg_1min()}
     if method.kind == "mesh":
         _warm_mesh(vol, int(method.factor))
-        builds = []
-        for rep in range(scene.repeats):
+        with _PeakMemory() as pm:
+            mesh = _build_mesh(scene, method, vol)
+        build_peak = pm.peak_mb
+        out["build_s"] = float(mesh.build_s)
+        out["stats"].update(build_s=float(mesh.build_s), triangles=int(len(mesh.triangles)),
+                            vertices=int(len(mesh.vertices)))
+        amortised = mesh.build_s / scene.frames
+        for v in views:
             with _PeakMemory() as pm:
-                mesh = _build_mesh(scene, method, vol)
-            builds.append(float(mesh.build_s))
-            if rep == 0:
-                out["stats"].update(triangles=int(len(mesh.triangles)),
-                                    vertices=int(len(mesh.vertices)))
-            build_peak = pm.peak_mb
-            amortised = mesh.build_s / scene.frames
-            for f, v in enumerate(views):
-                with _PeakMemory() as pm:
-                    t0 = time.perf_counter()
-                    hits = mesh.trace(v, newton_steps=0)
-                    t1 = time.perf_counter()
-                    rgb = shade(hits, material)
-                    t2 = time.perf_counter()
-                _add_sample(out["timings"][f], {
-                    "resample_s": amortised, "bounds_s": 0.0, "trace_s": t1 - t0,
-                    "shade_s": t2 - t1, "total_s": amortised + (t2 - t0)},
-                    max(pm.peak_mb, build_peak))
-                mismatches += _keep_or_compare(firsts, f, hits, rgb)
-        out["stats"].update(build_s=float(np.median(builds)), build_samples=builds)
+                t0 = time.perf_counter()
+                hits = mesh.trace(v, newton_steps=0)
+                t1 = time.perf_counter()
+                rgb = shade(hits, material)
+                t2 = time.perf_counter()
+            _add_frame(out, {"resample_s": amortised, "bounds_s": 0.0, "trace_s": t1 - t0,
+                             "shade_s": t2 - t1, "total_s": amortised + (t2 - t0)},
+                       max(pm.peak_mb, build_peak), hits, rgb)
     else:
         params = _method_params(scene, method)
         warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
         render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
                scene.solver, scene.skip, scene.precision, material, **params)
         tested = skipped = 0
-        for rep in range(scene.repeats):
-            for f, v in enumerate(views):
-                with _PeakMemory() as pm:
-                    r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
-                               scene.solver, scene.skip, scene.precision, material, **params)
-                _add_sample(out["timings"][f], r.timings, pm.peak_mb)
-                mismatches += _keep_or_compare(firsts, f, r.hits, r.rgb)
-                if rep == 0:
-                    tested += r.hits.stats["cells_tested"]
-                    skipped += r.hits.stats["cells_skipped"]
-                    out["stats"].setdefault("t_shape", list(r.grid.shape))  # batch's first
+        for v in views:
+            with _PeakMemory() as pm:
+                r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
+                           scene.solver, scene.skip, scene.precision, material, **params)
+            _add_frame(out, r.timings, pm.peak_mb, r.hits, r.rgb)
+            tested += r.hits.stats["cells_tested"]
+            skipped += r.hits.stats["cells_skipped"]
+            out["stats"].setdefault("t_shape", list(r.grid.shape))   # of the batch's first
         out["stats"].update(cells_tested=int(tested), cells_skipped=int(skipped))
-    for hits, rgb in firsts:
-        _append(out, hits, rgb)
-    out["stats"]["repeat_mismatches"] = int(mismatches)
     for k in ("mask", "depth", "normal", "rgb"):
-        out[k] = np.stack(out[k])
+        out[k] = np.stack(out[k]) if repeat == 0 else None
     return out
 
 
-def _add_sample(frame_timings: dict, stages: dict, peak_mb: float) -> None:
-    """Append one repeat's stage times to a frame's samples; keep the largest peak memory."""
-    for k in FRAME_STAGES:
-        frame_timings.setdefault(k, []).append(float(stages[k]))
-    frame_timings["peak_mem_mb"] = max(frame_timings["peak_mem_mb"], float(peak_mb))
+def _add_frame(out: dict, stages: dict, peak_mb: float, hits: HitBuffer, rgb) -> None:
+    out["timings"].append({**{k: float(stages[k]) for k in FRAME_STAGES},
+                           "peak_mem_mb": float(peak_mb)})
+    out["digests"].append(render_digest(hits, rgb))
+    if out["repeat"] == 0:
+        _append(out, hits, rgb)
 
 
-def _keep_or_compare(firsts: list, f: int, hits: HitBuffer, rgb) -> int:
-    """Keep frame ``f``'s first render; for a repeat, 1 if it is not bit-identical to it."""
-    if f == len(firsts):
-        firsts.append((hits, rgb))
-        return 0
-    return 0 if bit_identical(*firsts[f], hits, rgb) else 1
+def merge_passes(batches: list[dict]) -> tuple[list[dict], list[dict], list | None, float]:
+    """Join the results of :func:`task_frames` over frame batches and passes: returns pass 0's
+    batches (sorted by frame, with ``stats.repeat_mismatches``: renders of a later pass whose
+    digest differs from pass 0's), per frame of the path ``{stage: [seconds per pass],
+    "peak_mem_mb": largest}``, the mesh's build time per pass (None for ray casting) and the
+    median of the tasks' 1-minute load averages (None if unknown)."""
+    first = sorted((b for b in batches if b["repeat"] == 0), key=lambda b: b["frames"][0])
+    per_frame: dict[int, dict] = {}
+    digests: dict[int, str] = {}
+    mismatches = 0
+    builds = {}
+    for b in sorted(batches, key=lambda b: (b["repeat"], b["frames"][0])):
+        builds.setdefault(b["repeat"], b["build_s"])         # the pass's first batch
+        for f, t, d in zip(b["frames"], b["timings"], b["digests"]):
+            acc = per_frame.setdefault(f, {"peak_mem_mb": 0.0})
+            for k in FRAME_STAGES:
+                acc.setdefault(k, []).append(t[k])
+            acc["peak_mem_mb"] = max(acc["peak_mem_mb"], t["peak_mem_mb"])
+            mismatches += int(digests.setdefault(f, d) != d)
+    first[0]["stats"]["repeat_mismatches"] = mismatches
+    build_samples = None if builds.get(0) is None else [builds[r] for r in sorted(builds)]
+    loads = [b["loadavg"] for b in batches if b["loadavg"] is not None]
+    return (first, [per_frame[f] for f in sorted(per_frame)], build_samples,
+            float(np.median(loads)) if loads else None)
 
 
 def _append(out, hits, rgb):
@@ -349,10 +357,9 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     ref = _reference_frames(ref_path)
     meta = json.loads((Path(ref_path) / "meta.json").read_text())
     scales = meta["scales"]
-    batches = sorted(batches, key=lambda b: b["frames"][0])
+    batches, timings, build_samples, loadavg = merge_passes(batches)
     cat = {k: np.concatenate([b[k] for b in batches]) for k in ("mask", "depth", "normal",
                                                                    "rgb")}
-    timings = [t for b in batches for t in b["timings"]]
     views = scene_views(scene)
     L = lightness(cat["rgb"])
     S = sobel(L)
@@ -364,12 +371,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
                             S[t], ref["sobel"][t]))
     metrics, details = score_frames(frames)
     metrics = {k: (metrics[k] if k in scene.metrics else None) for k in METRIC_KEYS}
-    mean_t = timing_record(timings, batches[0]["stats"].pop("build_samples", None),
-                           scene.repeats, batches[0].get("loadavg"))
+    mean_t = timing_record(timings, build_samples, scene.repeats, loadavg)
     for b in batches[1:]:
-        b["stats"].pop("build_samples", None)
         for k, v in b["stats"].items():
-            if k.startswith("cells_") or k == "repeat_mismatches":
+            if k.startswith("cells_"):
                 batches[0]["stats"][k] += v
     details.update({k: v for k, v in batches[0]["stats"].items()})
     details["reference_triangles"] = meta["triangles"]

@@ -208,7 +208,8 @@ def test_tasks_carry_no_volume_and_the_reference_is_computed_once(scene_file, tm
     ex = Recording()
     run_matrix(load_scenes(scene_file), tmp_path / "out", ex, progress=False, report=False,
                frame_batch=1)
-    assert len(ex.sizes["task_reference"]) == 1 and len(ex.sizes["task_frames"]) == 4
+    # one render task per method x frame batch x pass (the default 3 repeats)
+    assert len(ex.sizes["task_reference"]) == 1 and len(ex.sizes["task_frames"]) == 4 * 3
     volume_bytes = 24 ** 3 * 4
     assert max(ex.sizes["task_reference"] + ex.sizes["task_frames"]) < volume_bytes / 4
 
@@ -249,7 +250,7 @@ def test_same_results_as_in_process(cluster, in_process, scene_file, tmp_path):
                  "--scheduler", address, "-o", str(out)]) == 0
     res = json.loads((out / "results.json").read_text())
     assert res["run"]["executor"] == f"dask ({address}, 2 workers, 2 threads)"
-    assert res["run"]["tasks"] == 1 + 2 * 2 + 2          # reference, renders, finishes
+    assert res["run"]["tasks"] == 1 + 2 * 2 * 3 + 2      # reference, renders x 3 passes, finishes
     assert _rows(res) == _rows(in_process)
     assert len(res["records"]) == 2
 

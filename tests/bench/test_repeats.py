@@ -12,7 +12,8 @@ import pytest
 from isobench.bench.cli.main import main
 from isobench.bench.perf.stability import compare_runs
 from isobench.bench.study.scenes import scene_from_dict
-from isobench.bench.study.tasks import task_frames
+from isobench.bench.study.spread import FRAME_STAGES
+from isobench.bench.study.tasks import merge_passes, task_frames
 from isobench.methods.errors import InputError
 
 SCENE = {"name": "rep", "volume": "torus", "shape": [20, 20, 20], "size": [32, 32],
@@ -25,18 +26,43 @@ SCENE = {"name": "rep", "volume": "torus", "shape": [20, 20, 20], "size": [32, 3
 def test_repeated_renders_are_bit_identical_to_one_render(label):
     three = scene_from_dict({**SCENE, "repeats": 3})
     one = scene_from_dict({**SCENE, "repeats": 1})
-    a = task_frames(three, three.method(label), (0, 1), "")
-    b = task_frames(one, one.method(label), (0, 1), "")
-    assert a["stats"]["repeat_mismatches"] == 0
+    passes = [task_frames(three, three.method(label), (0, 1), "", rep) for rep in range(3)]
+    single = task_frames(one, one.method(label), (0, 1), "", 0)
+    first, per_frame, builds, load = merge_passes(passes)
+    assert first == [passes[0]] and first[0]["stats"]["repeat_mismatches"] == 0
+    assert all(p["digests"] == single["digests"] for p in passes)
+    assert passes[1]["mask"] is None and passes[2]["rgb"] is None     # pass 0 keeps the images
     for k in ("mask", "depth", "normal", "rgb"):
-        assert a[k].shape[0] == 2
-        assert a[k].tobytes() == b[k].tobytes(), k          # bit for bit
-    assert a["mask"].any()
-    for frame in a["timings"]:
+        assert passes[0][k].shape[0] == 2
+        assert passes[0][k].tobytes() == single[k].tobytes(), k       # bit for bit
+    assert passes[0]["mask"].any()
+    assert len(per_frame) == 2
+    for frame in per_frame:
         assert all(len(frame[k]) == 3 for k in ("resample_s", "trace_s", "total_s"))
-    if label.startswith("marching"):
-        assert len(a["stats"]["build_samples"]) == 3
-        assert len(b["stats"]["build_samples"]) == 1
+    assert (builds is None) == (not label.startswith("marching"))
+    if builds is not None:
+        assert builds == [p["build_s"] for p in passes]
+
+
+def _batch(frames, rep, base, digest="d", build=None):
+    t = [{**{k: base + 10 * f for k in FRAME_STAGES}, "peak_mem_mb": float(rep + f)}
+         for f in frames]
+    return {"frames": list(frames), "repeat": rep, "timings": t, "build_s": build,
+            "digests": [f"{digest}{f}" for f in frames], "stats": {}, "loadavg": 1.0 + rep}
+
+
+def test_merge_passes_orders_samples_by_frame_then_pass():
+    """Two batches of frames x three passes, handed over in any order."""
+    batches = [_batch((2, 3), 1, 100.0, build=5.0), _batch((0, 1), 0, 0.0, build=4.0),
+               _batch((2, 3), 0, 0.0, build=4.5), _batch((0, 1), 2, 200.0, "x", build=6.0),
+               _batch((0, 1), 1, 100.0, build=5.0), _batch((2, 3), 2, 200.0, build=6.0)]
+    first, per_frame, builds, load = merge_passes(batches)
+    assert [b["frames"] for b in first] == [[0, 1], [2, 3]]
+    assert [f["resample_s"] for f in per_frame] == [[0, 100, 200], [10, 110, 210],
+                                                    [20, 120, 220], [30, 130, 230]]
+    assert [f["peak_mem_mb"] for f in per_frame] == [2.0, 3.0, 4.0, 5.0]
+    assert builds == [4.0, 5.0, 6.0] and load == 2.0
+    assert first[0]["stats"]["repeat_mismatches"] == 2      # pass 2 of frames 0, 1 differs
 
 
 def test_repeats_scene_key():

@@ -14,6 +14,7 @@ from isobench.bench.study.spread import (
     SPREAD_STAGES,
     bit_identical,
     frame_samples,
+    render_digest,
     spread,
     timing_record,
 )
@@ -90,3 +91,12 @@ def test_bit_identical():
     d = h.depth.copy()
     d[~h.mask] = 0.0                                    # NaN -> 0 where missed
     assert not bit_identical(h, rgb, HitBuffer(h.mask, d, h.normal), rgb)
+
+
+def test_render_digest_is_bit_for_bit():
+    (h, rgb), (h2, rgb2) = _hits(2), _hits(2)
+    assert render_digest(h, rgb) == render_digest(h2, rgb2)
+    rgb2 = rgb2.copy()
+    rgb2[1, 1, 1] = np.nextafter(rgb2[1, 1, 1], np.float32(2))
+    assert render_digest(h, rgb) != render_digest(h2, rgb2)
+    assert render_digest(h, rgb.astype(np.float64)) != render_digest(h, rgb)   # dtype counts
