@@ -93,8 +93,9 @@ TIMING_FIELDS: dict[str, str] = {
                    "numba's internal temporaries) while the method renders one frame, above the "
                    "level at its start; MiB (a maximum: no spread)",
     "repeats": "how many times every frame was rendered (and the mesh built): an integer >= 1",
-    "loadavg": "the machine's 1-minute load average when the method's renders began (null "
-               "where unknown): the load these timings were measured under",
+    "loadavg": "the median over the method's render tasks (one per pass and frame batch) of "
+               "the machine's 1-minute load average at the task's start (null where "
+               "unknown): the load these timings were measured under",
 }
 TIMING_KEYS = tuple(TIMING_FIELDS)
 

@@ -47,7 +47,7 @@ def timing_record(per_frame: list[dict], build_samples, repeats: int,
     its samples, the one-off build's median, the largest peak memory, ``repeats`` and
     ``spread`` (per stage :func:`spread`). ``per_frame``: ``{stage: [seconds per repeat],
     "peak_mem_mb": MiB}`` per frame; ``build_samples``: one build time per repeat (None: no
-    build, zeros); ``loadavg``: the machine's 1-minute load average when the renders began."""
+    build, zeros); ``loadavg``: the machine's 1-minute load average the renders ran under."""
     out = {}
     spreads = {k: spread(frame_samples(per_frame, k)) for k in FRAME_STAGES}
     spreads["build_s"] = spread(build_samples if build_samples else [0.0] * repeats)
