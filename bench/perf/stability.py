@@ -7,7 +7,8 @@ their folders). For every (scene, method) in both: each run's median time per fr
 within the *other* run's min-max, the ratio of the medians and the 1-minute load average
 each was measured under (``timings.loadavg``). For every scene and metric: the
 front with its spread (:func:`reports.figures.pareto_front`) in each run, and whether it is the
-same set of methods. It prints a table, the fronts that differ and both runs' load
+same set of methods. For every pair of methods: whether the runs claim opposite speed orderings
+beyond the spread (:func:`orderings`). It prints a table, the fronts that differ and both runs' load
 (``run.load``), and writes the comparison as JSON (default ``isobench-bench/stability.json``).
 It asserts nothing: timings are data.
 """
@@ -56,9 +57,42 @@ def fronts(results: dict) -> dict[str, dict[str, list[str]]]:
     return out
 
 
+def _claim(x, y) -> int:
+    """+1 if time range x is faster than y beyond the spread (x's max below y's min), -1 if
+    slower beyond it, 0 if the ranges overlap."""
+    return 1 if x[2] < y[1] else -1 if y[2] < x[1] else 0
+
+
+def orderings(a: dict, b: dict) -> dict:
+    """Over every pair of methods of a scene that both runs have: how many speed orderings
+    each run claims (ranges that do not overlap), how many both claim alike, how many the two
+    claim the opposite way (``reversed``: what the spread must prevent), and how many pairs
+    the bare medians order the opposite way."""
+    ta = {(r["scene"], r["label"]): _time(r) for r in a["records"]}
+    tb = {(r["scene"], r["label"]): _time(r) for r in b["records"]}
+    keys = [k for k in ta if k in tb]
+    out = {"pairs": 0, "claimed_a": 0, "claimed_b": 0, "claimed_both": 0, "reversed": 0,
+           "medians_reversed": 0, "reversed_pairs": []}
+    for i, p in enumerate(keys):
+        for q in keys[i + 1:]:
+            if p[0] != q[0]:
+                continue
+            ca, cb = _claim(ta[p], ta[q]), _claim(tb[p], tb[q])
+            out["pairs"] += 1
+            out["claimed_a"] += ca != 0
+            out["claimed_b"] += cb != 0
+            out["claimed_both"] += ca != 0 and ca == cb
+            if ca * cb < 0:
+                out["reversed"] += 1
+                out["reversed_pairs"].append([p[0], p[1], q[1]])
+            out["medians_reversed"] += (ta[p][0] - ta[q][0]) * (tb[p][0] - tb[q][0]) < 0
+    return out
+
+
 def compare_runs(a: dict, b: dict) -> dict:
     """The comparison of two results documents (module docstring): ``{"methods": [rows],
-    "fronts": [rows], "summary": {...}, "load": {"a", "b"}}``."""
+    "fronts": [rows], "summary": {...}, "orderings": {...} (:func:`orderings`), "load":
+    {"a", "b"}}``."""
     recs_b = {(r["scene"], r["label"]): r for r in b["records"]}
     rows = []
     for ra in a["records"]:
@@ -89,6 +123,7 @@ def compare_runs(a: dict, b: dict) -> dict:
                "fronts": len(front_rows),
                "fronts_same": sum(r["same"] for r in front_rows)}
     return {"methods": rows, "fronts": front_rows, "summary": summary,
+            "orderings": orderings(a, b),
             "load": {"a": a["run"]["load"], "b": b["run"]["load"]}}
 
 
@@ -111,6 +146,11 @@ def print_report(cmp: dict) -> None:
           f"methods both ways, {s['within_either']} at least one way")
     print(f"fronts (per scene and metric) the same in both runs: {s['fronts_same']} of "
           f"{s['fronts']}")
+    o = cmp["orderings"]
+    print(f"speed orderings beyond the spread, of {o['pairs']} pairs of methods: R1 claims "
+          f"{o['claimed_a']}, R2 {o['claimed_b']}, both alike {o['claimed_both']}, reversed "
+          f"{o['reversed']} {o['reversed_pairs'] or ''}(bare medians reversed: "
+          f"{o['medians_reversed']})")
     for r in cmp["fronts"]:
         if not r["same"]:
             print(f"  {r['scene']} {r['metric']}: only R1 {r['only_a']}, only R2 {r['only_b']}")

@@ -116,6 +116,8 @@ def test_stability_of_a_run_against_itself_and_a_slower_copy(run_twice):
     assert cmp["summary"]["within_either"] == 0
     assert all(np.isclose(r["ratio"], scale) for r in cmp["methods"])
     assert cmp["summary"]["fronts_same"] == cmp["summary"]["fronts"]
+    assert cmp["orderings"]["reversed"] == 0 and cmp["orderings"]["medians_reversed"] == 0
+    assert cmp["orderings"]["claimed_a"] == cmp["orderings"]["claimed_b"]
 
 
 def test_score_repeats_json(capsys):
@@ -125,3 +127,19 @@ def test_score_repeats_json(capsys):
     assert t["repeats"] == 2 and len(t["spread"]["render_s"]["samples"]) == 2
     assert t["spread"]["trace_s"]["median"] == t["trace_s"]
     assert doc["details"]["repeat_mismatches"] == 0
+
+
+def test_orderings_on_hand_made_ranges():
+    from isobench.bench.perf.stability import orderings
+
+    def doc(times):
+        return {"records": [{"scene": "s", "label": k, "timings": {
+            "total_s": m, "spread": {"total_s": {"min": lo, "max": hi}}}}
+            for k, (m, lo, hi) in times.items()]}
+    a = doc({"x": (1, 0.9, 1.1), "y": (2, 1.9, 2.1), "z": (3, 1.0, 5.0)})
+    b = doc({"x": (3, 2.9, 3.1), "y": (2, 1.9, 2.1), "z": (1, 0.5, 1.5)})
+    o = orderings(a, b)
+    # x<y claimed by a, x>y by b: reversed; x,z overlap in a; z<y in b only; y,z overlap in a
+    assert o["pairs"] == 3 and o["claimed_a"] == 1 and o["claimed_b"] == 3
+    assert o["reversed"] == 1 and o["reversed_pairs"] == [["s", "x", "y"]]
+    assert o["claimed_both"] == 0 and o["medians_reversed"] == 3
