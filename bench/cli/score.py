@@ -17,7 +17,11 @@ tricubic methods' own interpolant) only when asked for. The camera defaults to t
 ``score --json`` prints one JSON object: ``params`` (the scene and method), ``reference``
 (``kind``, ``built_from`` in words and ``shape``: the shape of the data the reference was built
 from), ``metrics`` (exactly :data:`bench.study.scoring.METRIC_KEYS`), ``details`` (further
-statistics) and ``timings`` (seconds). A metric that cannot be measured is ``null``:
+statistics) and ``timings`` (seconds; with ``--repeats N``, default 3, every frame is rendered
+N times, each stage is the median over the N passes of the path's total, ``timings.spread``
+holds per stage ``{median, min, max, samples}`` (one sample per pass) and
+``details.repeat_mismatches`` counts repeated renders that were not bit-identical to the
+first). A metric that cannot be measured is ``null``:
 ``flicker`` and ``flicker_free`` with fewer than 2 frames (a single frame does not show the
 absence of flicker), a statistic over an empty pixel set. The ``resample_*`` keys are the
 resampling error (:mod:`metrics.resampling_error`), vs S's own interpolant of the resampler and
@@ -38,6 +42,7 @@ partial output.
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 from pathlib import Path
@@ -56,6 +61,7 @@ from isobench.bench.cli.render import (
     volume_iso,
 )
 from isobench.bench.study.animation import AXES, check_frames
+from isobench.bench.study.spread import DEFAULT_REPEATS
 from isobench.methods import registry
 from isobench.methods.errors import InputError
 from isobench.metrics import DEFAULT_REF_FACTOR, REFERENCE_KINDS
@@ -105,8 +111,23 @@ def add_truth_arguments(p) -> None:
                         "catmull-rom and tricubic methods' own interpolant)")
 
 
+def _repeats(text: str) -> int:
+    from isobench.bench.study.scenes import MAX_REPEATS
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if not 1 <= v <= MAX_REPEATS:
+        raise argparse.ArgumentTypeError(f"expected an integer in 1..{MAX_REPEATS}, got "
+                                         f"{text!r}")
+    return v
+
+
 def _score_args(p) -> None:
     _args(p, 1, "256")
+    p.add_argument("--repeats", type=_repeats, default=DEFAULT_REPEATS,
+                   help=f"render every frame this many times; timings are the median with "
+                        f"min-max (default {DEFAULT_REPEATS})")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -185,7 +206,8 @@ def _run(args, keep_frames: bool):
     s = score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
               axis=args.axis, factor=args.factor, solver=args.solver,
               precision=args.precision, skip=not args.no_skip, ref_factor=mesh.ref_factor,
-              reference=mesh, keep_frames=keep_frames, **args.params)
+              reference=mesh, keep_frames=keep_frames, repeats=getattr(args, "repeats", 1),
+              **args.params)
     s.timings["reference_build_s"] = mesh.build_s
     s.params["reference"] = f"{entry['kind']}: {entry['built_from']}"
     s.reference = entry
@@ -257,7 +279,14 @@ def print_score(s) -> None:
         label, unit = _LABELS[key]
         print(f"{label:<28} {key:<20} {_fmt(value):>12}  {unit}")
     t = s.timings
-    print("seconds: " + ", ".join(f"{k[:-2]} {v:.3f}" for k, v in t.items()))
+    spread = t.get("spread", {})
+
+    def cell(k, v):
+        sp = spread.get(k)
+        return f"{k[:-2]} {v:.3f}" + (f" ({sp['min']:.3f}-{sp['max']:.3f})" if sp else "")
+    print("seconds: " + ", ".join(cell(k, v) for k, v in t.items() if k.endswith("_s")))
+    if "repeats" in t:
+        print(f"(median over {t['repeats']} passes, min-max in brackets)")
 
 
 def run_score(args) -> int:

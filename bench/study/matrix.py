@@ -75,8 +75,8 @@ def environment() -> dict:
     from isobench.bench.perf.timing import environment as base
     env = base()
     env["platform"] = platform.platform()
-    env["cpus_available"] = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") \
-        else os.cpu_count()
+    env["cpus_available"] = len(_affinity())
+    env["cpu_affinity"] = _affinity()
     pkgs = {}
     for name in ("isobench", "numpy", "numba", "scipy", "scikit-image", "colour-science",
                  "OpenImageIO", "embreex", "flip-evaluator", "matplotlib", "jinja2", "pillow",
@@ -88,6 +88,44 @@ def environment() -> dict:
     env["packages"] = pkgs
     env["memory_measure"] = "tracemalloc peak per frame (Python allocators)"
     return env
+
+
+def _affinity() -> list[int]:
+    if hasattr(os, "sched_getaffinity"):
+        return sorted(os.sched_getaffinity(0))
+    return list(range(os.cpu_count() or 1))
+
+
+def _loadavg():
+    try:
+        return [float(x) for x in os.getloadavg()]
+    except OSError:            # not available on this platform
+        return None
+
+
+def _cpu_seconds() -> float:
+    """User + system CPU seconds of this process and of its children that were waited for."""
+    import resource
+    own, kids = resource.getrusage(resource.RUSAGE_SELF), \
+        resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+class LoadMeter:
+    """The machine's load over a run (:data:`reports.schema.LOAD_FIELDS`): the load average at
+    the start and at the end, the CPUs, and this process's CPU time against the wall time."""
+
+    def __init__(self):
+        self.loadavg_start = _loadavg()
+        self.t0 = time.perf_counter()
+        self.cpu0 = _cpu_seconds()
+
+    def result(self) -> dict:
+        wall = time.perf_counter() - self.t0
+        cpu = _cpu_seconds() - self.cpu0
+        return {"loadavg_start": self.loadavg_start, "loadavg_end": _loadavg(),
+                "cpus": os.cpu_count(), "cpu_affinity": _affinity(), "wall_s": wall,
+                "cpu_s": cpu, "cpu_per_wall": cpu / wall if wall > 0 else None}
 
 
 def catalog() -> dict:
@@ -164,6 +202,7 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
     :class:`InputError` naming the process that holds it).
     """
     t_start = time.perf_counter()
+    load = LoadMeter()
     out_dir = Path(out_dir)
     for sc in scenes:
         check_scene(sc)
@@ -178,7 +217,7 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
         check_writable(cache_dir, "--cache-dir")
     with folder_lock(out_dir):
         return _run_locked(scenes, out_dir, executor, cache_dir, use_cache, progress,
-                           frame_batch, report, command, t_start)
+                           frame_batch, report, command, t_start, load)
 
 
 def _cached_record(record_dir: Path) -> dict | None:
@@ -190,7 +229,7 @@ def _cached_record(record_dir: Path) -> dict | None:
 
 
 def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress, frame_batch,
-                report, command, t_start) -> dict:
+                report, command, t_start, load) -> dict:
     import tempfile
 
     from isobench.reports.schema import validate
@@ -215,8 +254,10 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
             if any(j[0] is sc for j in todo) or \
                     reference_cached(cache.refframes_dir(sc)) is None:
                 need_ref[sc.name] = sc
-        frame_tasks = [(sc, m, b) for sc, m, _, _ in todo for b in _batches(sc.frames,
-                                                                             frame_batch)]
+        passes = max((sc.repeats for sc, _, _, _ in todo), default=0)
+        frame_tasks = [(sc, m, b, rep) for rep in range(passes)     # interleaved passes
+                       for sc, m, _, _ in todo if rep < sc.repeats
+                       for b in _batches(sc.frames, frame_batch)]
         n_tasks = len(need_ref) + len(frame_tasks) + len(todo)
         prog = _Progress(n_tasks, progress)
         try:
@@ -228,10 +269,11 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
                     refs[sc.name] = task_reference(sc, cache_root)     # cached: instant
             prog.stage("render")
             batch_results = executor.map(
-                task_frames, [(sc, m, b, refs[sc.name]["path"]) for sc, m, b in frame_tasks],
+                task_frames, [(sc, m, b, refs[sc.name]["path"], rep)
+                              for sc, m, b, rep in frame_tasks],
                 prog.tick)
             grouped: dict[tuple, list] = {}
-            for (sc, m, _), res in zip(frame_tasks, batch_results):
+            for (sc, m, _, _), res in zip(frame_tasks, batch_results):
                 grouped.setdefault((sc.name, m.label), []).append(res)
             prog.stage("score")
             finished = executor.map(
@@ -273,7 +315,7 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
             "run": {"wall_s": time.perf_counter() - t_start, "tasks": n_tasks,
                     "cached_records": len(jobs) - len(todo), "computed_records": len(todo),
                     "executor": executor.describe(), "command": command,
-                    "cache": cache_root if use_cache else None},
+                    "cache": cache_root if use_cache else None, "load": load.result()},
             "scenes": [scene_info(sc, refs[sc.name]["stats"]) for sc in scenes],
             "catalog": catalog(), "records": records}
         from isobench.reports.schema import json_safe
@@ -325,7 +367,8 @@ def write_results(out_dir, results: dict) -> None:
 
 
 def summary_rows(results: dict) -> list[dict]:
-    """Rows for the end-of-run table: scene, method, a few metrics, ms per frame."""
+    """Rows for the end-of-run table: scene, method, a few metrics, ms per frame (the median
+    over frames and repeats, and its min-max)."""
     rows = []
     for rec in results["records"]:
         m, t = rec["metrics"], rec["timings"]
@@ -334,14 +377,19 @@ def summary_rows(results: dict) -> list[dict]:
                      "depth": m["depth_err_mean"], "normal": m["normal_err_deg_mean"],
                      "dE": m["delta_e_mean"], "flip": m["flip_mean"],
                      "ms": None if t["total_s"] is None else 1000.0 * t["total_s"],
-                     "mem": t["peak_mem_mb"]})
+                     "ms_range": _range_ms(t["spread"]["total_s"]), "mem": t["peak_mem_mb"]})
     return rows
 
 
 SUMMARY_COLUMNS = [("scene", "scene", ""), ("method", "method", ""), ("sobel", "sobel", ".3f"),
                    ("flicker", "flicker", ".3f"), ("depth", "depth", ".4f"),
                    ("normal", "normal deg", ".2f"), ("dE", "dE2000", ".3f"),
-                   ("flip", "FLIP", ".4f"), ("ms", "ms/frame", ".1f"), ("mem", "MiB", ".1f")]
+                   ("flip", "FLIP", ".4f"), ("ms", "ms/frame", ".1f"),
+                   ("ms_range", "min-max ms", ""), ("mem", "MiB", ".1f")]
+
+
+def _range_ms(spread: dict) -> str:
+    return f"{1000.0 * spread['min']:.1f}-{1000.0 * spread['max']:.1f}"
 
 
 

@@ -36,6 +36,7 @@ key                 meaning (default)
                     truth, so the mesh is marching cubes of the full-resolution samples)
 ``solver``          a registered root solver ("robust"); ``precision``: "float32" | "float64";
                     ``skip``: interval skipping (true)
+``repeats``         renders of every frame, for the timings' spread (3; bench.study.spread)
 ``[camera]``        ``rotate`` [yaw, pitch, roll] degrees and ``zoom`` (the volume's default
                     camera, :func:`bench.volumes.sources.default_camera`), ``frames`` (1 for
                     phantoms, 6 for data), ``step``
@@ -69,6 +70,7 @@ from pathlib import Path
 
 from isobench.bench.study.animation import AXES, check_frames
 from isobench.bench.study.scoring import METRIC_KEYS
+from isobench.bench.study.spread import DEFAULT_REPEATS
 from isobench.methods import registry
 from isobench.methods.errors import InputError
 from isobench.methods.tgrid import DEFAULT_FACTOR
@@ -88,11 +90,12 @@ DEFAULT_SWEEPS = {"factor": [1.0, 2.0, 3.0], "factor_method": "catmull-rom/tricu
                   "mesh": [1.0, 2.0]}
 SCENE_KEYS = ("name", "description", "volume", "shape", "spacing", "iso", "size", "factor",
               "methods", "metrics", "reference", "ref_factor", "solver", "precision", "skip",
-              "camera", "sweeps", "decimate", "prefilter")
+              "camera", "sweeps", "decimate", "prefilter", "repeats")
 CAMERA_KEYS = ("rotate", "frames", "step", "axis", "zoom")
 SWEEP_KEYS = ("enabled", "factor", "factor_method", "mesh")
 REFERENCES = REFERENCE_KINDS
 MAX_FACTOR = 8.0
+MAX_REPEATS = 50
 
 
 @dataclass(frozen=True)
@@ -164,6 +167,7 @@ class Scene:
     solver: str = "robust"
     precision: str = "float32"
     skip: bool = True
+    repeats: int = DEFAULT_REPEATS
     rotate: tuple[float, float, float] = (0.0, 0.0, 0.0)
     frames: int = 1
     step: float = 1.0
@@ -516,6 +520,11 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
     skip = d.get("skip", True)
     if not isinstance(skip, bool):
         raise InputError(f"{_where(src, 'skip')}: expected true or false, got {skip!r}")
+    repeats = _number(d.get("repeats", DEFAULT_REPEATS), _where(src, "repeats"),
+                      positive=True, integer=True)
+    if repeats > MAX_REPEATS:
+        raise InputError(f"{_where(src, 'repeats')}: expected at most {MAX_REPEATS}, got "
+                         f"{repeats}")
     description = d.get("description", "")
     if not isinstance(description, str):
         raise InputError(f"{_where(src, 'description')}: expected a string")
@@ -532,9 +541,9 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
     return Scene(name=sc_name.strip(), volume=volume, iso=iso, description=description,
                  shape=shape, spacing=spacing, size=size, factor=factor, methods=methods,
                  metrics=tuple(metrics), reference=reference, ref_factor=ref_factor,
-                 solver=solver, precision=precision, skip=skip, rotate=rotate, frames=frames,
-                 step=step, axis=axis, zoom=zoom, sweeps=sweeps, decimate=decimate,
-                 prefilter=prefilter,
+                 solver=solver, precision=precision, skip=skip, repeats=repeats,
+                 rotate=rotate, frames=frames, step=step, axis=axis, zoom=zoom, sweeps=sweeps,
+                 decimate=decimate, prefilter=prefilter,
                  method_strings=tuple([items] if isinstance(items, str) else items))
 
 
@@ -545,8 +554,8 @@ def scene_to_dict(scene: Scene) -> dict:
          "iso": scene.iso, "size": list(scene.size), "factor": scene.factor,
          "methods": [m.label for m in scene.methods], "metrics": list(scene.metrics),
          "reference": scene.reference, "ref_factor": scene.ref_factor, "solver": scene.solver,
-         "precision": scene.precision, "skip": scene.skip, "camera": scene.camera(),
-         "sweeps": False}
+         "precision": scene.precision, "skip": scene.skip, "repeats": scene.repeats,
+         "camera": scene.camera(), "sweeps": False}
     if not scene.is_phantom:
         d.update(decimate=scene.decimate, prefilter=scene.prefilter)
     if scene.shape is not None:

@@ -42,6 +42,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from isobench.bench.study.animation import camera_path
+from isobench.bench.study.spread import FRAME_STAGES, bit_identical, path_timings
 from isobench.methods.errors import InputError
 from isobench.methods.render import check_iso, render
 from isobench.methods.shading import Material, shade
@@ -114,13 +115,15 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
           factor: float = DEFAULT_FACTOR, solver: str = "robust", precision: str = "float32",
           skip: bool = True, ref_factor: int = DEFAULT_REF_FACTOR,
           reference: ReferenceMesh | None = None, material: Material = Material(),
-          keep_frames: bool = True, **params) -> Score:
+          keep_frames: bool = True, repeats: int = 1, **params) -> Score:
     """Render ``resample``/``trace`` and the reference over the camera path of ``view``
     (``frames`` views, ``step`` degrees of ``axis`` apart) and score them (module docstring).
 
     ``fld`` is the analytic field (phantoms) or None (S's Catmull-Rom interpolant); ``size``
     (W, H) overrides the view's image size; ``reference`` reuses a mesh already built for this
     volume and isovalue (else one is built with ``ref_factor``); ``params`` go to the resampler.
+    ``repeats`` renders every view that many times (:func:`render_path`); the timings are then
+    the median over passes with their spread (:func:`bench.study.spread.path_timings`).
     """
     iso = check_iso(volume, iso)
     if size is not None:
@@ -129,15 +132,17 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
     check_frames_memory(view.width, view.height, len(views))
     t0 = time.perf_counter()
     ref = reference if reference is not None else build_reference(volume, fld, iso, ref_factor)
-    renders, errors = [], []
-    for v in views:
-        r = render(volume, iso, v, resample, trace, factor, solver, skip, precision, material,
-                   **params)
+    errors = []
+
+    def measure(r):                     # before the next render: T's buffer is reused
         errors.append(measure_render(r, volume, iso, resample, trace, ref.field, params))
-        r.resampled = None              # T's buffer is reused by the next frame
-        renders.append(r)
+
+    renders = render_path(volume, iso, views, resample, trace, factor, solver, skip,
+                          precision, material, repeats=repeats, on_first=measure, **params)
     result = compare(renders, trace_path(ref, views, material), views,
                      (errors, float(np.ptp(volume.value_range))))
+    result.timings.update(path_timings(renders, repeats))
+    result.details["repeat_mismatches"] = sum(r.timings["repeat_mismatches"] for r in renders)
     result.timings["reference_build_s"] = ref.build_s if reference is None else 0.0
     result.timings["total_s"] = time.perf_counter() - t0
     p = {"volume": volume.name, "shape": list(volume.shape), "spacing": list(volume.spacing),
@@ -159,10 +164,32 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
 def render_path(volume: Volume, iso: float, views: list[View], resample: str = "catmull-rom",
                 trace: str = "tricubic", factor: float = DEFAULT_FACTOR, solver: str = "robust",
                 skip: bool = True, precision: str = "float32", material: Material = Material(),
-                **params) -> list:
-    """The method's :class:`methods.render.Render` of every view of a camera path."""
-    return [render(volume, iso, v, resample, trace, factor, solver, skip, precision, material,
-                   **params) for v in views]
+                repeats: int = 1, on_first=None, **params) -> list:
+    """The method's :class:`methods.render.Render` of every view of a camera path, rendered in
+    ``repeats`` passes over the path (:mod:`bench.study.spread`): the first pass's renders,
+    each with ``timings["samples"]`` (stage -> seconds of every pass) and
+    ``timings["repeat_mismatches"]`` (later passes not bit-identical to the first).
+    ``on_first(render)`` is called on every render of the first pass before the next render
+    (whose T reuses the buffer; its ``resampled`` is then dropped)."""
+    renders = []
+    for rep in range(int(repeats)):
+        for i, v in enumerate(views):
+            r = render(volume, iso, v, resample, trace, factor, solver, skip, precision,
+                       material, **params)
+            if rep == 0:
+                if on_first is not None:
+                    on_first(r)
+                r.resampled = None
+                r.timings["samples"] = {k: [r.timings[k]] for k in FRAME_STAGES}
+                r.timings["repeat_mismatches"] = 0
+                renders.append(r)
+                continue
+            first = renders[i]
+            for k in FRAME_STAGES:
+                first.timings["samples"][k].append(r.timings[k])
+            first.timings["repeat_mismatches"] += not bit_identical(first.hits, first.rgb,
+                                                                    r.hits, r.rgb)
+    return renders
 
 
 def trace_path(ref: ReferenceMesh, views: list[View], material: Material = Material()) -> list:

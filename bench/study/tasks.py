@@ -5,9 +5,10 @@
 
 1. :func:`task_reference` (per scene): the reference mesh, traced over the scene's camera path;
    writes the reference frames and pictures to the cache, returns their path.
-2. :func:`task_frames` (per scene x method x batch of frames): the method's renders of those
-   frames (hit buffers, linear RGB, per-stage timings, peak memory) and each frame's resampling
-   error (:func:`metrics.resampling_error.measure`, measured after the timed render).
+2. :func:`task_frames` (per scene x method x batch of frames x pass): the method's renders of
+   those frames (hit buffers, linear RGB, per-stage timings, peak memory) and, in pass 0, each
+   frame's resampling error (:func:`metrics.resampling_error.measure`, measured after the timed
+   render).
 3. :func:`task_finish` (per scene x method): the metrics over all frames
    (:func:`bench.study.scoring.score_frames`) and the pictures (:mod:`bench.study.pictures`);
    returns the record (:data:`reports.schema.RECORD_FIELDS`).
@@ -18,11 +19,18 @@ the Catmull-Rom interpolant (:func:`metrics.reference.catmull_rom_fine_sampler`)
 from the Catmull-Rom gradient at the vertices, no Newton polishing, traced with Embree on the
 same views and scored with the same metrics.
 
-*Timings* are per-frame means of :func:`methods.render.render`'s stages, measured after a
-warm-up render (an 8 x 8 image with the same kernels) so no numba JIT load is counted. *Peak
-memory*: :mod:`tracemalloc` (Python's allocators: numpy arrays and Python objects, not numba's
-internal temporaries), the peak above the level at the start of each frame's render, the
-largest over frames. tracemalloc is on only while the method renders.
+*Timings* are :func:`methods.render.render`'s stages, measured after a warm-up render (an
+8 x 8 image with the same kernels) so no numba JIT load is counted, over ``scene.repeats``
+passes: every frame is rendered that many times, each pass its own task, and the runner
+interleaves the passes (pass 0 of every method, then pass 1 of every method, ...), so that a
+slow spell of the shared machine falls on every method alike and each method's spread spans
+the run. Pass 0's images are kept (the others must be bit-identical: their digests are
+compared, ``details.repeat_mismatches`` counts those that are not), and each stage is reported
+as the median of its samples with min and max (:mod:`bench.study.spread`).
+*Peak memory*: :mod:`tracemalloc` (Python's allocators: numpy arrays and Python objects, not
+numba's internal temporaries), the peak above the level at the start of each render, the
+largest over frames and repeats. tracemalloc is on only while the method renders (every
+repeat alike).
 """
 
 from __future__ import annotations
@@ -45,6 +53,12 @@ from isobench.bench.study.cache import (
     write_json_entry,
 )
 from isobench.bench.study.scenes import MethodSpec, Scene
+from isobench.bench.study.spread import (
+    FRAME_STAGES,
+    loadavg_1min,
+    render_digest,
+    timing_record,
+)
 from isobench.methods.hits import HitBuffer
 from isobench.methods.render import check_iso, render
 from isobench.methods.shading import Material, shade
@@ -270,21 +284,27 @@ def _warm_mesh(vol, factor: int) -> None:
 
 
 def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
-                ref_path: str) -> dict:
-    """Stage 2: render ``frames`` (indices into the camera path) with ``method``; returns the
-    stacked hit buffers, RGB and per-frame timings (picklable arrays and numbers)."""
+                ref_path: str, repeat: int = 0) -> dict:
+    """Stage 2: pass ``repeat`` (0 .. scene.repeats - 1, :mod:`bench.study.spread`) over
+    ``frames`` (indices into the camera path) with ``method`` (the mesh is built anew in every
+    pass); returns per frame the stage timings and a digest of the render, the pass's build
+    time (mesh) and, for pass 0 only, the stacked hit buffers and RGB (picklable arrays and
+    numbers; :func:`merge_passes` joins the passes)."""
     vol = scene_volume(scene)
     views = [scene_views(scene)[i] for i in frames]
     material = Material()
-    out = {"frames": list(frames), "mask": [], "depth": [], "normal": [], "rgb": [],
-           "timings": [], "stats": {}, "resampling": None}
+    out = {"frames": list(frames), "repeat": int(repeat), "mask": [], "depth": [],
+           "normal": [], "rgb": [], "timings": [], "digests": [], "stats": {},
+           "build_s": None, "loadavg": loadavg_1min(), "resampling": None}
     if method.kind == "mesh":
         _warm_mesh(vol, int(method.factor))
         with _PeakMemory() as pm:
             mesh = _build_mesh(scene, method, vol)
         build_peak = pm.peak_mb
+        out["build_s"] = float(mesh.build_s)
         out["stats"].update(build_s=float(mesh.build_s), triangles=int(len(mesh.triangles)),
                             vertices=int(len(mesh.vertices)))
+        amortised = mesh.build_s / scene.frames
         for v in views:
             with _PeakMemory() as pm:
                 t0 = time.perf_counter()
@@ -292,34 +312,30 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
                 t1 = time.perf_counter()
                 rgb = shade(hits, material)
                 t2 = time.perf_counter()
-            out["timings"].append({"resample_s": mesh.build_s / scene.frames, "bounds_s": 0.0,
-                                   "trace_s": t1 - t0, "shade_s": t2 - t1,
-                                   "total_s": mesh.build_s / scene.frames + (t2 - t0),
-                                   "peak_mem_mb": max(pm.peak_mb, build_peak)})
-            _append(out, hits, rgb)
+            _add_frame(out, {"resample_s": amortised, "bounds_s": 0.0, "trace_s": t1 - t0,
+                             "shade_s": t2 - t1, "total_s": amortised + (t2 - t0)},
+                       max(pm.peak_mb, build_peak), hits, rgb)
     else:
         params = _method_params(scene, method)
         warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
         render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
                scene.solver, scene.skip, scene.precision, material, **params)
         tested = skipped = 0
-        out["resampling"] = []
-        truth = scene_field(scene, vol)
+        out["resampling"] = [] if repeat == 0 else None
+        truth = scene_field(scene, vol) if repeat == 0 else None
         for v in views:
             with _PeakMemory() as pm:
                 r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
                            scene.solver, scene.skip, scene.precision, material, **params)
-            out["resampling"].append(_resampling_error(r, vol, scene, method, truth))
-            t = dict(r.timings)
-            t["peak_mem_mb"] = pm.peak_mb
-            out["timings"].append(t)
+            if repeat == 0:
+                out["resampling"].append(_resampling_error(r, vol, scene, method, truth))
+            _add_frame(out, r.timings, pm.peak_mb, r.hits, r.rgb)
             tested += r.hits.stats["cells_tested"]
             skipped += r.hits.stats["cells_skipped"]
-            out["stats"].setdefault("t_shape", list(r.grid.shape))   # of the batch's first frame
-            _append(out, r.hits, r.rgb)
+            out["stats"].setdefault("t_shape", list(r.grid.shape))   # of the batch's first
         out["stats"].update(cells_tested=int(tested), cells_skipped=int(skipped))
     for k in ("mask", "depth", "normal", "rgb"):
-        out[k] = np.stack(out[k])
+        out[k] = np.stack(out[k]) if repeat == 0 else None
     return out
 
 
@@ -329,6 +345,40 @@ def _resampling_error(r, vol, scene: Scene, method: MethodSpec, truth) -> dict:
                              dict(method.params))
     r.resampled = None                  # T's buffer is reused by the next frame
     return moments
+
+
+def _add_frame(out: dict, stages: dict, peak_mb: float, hits: HitBuffer, rgb) -> None:
+    out["timings"].append({**{k: float(stages[k]) for k in FRAME_STAGES},
+                           "peak_mem_mb": float(peak_mb)})
+    out["digests"].append(render_digest(hits, rgb))
+    if out["repeat"] == 0:
+        _append(out, hits, rgb)
+
+
+def merge_passes(batches: list[dict]) -> tuple[list[dict], list[dict], list | None, float]:
+    """Join the results of :func:`task_frames` over frame batches and passes: returns pass 0's
+    batches (sorted by frame, with ``stats.repeat_mismatches``: renders of a later pass whose
+    digest differs from pass 0's), per frame of the path ``{stage: [seconds per pass],
+    "peak_mem_mb": largest}``, the mesh's build time per pass (None for ray casting) and the
+    median of the tasks' 1-minute load averages (None if unknown)."""
+    first = sorted((b for b in batches if b["repeat"] == 0), key=lambda b: b["frames"][0])
+    per_frame: dict[int, dict] = {}
+    digests: dict[int, str] = {}
+    mismatches = 0
+    builds = {}
+    for b in sorted(batches, key=lambda b: (b["repeat"], b["frames"][0])):
+        builds.setdefault(b["repeat"], b["build_s"])         # the pass's first batch
+        for f, t, d in zip(b["frames"], b["timings"], b["digests"]):
+            acc = per_frame.setdefault(f, {"peak_mem_mb": 0.0})
+            for k in FRAME_STAGES:
+                acc.setdefault(k, []).append(t[k])
+            acc["peak_mem_mb"] = max(acc["peak_mem_mb"], t["peak_mem_mb"])
+            mismatches += int(digests.setdefault(f, d) != d)
+    first[0]["stats"]["repeat_mismatches"] = mismatches
+    build_samples = None if builds.get(0) is None else [builds[r] for r in sorted(builds)]
+    loads = [b["loadavg"] for b in batches if b["loadavg"] is not None]
+    return (first, [per_frame[f] for f in sorted(per_frame)], build_samples,
+            float(np.median(loads)) if loads else None)
 
 
 def _append(out, hits, rgb):
@@ -371,10 +421,9 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
         raise RuntimeError(f"cache entry {ref_path}/meta.json vanished or went bad during the "
                            f"run")
     scales = meta["scales"]
-    batches = sorted(batches, key=lambda b: b["frames"][0])
+    batches, timings, build_samples, loadavg = merge_passes(batches)
     cat = {k: np.concatenate([b[k] for b in batches]) for k in ("mask", "depth", "normal",
                                                                    "rgb")}
-    timings = [t for b in batches for t in b["timings"]]
     views = scene_views(scene)
     L = lightness(cat["rgb"])
     S = sobel(L)
@@ -388,10 +437,7 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     metrics, details = score_frames(frames, (errors, float(np.ptp(vol.value_range)))
                                     if errors else None)
     metrics = {k: (metrics[k] if k in scene.metrics else None) for k in METRIC_KEYS}
-    mean_t = {k: float(np.mean([t[k] for t in timings]))
-              for k in ("resample_s", "bounds_s", "trace_s", "shade_s", "total_s")}
-    mean_t["build_s"] = float(batches[0]["stats"].get("build_s", 0.0))
-    mean_t["peak_mem_mb"] = float(max(t["peak_mem_mb"] for t in timings))
+    mean_t = timing_record(timings, build_samples, scene.repeats, loadavg)
     for b in batches[1:]:
         for k, v in b["stats"].items():
             if k.startswith("cells_"):
