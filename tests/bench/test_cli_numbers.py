@@ -48,7 +48,7 @@ def test_negative_values_either_form(command, option, value):
     assert "expected one argument" not in str(spaced[1])
     dest = option[2:].replace("-", "_")
     if spaced[0] == "ok":
-        got = spaced[1][dest]
+        got = spaced[1].get(dest, spaced[1].get(f"param_{dest}"))   # a method's parameter
         assert got == value if isinstance(got, str) else got == float(value)
     else:                   # rejected for its value, by name
         assert option in spaced[1] or dest in spaced[1], spaced[1]

@@ -27,7 +27,7 @@ def no_work(monkeypatch):
     """Fail the test if a command starts rendering (the output check must come first)."""
     def guard(*a, **k):
         raise WorkStarted("the command started its work before checking the output")
-    monkeypatch.setattr(render_cli, "render", guard)
+    monkeypatch.setattr("isobench.methods.render.render", guard)   # imported when used
     monkeypatch.setattr(score_cli, "_run", guard)
 
 
