@@ -11,7 +11,6 @@ import sys
 
 import pytest
 
-from isobench.bench.cli import render as render_cli
 from isobench.bench.cli import score as score_cli
 from isobench.bench.cli.main import main
 
