@@ -152,7 +152,8 @@ RECORD_FIELDS: dict[str, str] = {
     "label": "the method's label (module docstring), unique within the scene",
     "resample": "resampler name (registry), or 'marching-cubes' for the mesh competitor",
     "trace": "tracer name (registry), or 'embree' for the mesh competitor",
-    "kind": "'raycast' (LaMar et al.'s pipeline) or 'mesh' (marching cubes + Embree)",
+    "kind": "'raycast' (LaMar et al.'s pipeline), 'mesh' (marching cubes + Embree) or "
+            "'external' (a program judged like the methods: bench.study.external)",
     "series": "the series the record belongs to: any of 'matrix' (every resampler x tracer), "
               "'factor' (T factor sweep), 'r2' (Hardy R^2 sweep), 'mesh' (the competitor)",
     "params": "the method's parameters: factor, r2 (Hardy, resolved; null otherwise), solver, "
@@ -236,7 +237,7 @@ LOAD_KEYS = tuple(LOAD_FIELDS)
 
 TOP_LEVEL_KEYS = ("schema", "schema_version", "generated", "isobench_version", "code_version",
                   "paper", "environment", "run", "scenes", "catalog", "records")
-KINDS = ("raycast", "mesh")
+KINDS = ("raycast", "mesh", "external")
 SERIES = ("matrix", "factor", "r2", "mesh")
 _TIME_RE = re.compile(r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d(\.\d+)?Z$")
 

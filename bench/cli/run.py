@@ -19,6 +19,7 @@ from isobench.bench.cli.history import (
     trend_rows,
 )
 from isobench.bench.cli.render import add_view_arguments, finite_float, positive_float
+from isobench.bench.cli.score import add_external_arguments
 from isobench.bench.study.animation import check_frames
 from isobench.methods import registry
 from isobench.methods.errors import InputError
@@ -92,6 +93,24 @@ def _run_args(p) -> None:
     p.add_argument("-o", "--output", required=True, metavar="DIR",
                    help="output folder: results.json, results.csv, index.html, images/")
     add_history_arguments(p, "default: history.sqlite in the cache folder")
+    add_external_arguments(p, many=True)
+
+
+def external_table(args) -> dict | None:
+    """``--external`` / ``--external-name`` (paired in order) as a scene's ``[external]``
+    table ``{NAME: COMMAND}``, added to every scene; None where none is given."""
+    from isobench.bench.study.external import parse_external
+    commands, names = args.external or [], args.external_name or []
+    if len(names) > len(commands):
+        raise InputError(f"--external-name: {len(names)} names for {len(commands)} "
+                         f"--external programs")
+    table = {}
+    for i, cmd in enumerate(commands):
+        prog = parse_external(cmd, names[i] if i < len(names) else None)
+        if prog.name in table:
+            raise InputError(f"--external-name: the name {prog.name!r} is used twice")
+        table[prog.name] = cmd
+    return table or None
 
 
 def overrides(args) -> dict:
@@ -108,7 +127,8 @@ def overrides(args) -> dict:
             "rotate": list(parse_triplet(args.rotate)) if args.rotate else None,
             "factor": args.factor, "methods": args.methods, "sweeps": sweeps,
             "solver": args.solver, "precision": args.precision, "ref_factor": args.ref_factor,
-            "repeats": args.repeats}
+            "repeats": args.repeats, "external": getattr(args, "external", None) and
+            external_table(args)}
 
 
 def _executor(args):

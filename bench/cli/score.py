@@ -123,8 +123,33 @@ def _repeats(text: str) -> int:
     return v
 
 
+def add_external_arguments(p, many: bool = False) -> None:
+    """``--external "CMD ARGS..."`` and ``--external-name NAME`` (score: one; run: any number,
+    paired in order): a program judged like the methods (:mod:`bench.study.external`)."""
+    kw = {"action": "append"} if many else {}
+    p.add_argument("--external", metavar='"CMD ARGS..."', default=None, **kw,
+                   help="judge an external renderer: its argument template (no shell) with "
+                        "{volume} {volume_npy} {iso} {cameras} {out}; it writes "
+                        "{out}/frame_0000.exr ... with a Z channel (README: 'Judge your own "
+                        "renderer')")
+    p.add_argument("--external-name", metavar="NAME", default=None, **kw,
+                   help="its name in the results, as external:NAME (default: the program's "
+                        "file name)")
+
+
+def external_program(args):
+    """The ``--external`` program of ``score`` (checked), or None."""
+    if args.external is None:
+        if args.external_name is not None:
+            raise InputError("--external-name: goes with --external")
+        return None
+    from isobench.bench.study.external import parse_external
+    return parse_external(args.external, args.external_name)
+
+
 def _score_args(p) -> None:
     _args(p, 1, "256")
+    add_external_arguments(p)
     p.add_argument("--repeats", type=_repeats, default=DEFAULT_REPEATS,
                    help=f"render every frame this many times; timings are the median with "
                         f"min-max (default {DEFAULT_REPEATS})")
@@ -199,10 +224,30 @@ def _setup(args):
     return vol, fld, iso, view, mesh, entry
 
 
+def _run_external(args, program, vol, iso, view, mesh, entry):
+    from isobench.bench.study.animation import camera_path
+    from isobench.bench.study.external import score_external
+    views = camera_path(view, args.frames, args.step, args.axis)
+    s = score_external(vol, iso, program, views, mesh, getattr(args, "repeats", 1))
+    s.params = {"volume": vol.name, "shape": list(vol.shape), "spacing": list(vol.spacing),
+                "iso": iso, "method": program.label, "command": list(program.template),
+                "rotate": [view.yaw, view.pitch, view.roll], "size": [view.width, view.height],
+                "zoom": view.zoom, "frames": len(views), "step": float(args.step),
+                "axis": args.axis, "ref_factor": mesh.ref_factor,
+                "reference": f"{entry['kind']}: {entry['built_from']}",
+                "reference_triangles": int(len(mesh.triangles))}
+    s.timings["reference_build_s"] = mesh.build_s
+    s.reference = entry
+    return s
+
+
 def _run(args, keep_frames: bool):
     from isobench.bench.study.scoring import score
 
     vol, fld, iso, view, mesh, entry = _setup(args)
+    program = external_program(args) if hasattr(args, "external") else None
+    if program is not None:
+        return _run_external(args, program, vol, iso, view, mesh, entry)
     s = score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
               axis=args.axis, factor=args.factor, solver=args.solver,
               precision=args.precision, skip=not args.no_skip, ref_factor=mesh.ref_factor,

@@ -271,3 +271,70 @@ def render_external(program: ExternalProgram, volume: Volume, iso: float, views:
     return ExternalRun([f[0] for f in frames], [f[1] if has_rgb else None for f in frames],
                        has_n, has_rgb, wall, read_timings(out, len(views), program.name),
                        frames[0][2])
+
+
+#: The metrics that need the surface normal (without ``N.X N.Y N.Z`` they are not measured)
+NEEDS_NORMALS = ("normal_err_deg_mean", "flicker_free")
+#: The metrics that need a shaded image (colour, or normals that isobench shades)
+NEEDS_SHADING = ("sobel_energy", "flicker", "delta_e_mean", "delta_e_p95", "flip_mean")
+#: The metrics of T (an external program has none)
+NEEDS_T_PREFIX = "resample_"
+
+
+def not_measured(has_normals: bool, has_rgb: bool) -> set[str]:
+    """The metric keys an external program's frames cannot support (module docstring: what a
+    program does not provide is *not measured*, never zero), plus the resampling error."""
+    from isobench.reports.schema import METRIC_KEYS
+    out = {k for k in METRIC_KEYS if k.startswith(NEEDS_T_PREFIX)}
+    if not has_normals:
+        out |= set(NEEDS_NORMALS)
+    if not (has_normals or has_rgb):
+        out |= set(NEEDS_SHADING)
+    return out
+
+
+def frames_for_scoring(run: ExternalRun, material=None) -> list[tuple[HitBuffer, np.ndarray]]:
+    """Per frame the hit buffer and a linear RGB image to score: the program's colour, or its
+    hits shaded with isobench's material where it wrote normals but no colour, or black where
+    it wrote neither (those metrics are then :func:`not_measured`)."""
+    from isobench.methods.shading import Material, shade
+    material = material or Material()
+    out = []
+    for hits, rgb in zip(run.hits, run.rgb):
+        if rgb is None:
+            rgb = shade(hits, material) if run.has_normals else np.zeros(hits.shape + (3,))
+        out.append((hits, np.asarray(rgb, np.float64)))
+    return out
+
+
+def score_external(volume: Volume, iso: float, program: ExternalProgram, views: list[View],
+                   reference, repeats: int = 1, material=None):
+    """Score ``program`` over ``views`` against ``reference`` (a
+    :class:`metrics.reference.ReferenceMesh`) as :func:`bench.study.scoring.score` scores a
+    built-in method: the program runs ``repeats`` times (its timings' spread), the first run's
+    frames are scored, and the metrics it cannot support are None (:func:`not_measured`)."""
+    import tempfile
+    from types import SimpleNamespace
+
+    from isobench.bench.study.scoring import compare, trace_path
+    from isobench.bench.study.spread import path_timings
+    runs = []
+    for _ in range(int(repeats)):
+        with tempfile.TemporaryDirectory(prefix="isobench-external-") as work:
+            runs.append(render_external(program, volume, iso, views, Path(work)))
+    renders = []
+    zero = [0.0] * len(runs)
+    for i, ((hits, rgb), v) in enumerate(zip(frames_for_scoring(runs[0], material), views)):
+        per = [r.frame_s[i] if r.frame_s else r.wall_s / len(views) for r in runs]
+        t = {"resample_s": 0.0, "bounds_s": 0.0, "trace_s": per[0], "shade_s": 0.0,
+             "total_s": per[0], "samples": {"resample_s": zero, "bounds_s": zero,
+                                            "trace_s": per, "shade_s": zero, "total_s": per}}
+        renders.append(SimpleNamespace(hits=hits, rgb=rgb, timings=t,
+                                       grid=SimpleNamespace(plane=ImagePlane.of(volume, v))))
+    result = compare(renders, trace_path(reference, views, material), views)
+    result.timings.update(path_timings(renders, len(runs)))
+    missing = not_measured(runs[0].has_normals, runs[0].has_rgb)
+    result.metrics.update(dict.fromkeys(missing))
+    result.details.update(not_measured=sorted(missing), channels=runs[0].channels,
+                          external_wall_s=[r.wall_s for r in runs])
+    return result

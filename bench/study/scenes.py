@@ -48,6 +48,9 @@ key                 meaning (default)
                     competitor; ``NAME`` = [...] values of a resampler parameter that declares
                     sweep values (Hardy's ``r2``) for ``NAME_method`` (``RESAMPLE/tricubic``);
                     ``enabled`` = false switches them off
+``[external]``      ``NAME = "COMMAND TEMPLATE"``: external renderers judged like the methods,
+                    as ``external:NAME`` (:mod:`bench.study.external`: placeholders ``{volume}``,
+                    ``{volume_npy}``, ``{iso}``, ``{cameras}``, ``{out}``; no shell)
 ==================  ==============================================================================
 
 A *method string* is ``"RESAMPLE/TRACE"`` (registered names, see ``isobench methods``), with
@@ -65,6 +68,7 @@ printed line where it is absent).
 from __future__ import annotations
 
 import math
+import shlex
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -83,6 +87,8 @@ DATA_FRAMES = 6
 DEFAULT_DECIMATE = 2
 DEFAULT_SIZE = (160, 160)
 MESH = ("marching-cubes", "embree")
+#: the resample name of an external method (its trace is the program's name; bench.study.external)
+EXTERNAL = "external"
 MESH_LABEL = "marching-cubes/embree"
 #: the sweeps of every scene; each declared parameter with sweep values adds its own
 #: (:func:`default_sweeps`)
@@ -90,7 +96,7 @@ DEFAULT_SWEEPS = {"factor": [1.0, 2.0, 3.0], "factor_method": "catmull-rom/tricu
                   "mesh": [1.0, 2.0]}
 SCENE_KEYS = ("name", "description", "volume", "shape", "spacing", "iso", "size", "factor",
               "methods", "metrics", "reference", "ref_factor", "solver", "precision", "skip",
-              "camera", "sweeps", "decimate", "prefilter", "repeats")
+              "camera", "sweeps", "decimate", "prefilter", "repeats", "external")
 CAMERA_KEYS = ("rotate", "frames", "step", "axis", "zoom")
 SWEEP_KEYS = ("enabled", "factor", "factor_method", "mesh")
 REFERENCES = REFERENCE_KINDS
@@ -115,9 +121,12 @@ class MethodSpec:
     params: tuple[tuple[str, float], ...] = ()
     series: tuple[str, ...] = ("matrix",)
     default_factor: float = DEFAULT_FACTOR
+    command: tuple[str, ...] = ()
 
     @property
     def kind(self) -> str:
+        if self.resample == EXTERNAL:
+            return "external"
         return "mesh" if (self.resample, self.trace) == MESH else "raycast"
 
     @property
@@ -131,7 +140,9 @@ class MethodSpec:
     @property
     def label(self) -> str:
         """``RESAMPLE/TRACE[@factor=F,NAME=V...]`` (parameters that differ from the defaults;
-        the mesh always names its factor)."""
+        the mesh always names its factor); ``external:NAME`` for an external program."""
+        if self.kind == "external":
+            return f"{EXTERNAL}:{self.trace}"
         parts = []
         if self.kind == "mesh" or self.factor != self.default_factor:
             parts.append(f"factor={self.factor:g}")
@@ -140,7 +151,7 @@ class MethodSpec:
         return f"{base}@{','.join(parts)}" if parts else base
 
     def identity(self) -> tuple:
-        return (self.resample, self.trace, float(self.factor), self.params)
+        return (self.resample, self.trace, float(self.factor), self.params, self.command)
 
     def with_param(self, name: str, value: float) -> MethodSpec:
         params = dict(self.params)
@@ -357,6 +368,22 @@ def expand_methods(items, default_factor: float, sweeps: dict, what: str = "meth
     return tuple(specs)
 
 
+def external_methods(table, what: str = "external") -> tuple[MethodSpec, ...]:
+    """The scene's external programs (``[external]``: ``NAME = "COMMAND TEMPLATE"``,
+    :mod:`bench.study.external`) as methods ``external:NAME``; None or empty: none."""
+    from isobench.bench.study.external import parse_external
+    if not table:
+        return ()
+    if not isinstance(table, dict) or not all(isinstance(k, str) and isinstance(v, str)
+                                              for k, v in table.items()):
+        raise InputError(f"{what}: expected a table NAME = \"COMMAND TEMPLATE\", got {table!r}")
+    out = []
+    for name, command in table.items():
+        prog = parse_external(command, name, f"{what}.{name}")
+        out.append(MethodSpec(EXTERNAL, prog.name, 1.0, (), ("external",), 1.0, prog.template))
+    return tuple(out)
+
+
 def _swept_params(sweeps: dict) -> list[str]:
     return [k for k in sweeps if k not in SWEEP_KEYS and not k.endswith("_method")]
 
@@ -447,6 +474,8 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
             continue
         if k == "sweeps" and v is True and isinstance(d.get("sweeps"), dict):
             d["sweeps"] = {**d["sweeps"], "enabled": True}
+        elif k == "external" and isinstance(d.get("external"), dict):
+            d["external"] = {**d["external"], **v}            # the command line's are added
         else:
             (cam if k in CAMERA_KEYS else d)[k] = v
     volume = d.get("volume")
@@ -537,7 +566,8 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
     zoom = _number(cam.get("zoom", cam_zoom), _where(src, "camera.zoom"), positive=True)
     sweeps = _parse_sweeps(d.get("sweeps"), src)
     items = d.get("methods", "all")
-    methods = expand_methods(items, factor, sweeps, _where(src, "methods"))
+    methods = expand_methods(items, factor, sweeps, _where(src, "methods")) + \
+        external_methods(d.get("external"), _where(src, "external"))
     return Scene(name=sc_name.strip(), volume=volume, iso=iso, description=description,
                  shape=shape, spacing=spacing, size=size, factor=factor, methods=methods,
                  metrics=tuple(metrics), reference=reference, ref_factor=ref_factor,
@@ -552,7 +582,8 @@ def scene_to_dict(scene: Scene) -> dict:
     by label, the sweeps already expanded into them): what a baseline stores."""
     d = {"name": scene.name, "description": scene.description, "volume": scene.volume,
          "iso": scene.iso, "size": list(scene.size), "factor": scene.factor,
-         "methods": [m.label for m in scene.methods], "metrics": list(scene.metrics),
+         "methods": [m.label for m in scene.methods if m.kind != "external"],
+         "metrics": list(scene.metrics),
          "reference": scene.reference, "ref_factor": scene.ref_factor, "solver": scene.solver,
          "precision": scene.precision, "skip": scene.skip, "repeats": scene.repeats,
          "camera": scene.camera(), "sweeps": False}
@@ -562,4 +593,7 @@ def scene_to_dict(scene: Scene) -> dict:
         d["shape"] = list(scene.shape)
     if scene.spacing is not None:
         d["spacing"] = list(scene.spacing)
+    ext = {m.trace: shlex.join(m.command) for m in scene.methods if m.kind == "external"}
+    if ext:
+        d["external"] = ext
     return d

@@ -296,7 +296,9 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
     out = {"frames": list(frames), "repeat": int(repeat), "mask": [], "depth": [],
            "normal": [], "rgb": [], "timings": [], "digests": [], "stats": {},
            "build_s": None, "loadavg": loadavg_1min(), "resampling": None}
-    if method.kind == "mesh":
+    if method.kind == "external":
+        _external_frames(out, scene, method, vol, views, material)
+    elif method.kind == "mesh":
         _warm_mesh(vol, int(method.factor))
         with _PeakMemory() as pm:
             mesh = _build_mesh(scene, method, vol)
@@ -337,6 +339,24 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
     for k in ("mask", "depth", "normal", "rgb"):
         out[k] = np.stack(out[k]) if repeat == 0 else None
     return out
+
+
+def _external_frames(out: dict, scene: Scene, method: MethodSpec, vol, views, material):
+    """An external program's frames (:mod:`bench.study.external`): run once per pass over the
+    batch's views; per frame its time is the program's own (``timings.json``) or its wall
+    time divided by the frames, all of it counted as ``trace_s``."""
+    import tempfile
+
+    from isobench.bench.study.external import ExternalProgram, frames_for_scoring, render_external
+    prog = ExternalProgram(method.command, method.trace)
+    with tempfile.TemporaryDirectory(prefix="isobench-external-") as work:
+        run = render_external(prog, vol, scene.iso, views, Path(work))
+    per = run.frame_s or [run.wall_s / len(views)] * len(views)
+    for (hits, rgb), t in zip(frames_for_scoring(run, material), per):
+        _add_frame(out, {"resample_s": 0.0, "bounds_s": 0.0, "trace_s": t, "shade_s": 0.0,
+                         "total_s": t}, 0.0, hits, rgb)
+    out["stats"].update(external_wall_s=float(run.wall_s), has_normals=run.has_normals,
+                        has_rgb=run.has_rgb, channels=run.channels)
 
 
 def _resampling_error(r, vol, scene: Scene, method: MethodSpec, truth) -> dict:
@@ -393,7 +413,10 @@ def _append(out, hits, rgb):
 def _resolved_params(scene: Scene, method: MethodSpec, vol) -> dict:
     p = {"factor": float(method.factor), "solver": scene.solver,
          "precision": scene.precision, "skip": scene.skip}
-    if method.kind != "mesh":
+    if method.kind == "external":
+        import shlex
+        p.update(solver=None, precision=None, skip=None, command=shlex.join(method.command))
+    elif method.kind != "mesh":
         # every parameter the resampler declares, given or its default for this volume
         p.update(method.resampler.resolve_params(dict(method.params), vol.world_scale))
     else:
@@ -437,6 +460,12 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     metrics, details = score_frames(frames, (errors, float(np.ptp(vol.value_range)))
                                     if errors else None)
     metrics = {k: (metrics[k] if k in scene.metrics else None) for k in METRIC_KEYS}
+    if method.kind == "external":
+        from isobench.bench.study.external import not_measured
+        missing = not_measured(batches[0]["stats"]["has_normals"],
+                               batches[0]["stats"]["has_rgb"])
+        metrics.update(dict.fromkeys(missing))
+        details["not_measured"] = sorted(missing)
     mean_t = timing_record(timings, build_samples, scene.repeats, loadavg)
     for b in batches[1:]:
         for k, v in b["stats"].items():

@@ -30,6 +30,8 @@ _WORDS = {None: "the phantom's analytic field and gradient",
 
 def method_interpolants(method: MethodSpec) -> set[str]:
     """The interpolants a method evaluates (module docstring)."""
+    if method.kind == "external":
+        return set()                  # unknown: an external program's own business
     if method.kind == "mesh":
         return {"trilinear" if method.factor == 1 else "catmull-rom"}
     return {method.resampler.interpolant_name, method.tracer.interpolant_name}

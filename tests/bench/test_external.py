@@ -172,3 +172,120 @@ def test_read_frame_accepts_inf_and_large_as_miss(tmp_path):
     hits, rgb, names = read_frame(tmp_path / "f.exr", View(width=2, height=2), "p", 0)
     assert hits.mask.tolist() == [[True, False], [False, True]] and rgb is None
     assert hits.depth[0, 0] == 1.5 and np.isnan(hits.depth[0, 1])
+
+
+# -- in score, run, the report and check -------------------------------------------------------
+
+def _api(name="api"):
+    return (f"{PY} {HERE / 'api_renderer.py'} {{volume_npy}} {{iso}} {{cameras}} {{out}} "
+            f"catmull-rom tricubic")
+
+
+def _mesh():
+    return f"{PY} {HERE / 'mesh_renderer.py'} {{volume_npy}} {{iso}} {{cameras}} {{out}}"
+
+
+def _score_json(capsys, argv):
+    from isobench.bench.cli.main import main
+    assert main(argv) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+SCORE = ["score", "sphere", "--size", "48x40", "--frames", "2", "--repeats", "1", "--json"]
+
+
+def test_score_judges_an_external_program_like_the_builtin(capsys):
+    builtin = _score_json(capsys, SCORE + ["--resample", "catmull-rom", "--trace", "tricubic"])
+    ext = _score_json(capsys, SCORE + ["--external", _api(), "--external-name", "api"])
+    assert ext["params"]["method"] == "external:api"
+    assert ext["reference"] == builtin["reference"]
+    assert sorted(ext["details"]["not_measured"]) == sorted(
+        k for k in builtin["metrics"] if k.startswith("resample_"))
+    for k, v in builtin["metrics"].items():
+        if k.startswith("resample_"):
+            assert ext["metrics"][k] is None
+        elif v is None:
+            assert ext["metrics"][k] is None
+        else:              # the same frames, through EXR's float32 depth and colour
+            assert ext["metrics"][k] == pytest.approx(v, rel=1e-4, abs=1e-6), k
+
+
+def test_what_a_program_does_not_write_is_not_measured(capsys, tmp_path):
+    script = tmp_path / "zonly.py"
+    script.write_text(
+        "import sys, json, pathlib, numpy as np, OpenImageIO as oiio\n"
+        f"sys.path.insert(0, {str(HERE)!r})\n"
+        "import mesh_renderer\n"
+        "npy, iso, cams, out = sys.argv[1:5]\n"
+        "mesh_renderer.main(npy, iso, cams, out)\n"
+        "for f in pathlib.Path(out).glob('frame_*.exr'):\n"
+        "    inp = oiio.ImageInput.open(str(f)); px = inp.read_image(oiio.FLOAT); inp.close()\n"
+        "    z = np.ascontiguousarray(px[..., :1])\n"
+        "    spec = oiio.ImageSpec(z.shape[1], z.shape[0], 1, oiio.FLOAT)\n"
+        "    spec.channelnames = ('Z',)\n"
+        "    o = oiio.ImageOutput.create(str(f)); o.open(str(f), spec); o.write_image(z)\n"
+        "    o.close()\n")
+    ext = _score_json(capsys, SCORE + ["--external",
+                                       f"{PY} {script} {{volume_npy}} {{iso}} {{cameras}} {{out}}"])
+    for k in ("normal_err_deg_mean", "sobel_energy", "delta_e_mean", "flicker_free", "flicker"):
+        assert ext["metrics"][k] is None and k in ext["details"]["not_measured"]
+    assert ext["metrics"]["depth_err_mean"] is not None and ext["metrics"]["coverage_fn"] < 0.05
+
+
+TINY = """
+name = "ext-torus"
+volume = "torus"
+shape = [20, 20, 20]
+size = [40, 40]
+methods = ["trilinear/trilinear", "catmull-rom/tricubic"]
+ref_factor = 2
+sweeps = false
+repeats = 1
+[camera]
+rotate = [20, 30, 0]
+frames = 2
+"""
+
+
+def test_run_report_and_check_with_external_programs(tmp_path, capsys):
+    from isobench.bench.cli.main import main
+    from isobench.bench.study.scene_files import load_scenes
+    from isobench.bench.study.scenes import scene_to_dict
+    scene = tmp_path / "s.toml"
+    scene.write_text(TINY + f'[external]\nskimage-embree = "{_mesh()}"\n')
+    out = tmp_path / "out"
+    assert main(["run", str(scene), "-q", "-o", str(out), "--no-history",
+                 "--external", _api(), "--external-name", "api"]) == 0
+    res = json.loads((out / "results.json").read_text())
+    recs = {r["label"]: r for r in res["records"]}
+    assert {"external:api", "external:skimage-embree"} <= set(recs)
+    api, cr = recs["external:api"], recs["catmull-rom/tricubic"]
+    assert api["kind"] == "external" and not api["judged_by_own_interpolant"]
+    assert api["metrics"]["depth_err_mean"] == pytest.approx(cr["metrics"]["depth_err_mean"],
+                                                             rel=1e-4)
+    mesh = recs["external:skimage-embree"]
+    assert mesh["metrics"]["normal_err_deg_mean"] is not None
+    assert mesh["metrics"]["resample_rms_vs_truth"] is None
+    assert "external:skimage-embree" in (out / "index.html").read_text()
+    # the scene (with its programs) round-trips, and check gates the programs too
+    sc = load_scenes(scene)[0]
+    assert scene_to_dict(sc)["external"] == {"skimage-embree": _mesh()}
+    base = tmp_path / "base.json"
+    assert main(["check", "--baseline", str(base), "--update", "--scenes", str(scene), "-q",
+                 "--no-history"]) == 0
+    capsys.readouterr()
+    assert main(["check", "--baseline", str(base), "-q", "--all", "--no-history"]) == 0
+    assert "external:skimage-embree" in capsys.readouterr().out
+
+
+def test_a_failing_program_in_run_is_one_line_and_no_results(tmp_path, capsys):
+    from isobench.bench.cli.main import main
+    scene = tmp_path / "s.toml"
+    scene.write_text(TINY)
+    out = tmp_path / "out"
+    bad = _program(tmp_path, "sys.exit(4)\n")
+    assert main(["run", str(scene), "-q", "-o", str(out), "--no-history",
+                 "--external", bad, "--external-name", "bad"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "external program bad" in err[0] and "status 4" in err[0]
+    assert not (out / "results.json").exists()
