@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import statistics
 
-import numpy as np
-
 DEFAULT_REPEATS = 3
 FRAME_STAGES = ("resample_s", "bounds_s", "trace_s", "shade_s", "total_s")
 SPREAD_STAGES = FRAME_STAGES + ("build_s",)
@@ -74,6 +72,8 @@ def render_digest(hits, rgb) -> str:
     two renders have the same digest exactly when they are identical bit for bit (but for a
     hash collision)."""
     import hashlib
+
+    import numpy as np
     h = hashlib.sha256()
     for a in (hits.mask, hits.depth, hits.normal, rgb):
         a = np.ascontiguousarray(a)
@@ -85,6 +85,7 @@ def render_digest(hits, rgb) -> str:
 def bit_identical(hits_a, rgb_a, hits_b, rgb_b) -> bool:
     """Whether two renders of one view are identical bit for bit: hit mask, depth, normal and
     RGB (their bytes, so NaNs and signed zeros count too)."""
+    import numpy as np
     return all(np.ascontiguousarray(a).tobytes() == np.ascontiguousarray(b).tobytes()
                for a, b in ((hits_a.mask, hits_b.mask), (hits_a.depth, hits_b.depth),
                             (hits_a.normal, hits_b.normal), (rgb_a, rgb_b)))
