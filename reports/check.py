@@ -232,6 +232,9 @@ def _check_records_cover_scenes(scenes: list[dict], keys: set) -> None:
             continue            # the scene parser names what is wrong (scene_from_dict)
         names.add(name)
         declared.update((name, str(m)) for m in methods)
+        external = sc.get("external") or {}          # [external] NAME = TEMPLATE
+        if isinstance(external, dict):
+            declared.update((name, f"external:{n}") for n in external)
     if not names:
         return
     for scene, label in sorted(keys - declared):

@@ -318,6 +318,8 @@ def score_external(volume: Volume, iso: float, program: ExternalProgram, views: 
 
     from isobench.bench.study.scoring import compare, trace_path
     from isobench.bench.study.spread import path_timings
+    from isobench.methods.shading import Material
+    material = material or Material()
     runs = []
     for _ in range(int(repeats)):
         with tempfile.TemporaryDirectory(prefix="isobench-external-") as work:

@@ -4,6 +4,7 @@ a plain marching-cubes + Embree program scored against the reference, and every 
 can fail, each one line naming the program and the frame."""
 
 import json
+import shlex
 import sys
 from pathlib import Path
 
@@ -269,7 +270,9 @@ def test_run_report_and_check_with_external_programs(tmp_path, capsys):
     assert "external:skimage-embree" in (out / "index.html").read_text()
     # the scene (with its programs) round-trips, and check gates the programs too
     sc = load_scenes(scene)[0]
-    assert scene_to_dict(sc)["external"] == {"skimage-embree": _mesh()}
+    stored = scene_to_dict(sc)["external"]
+    assert list(stored) == ["skimage-embree"]
+    assert shlex.split(stored["skimage-embree"]) == shlex.split(_mesh())      # the same argv
     base = tmp_path / "base.json"
     assert main(["check", "--baseline", str(base), "--update", "--scenes", str(scene), "-q",
                  "--no-history"]) == 0
