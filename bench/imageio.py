@@ -93,5 +93,7 @@ def read_image(path) -> tuple[np.ndarray, list[str]]:
         pixels = inp.read_image(oiio.FLOAT)
     finally:
         inp.close()
+    if pixels is None:
+        raise InputError(f"image {path}: malformed pixel data ({oiio.geterror()})")
     return np.asarray(pixels).reshape(spec.height, spec.width, spec.nchannels), \
         list(spec.channelnames)

@@ -265,9 +265,21 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
             "bars": bars, "n_records": len(records)}
 
 
-def render_report(results: dict, assets: dict, out_dir) -> Path:
+def _history_section(series: dict | None, out_dir: Path) -> dict | None:
+    """The history section's data: its chart and the steps beyond the recorded spread."""
+    if not series:
+        return None
+    from isobench.reports.history import history_figure, history_steps
+    fig = history_figure(series, out_dir / "figures" / "history.svg")
+    runs = {p["run_id"] for pts in series.values() for p in pts}
+    return {"figure": Path(fig).relative_to(out_dir).as_posix(), "runs": len(runs),
+            "steps": history_steps(series)}
+
+
+def render_report(results: dict, assets: dict, out_dir, history: dict | None = None) -> Path:
     """Write ``out_dir/index.html`` (and ``out_dir/figures/``) for ``results`` and the
-    pictures in ``assets`` (module docstring); returns the page's path."""
+    pictures in ``assets`` (module docstring); returns the page's path. ``history``: the
+    results history's series (:mod:`reports.history`), shown in a section of their own."""
     import jinja2
 
     validate(results)
@@ -284,13 +296,14 @@ def render_report(results: dict, assets: dict, out_dir) -> Path:
     env_ = results["environment"]
     run = results["run"]
     perf = perf_section(out_dir, env_)
+    hist = _history_section(history, out_dir)
     html = env.get_template("report.html").render(
         results=results, scenes=scenes, views=VIEWS, catalog=cat, paper=results["paper"],
         env_rows=_env_rows(env_), load_rows=_load_rows(run),
         packages=sorted((env_.get("packages") or {}).items()),
         metric_defs=[(k, METRIC_LABELS.get(k, k), v) for k, v in METRIC_FIELDS.items()],
         timing_defs=list(TIMING_FIELDS.items()), run=run, fmt=fmt,
-        n_records=len(results["records"]), perf=perf)
+        n_records=len(results["records"]), perf=perf, history=hist)
     path = out_dir / "index.html"
     _atomic_write(path, html.encode("utf-8"))
     return path

@@ -187,15 +187,15 @@ def run_run(args) -> int:
     scenes = resolve(args.scenes, overrides(args),
                      {"decimate": getattr(args, "decimate", None),
                       "prefilter": getattr(args, "prefilter", None)})
+    hist = history_path(args, None if args.no_cache else (args.cache_dir or out / ".cache"))
     with _executor(args) as ex:
         results = run_matrix(scenes, out, ex, cache_dir=args.cache_dir,
                              use_cache=not args.no_cache, progress=not args.quiet,
                              frame_batch=args.frame_batch, report=not args.no_report,
-                             command=shlex.join(["isobench", *sys.argv[1:]]))
+                             command=shlex.join(["isobench", *sys.argv[1:]]), history=hist)
     _print_summary(results)
     run = results["run"]
-    hist = history_path(args, run["cache"])
-    if record(results, hist, "run") is not None:
+    if hist is not None:
         print(f"appended to the history {hist}")
     print(f"{len(results['records'])} records ({run['computed_records']} computed, "
           f"{run['cached_records']} from cache) in {time.perf_counter() - t0:.1f} s; wrote "

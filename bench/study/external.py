@@ -202,25 +202,19 @@ def run_program(program: ExternalProgram, inputs: dict,
 
 def read_frame(path: Path, view: View, program: str, index: int):
     """(HitBuffer, rgb or None, channel names) of one frame file (module docstring)."""
-    import OpenImageIO as oiio
+    from isobench.bench.imageio import read_image
     where = f"external program {program}, frame {index} ({path.name})"
     if not path.is_file():
         raise InputError(f"{where}: missing")
-    inp = oiio.ImageInput.open(str(path))
-    if inp is None:
-        raise InputError(f"{where}: not a readable image ({oiio.geterror().strip()})")
     try:
-        spec = inp.spec()
-        pixels = inp.read_image(oiio.FLOAT)
-    finally:
-        inp.close()
-    if pixels is None:
-        raise InputError(f"{where}: malformed pixel data")
-    if (spec.width, spec.height) != (view.width, view.height):
-        raise InputError(f"{where}: {spec.width}x{spec.height} pixels, expected "
-                         f"{view.width}x{view.height}")
-    names = list(spec.channelnames)
-    px = np.asarray(pixels, np.float32).reshape(spec.height, spec.width, spec.nchannels)
+        px, names = read_image(path)
+    except InputError as exc:
+        reason = str(exc).partition(": ")[2].strip()
+        raise InputError(f"{where}: not a readable image ({reason})") from None
+    h, w = px.shape[:2]
+    if (w, h) != (view.width, view.height):
+        raise InputError(f"{where}: {w}x{h} pixels, expected {view.width}x{view.height}")
+    px = np.asarray(px, np.float32)
     if "Z" not in names:
         raise InputError(f"{where}: no Z channel (has {', '.join(names) or 'none'})")
     z = px[..., names.index("Z")].astype(np.float64)

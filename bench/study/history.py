@@ -240,6 +240,28 @@ class History:
                 self.db.execute(f"SELECT {', '.join(cols)} FROM runs ORDER BY time, id")]
 
 
+#: The quantities the report's history section shows.
+REPORT_QUANTITIES = ("sobel_energy", "flicker", "depth_err_mean", "timings.total_s")
+
+
+def record_and_series(results: dict, path: Path, kind: str = "run",
+                      quantities=REPORT_QUANTITIES, last: int = 20) -> dict:
+    """Append ``results`` to the history at ``path`` and return, for the report, the series of
+    its records' ``quantities`` over the last ``last`` recorded runs (plain data: (scene,
+    method, quantity) -> points, :func:`plain`)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with History(path) as h:
+        h.append(results, kind)
+        ids = {r["id"] for r in h.runs()[-last:]}
+        series = {}
+        for rec in results["records"]:
+            for q in quantities:
+                pts = [p for p in h.series(rec["scene"], rec["label"], q) if p.run_id in ids]
+                if pts:
+                    series[(rec["scene"], rec["label"], q)] = plain(pts)
+    return series
+
+
 def plain(points: list[Point]) -> list[dict]:
     """Points as plain dicts (for the report, which takes plain data)."""
     return [json.loads(json.dumps(p.__dict__)) | {"label": p.label} for p in points]

@@ -187,7 +187,7 @@ class _Progress:
 def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
                cache_dir=None, use_cache: bool = True, progress: bool = True,
                frame_batch: int | None = None, report: bool = True,
-               command: str = "") -> dict:
+               command: str = "", history=None) -> dict:
     """Run every scene x method (module docstring); write ``out_dir``/results.json,
     results.csv, index.html and the pictures; return the results document
     (:mod:`reports.schema`).
@@ -199,7 +199,9 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
     anything is written; an output folder (or cache folder) that cannot be written raises
     :class:`reports.files.OutputError` before any work; the output folder is locked for the
     run (:func:`bench.study.lock.folder_lock`: a second run into it is an
-    :class:`InputError` naming the process that holds it).
+    :class:`InputError` naming the process that holds it). ``history`` (a path, or None):
+    the results history (:mod:`bench.study.history`) the run is appended to before the report
+    is written, whose trends the report then shows.
     """
     t_start = time.perf_counter()
     load = LoadMeter()
@@ -217,7 +219,7 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
         check_writable(cache_dir, "--cache-dir")
     with folder_lock(out_dir):
         return _run_locked(scenes, out_dir, executor, cache_dir, use_cache, progress,
-                           frame_batch, report, command, t_start, load)
+                           frame_batch, report, command, t_start, load, history)
 
 
 def _cached_record(record_dir: Path) -> dict | None:
@@ -229,7 +231,7 @@ def _cached_record(record_dir: Path) -> dict | None:
 
 
 def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress, frame_batch,
-                report, command, t_start, load) -> dict:
+                report, command, t_start, load, history) -> dict:
     import tempfile
 
     from isobench.reports.schema import validate
@@ -322,9 +324,13 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
         results = json_safe(results)
         validate(results)
         write_results(out_dir, results)
+        series = None
+        if history is not None:
+            from isobench.bench.study.history import record_and_series
+            series = record_and_series(results, Path(history))
         if report:
             from isobench.reports.html import render_report
-            render_report(results, assets, out_dir)
+            render_report(results, assets, out_dir, history=series)
         return results
     finally:
         if tmp_cache is not None:

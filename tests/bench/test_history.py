@@ -203,3 +203,9 @@ def test_runs_and_checks_are_recorded(tmp_path, capsys):
     capsys.readouterr()
     assert main(["history", "--history", str(hist), "--scene", "hist-sphere"]) == 0
     assert "3 runs in" in capsys.readouterr().out
+    # the report shows the history it was appended to
+    assert main(["run", str(scene), "-q", "-o", str(tmp_path / "o3"), "--history",
+                 str(hist)]) == 0
+    html = (tmp_path / "o3" / "index.html").read_text()
+    assert 'id="history"' in html and "last 4 recorded runs" in html
+    assert (tmp_path / "o3" / "figures" / "history.svg").is_file()
