@@ -335,7 +335,8 @@ def _register_builtins() -> None:
                        ("cardano", "the paper's Cardan formula (Sec. 5, eqs. 5-6)"),
                        ("robust32", "robust with float32 coefficients"),
                        ("cardano32", "Cardan's formula in float32 arithmetic")):
-        register_solver(SolverSpec(name, f"{roots}:{name}_in", what,
+        module = f"{roots}32" if name.endswith("32") else roots
+        register_solver(SolverSpec(name, f"{module}:{name}_in", what,
                                    "LaMar, Hamann & Joy 1999, Sec. 5"))
 
 

@@ -91,7 +91,8 @@ def ray_crossings(res, iso: float, tracer: str = "tricubic", solver: str = "robu
     import importlib
 
     from isobench.methods import registry
-    from isobench.methods.casting.roots import ROOT_SOLVERS, ROOT_SOLVERS32
+    from isobench.methods.casting.roots import ROOT_SOLVERS
+    from isobench.methods.casting.roots32 import ROOT_SOLVERS32
     from isobench.methods.resamplers.shared import ray_major
 
     mod = importlib.import_module(registry.get_tracer(tracer).module)

@@ -275,7 +275,8 @@ def kernel_cache_dir() -> Path:
 
 _KERNELS: dict = {}
 _DEPENDENCIES = ("isobench.methods.resamplers.shared", "isobench.methods.catmull_rom",
-                 "isobench.methods.casting.bounds")
+                 "isobench.methods.casting.bounds",
+                 "isobench.methods.casting.roots")     # the float32 solvers call robust_in
 
 
 def _dependency_digest(tracer_module: str, solver_module: str) -> str:
