@@ -322,6 +322,16 @@ def _register_builtins() -> None:
         (Param("r2", f"{resamplers}.hardy:default_r2", positive_number,
                "Hardy's R^2 in squared S voxel units (default: Franke's rule)", (0.25, 2.5)),),
         field=f"{fields}:HardyField"))
+    register_resampler(ResamplerSpec(
+        "lanczos3", f"{resamplers}.lanczos:resample_lanczos3",
+        "Lanczos-3 windowed sinc, 6 taps per axis (216-point stencil), weights normalised",
+        "Duchon 1979; Turkowski 1990", s_bound=f"{resamplers}.lanczos:cell_bounds",
+        field=f"{resamplers}.lanczos:lanczos_field"))
+    register_resampler(ResamplerSpec(
+        "bspline3", f"{resamplers}.bspline:resample_bspline3",
+        "interpolating cubic B-spline (prefiltered coefficients, C2), 64-point stencil",
+        "Unser, Aldroubi & Eden 1991", s_bound=f"{resamplers}.bspline:cell_bounds",
+        field=f"{resamplers}.bspline:bspline_field"))
     register_tracer(TracerSpec(
         "trilinear", f"{tracers}.trilinear", "trilinear cells: a linear segment per cell",
         "LaMar, Hamann & Joy 1999, Secs. 1, 5", overshoot=1.0,
