@@ -65,10 +65,15 @@ def lanczos_weights(t, out):
         out[m] /= total
 
 
+def _sinc_np(x):
+    """np.sinc with exact zeros at the non-zero integers (as :func:`_sinc`)."""
+    return np.where((x == np.floor(x)) & (x != 0.0), 0.0, np.sinc(x))
+
+
 def kernel(x):
     """L(x) = sinc(x) sinc(x/3) for |x| < 3, else 0 (numpy, vectorised)."""
     x = np.asarray(x, np.float64)
-    return np.where(np.abs(x) < A, np.sinc(x) * np.sinc(x / A), 0.0)
+    return np.where(np.abs(x) < A, _sinc_np(x) * _sinc_np(x / A), 0.0)
 
 
 def _dsinc(x):
@@ -82,7 +87,7 @@ def weights_and_derivatives(t):
     """Normalised weights (N, 6) at fractions t (N,) and their derivatives d/dt."""
     x = np.asarray(t, np.float64)[:, None] - (LO + np.arange(TAPS))[None, :]
     inside = np.abs(x) < A
-    raw = np.where(inside, np.sinc(x) * np.sinc(x / A), 0.0)
+    raw = np.where(inside, _sinc_np(x) * _sinc_np(x / A), 0.0)
     draw = np.where(inside, _dsinc(x) * np.sinc(x / A) + np.sinc(x) * _dsinc(x / A) / A, 0.0)
     n = raw.sum(1, keepdims=True)
     dn = draw.sum(1, keepdims=True)
