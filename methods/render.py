@@ -25,6 +25,7 @@ from isobench.methods.casting.bounds import (
 from isobench.methods.casting.caster import PROFILE_SNAP, kernel_for, run_kernel
 from isobench.methods.casting.sparse import SparsePlan
 from isobench.methods.errors import InputError
+from isobench.methods.gradients import central_gradient, check_gradient, sparse_holds_central
 from isobench.methods.hits import HitBuffer
 from isobench.methods.resamplers.shared import ray_major
 from isobench.methods.shading import Material, shade
@@ -106,15 +107,18 @@ class CastResult:
 
 
 def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
-         skip: bool = True) -> HitBuffer:
+         skip: bool = True, gradient: str = "analytic") -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
     of
     columns and cells on or off (the image is the same either way). ``hits.stats`` holds the
     counters and the seconds spent on bounds and tracing; ``tracer`` and ``solver`` are names or
-    specs (:mod:`methods.registry`).
+    specs (:mod:`methods.registry`). ``gradient``: the normals' estimator,
+    :mod:`methods.gradients` (``analytic``: the tracer's interpolant; ``central``: central
+    differences of T at the hit; caps keep their face's normal either way).
     """
+    gradient = check_gradient(gradient)
     spec = registry.get_tracer(tracer)
     solver = registry.get_solver(solver)
     if not (isinstance(iso, (int, float, np.floating)) and math.isfinite(iso)):
@@ -128,6 +132,9 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     bg = t.dtype.type(resampled.background)
     if plan is not None and spec.module != plan.tracer_module:
         raise InputError(f"tracer {spec.name!r}: T was resampled sparsely for another tracer")
+    if plan is not None and gradient == "central" and not sparse_holds_central(module):
+        raise InputError(f"gradient 'central': T was resampled sparsely for tracer "
+                         f"{spec.name!r}, whose stencil misses the central differences")
     if plan is not None:
         cstart, cstop = plan.cell_start, plan.cell_stop
     elif skip:
@@ -158,6 +165,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     none = np.full(cstart.shape, -1, np.int64)
     dummy = np.empty((1, 1, 1), np.float32)
     trace(dummy, dummy, none, cstop, cstart, True)
+    caps = mask.copy()
     t_caps = time.perf_counter()
     if skip:
         nj, ni, nk = t.shape
@@ -172,6 +180,8 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
         first, done, base = none, cstop, cstart
     t1 = time.perf_counter()
     trace(cell_lo, cell_hi, first, done, base, False)
+    if gradient == "central":
+        central_gradient(t, jrow, icol, kpos, mask & ~caps, grad)
     t2 = time.perf_counter()
     hits = HitBuffer(mask, grid.depth_of_k(kpos), normals_from_t_gradient(grad, mask),
                      tested, skipped)
@@ -245,21 +255,25 @@ def check_iso(volume: Volume, iso, what: str = "iso") -> float:
 def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom",
            trace="tricubic", factor: float = DEFAULT_FACTOR, solver: str = "robust",
            skip: bool = True, precision: str = "float32", material: Material = Material(),
-           sparse: bool = True, **params) -> Render:
+           sparse: bool = True, gradient: str = "analytic", **params) -> Render:
     """Resample, cast and shade in one call (Section 6 of the paper); times every stage.
 
     ``sparse`` (the default) resamples only the part of T the isosurface can reach
     (:mod:`methods.casting.sparse`; the image is identical to dense resampling); it applies only
     with
     interval skipping on (``skip=False`` walks every cell of a dense T). ``params`` are the
-    resampler's declared parameters; methods and the solver are names or specs.
+    resampler's declared parameters; methods and the solver are names or specs. ``gradient``
+    picks the normals' estimator (:func:`cast`); ``central`` keeps T sparse only where the
+    tracer's stencil holds its differences (:func:`methods.gradients.sparse_holds_central`).
     """
     iso = check_iso(volume, iso)
-    registry.get_tracer(trace)
+    gradient = check_gradient(gradient)
+    tracer_module = importlib.import_module(registry.get_tracer(trace).module)
+    sparse = sparse and skip and (gradient == "analytic" or sparse_holds_central(tracer_module))
     t0 = time.perf_counter()
     res = resample(volume, view, resample_method, factor, precision,
-                   sparse_for=(iso, trace) if sparse and skip else None, **params)
-    hits = cast(res, iso, trace, solver, skip)
+                   sparse_for=(iso, trace) if sparse else None, **params)
+    hits = cast(res, iso, trace, solver, skip, gradient)
     t1 = time.perf_counter()
     rgb = shade(hits, material)
     t2 = time.perf_counter()

@@ -52,9 +52,8 @@ def test_field_matches_scipy_and_its_gradient_the_difference_quotient():
     vol = _volume((10, 10, 10), seed=3)
     field = bspline.bspline_field(vol)
     p = np.random.default_rng(2).uniform(0.5, 8.5, (50, 3))
-    np.testing.assert_allclose(field.value(p), map_coordinates(vol.values.astype(float), p.T, order=3,
-                                                               mode="mirror"),
-                               rtol=1e-10, atol=1e-9)
+    expect = map_coordinates(vol.values.astype(float), p.T, order=3, mode="mirror")
+    np.testing.assert_allclose(field.value(p), expect, rtol=1e-10, atol=1e-9)
     h = 1e-6
     for axis in range(3):
         e = np.zeros(3)
