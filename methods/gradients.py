@@ -22,9 +22,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from isobench.methods.defaults import GRADIENTS
 from isobench.methods.errors import InputError
-
-GRADIENTS = ("analytic", "central")
 
 
 def check_gradient(gradient) -> str:

@@ -13,7 +13,7 @@ import warnings
 from pathlib import Path
 
 from isobench.methods import registry
-from isobench.methods.defaults import DEFAULT_FACTOR
+from isobench.methods.defaults import DEFAULT_FACTOR, GRADIENTS
 from isobench.methods.errors import InputError
 
 
@@ -169,6 +169,9 @@ def _render_args(p):
                    help="magnification (default: the volume's camera; 1 for a file)")
     p.add_argument("--size", default="512", help="image size W or WxH (default 512)")
     p.add_argument("-o", "--output", required=True, help="output .png (an .exr is written beside)")
+    p.add_argument("--gradient", choices=GRADIENTS, default=GRADIENTS[0],
+                   help="shading normals: the tracer's interpolant (default) or central "
+                        "differences of T")
 
 
 def run_render(args) -> int:
@@ -185,7 +188,7 @@ def run_render(args) -> int:
     iso = volume_iso(args, vol)
     r = render(vol, iso, View(yaw, pitch, roll, w, h, zoom), resampler, tracer,
                args.factor, args.solver, not args.no_skip, args.precision,
-               sparse=not args.dense, **params)
+               sparse=not args.dense, gradient=args.gradient, **params)
     write_png(out, r.rgb)
     try:
         write_exr(out.with_suffix(".exr"), r.rgb, r.hits)

@@ -63,6 +63,7 @@ from isobench.bench.cli.render import (
 from isobench.bench.study.animation import AXES, check_frames
 from isobench.bench.study.spread import DEFAULT_REPEATS
 from isobench.methods import registry
+from isobench.methods.defaults import GRADIENTS
 from isobench.methods.errors import InputError
 from isobench.metrics import DEFAULT_REF_FACTOR, REFERENCE_KINDS
 
@@ -93,6 +94,9 @@ def _args(p, frames: int, size: str) -> None:
                    help=f"reference mesh resolution relative to S (default {DEFAULT_REF_FACTOR}; "
                         f"--decimate D for decimated truth: the full-resolution samples)")
     add_truth_arguments(p)
+    p.add_argument("--gradient", choices=GRADIENTS, default=GRADIENTS[0],
+                   help="shading normals: the tracer's interpolant (default) or central "
+                        "differences of T")
 
 
 def add_truth_arguments(p) -> None:
@@ -252,7 +256,7 @@ def _run(args, keep_frames: bool):
               axis=args.axis, factor=args.factor, solver=args.solver,
               precision=args.precision, skip=not args.no_skip, ref_factor=mesh.ref_factor,
               reference=mesh, keep_frames=keep_frames, repeats=getattr(args, "repeats", 1),
-              **args.params)
+              gradient=args.gradient, **args.params)
     s.timings["reference_build_s"] = mesh.build_s
     s.params["reference"] = f"{entry['kind']}: {entry['built_from']}"
     s.reference = entry

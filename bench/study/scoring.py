@@ -115,7 +115,8 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
           factor: float = DEFAULT_FACTOR, solver: str = "robust", precision: str = "float32",
           skip: bool = True, ref_factor: int = DEFAULT_REF_FACTOR,
           reference: ReferenceMesh | None = None, material: Material = Material(),
-          keep_frames: bool = True, repeats: int = 1, **params) -> Score:
+          keep_frames: bool = True, repeats: int = 1, gradient: str = "analytic",
+          **params) -> Score:
     """Render ``resample``/``trace`` and the reference over the camera path of ``view``
     (``frames`` views, ``step`` degrees of ``axis`` apart) and score them (module docstring).
 
@@ -124,6 +125,7 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
     volume and isovalue (else one is built with ``ref_factor``); ``params`` go to the resampler.
     ``repeats`` renders every view that many times (:func:`render_path`); the timings are then
     the median over passes with their spread (:func:`bench.study.spread.path_timings`).
+    ``gradient``: the shading normals' estimator (:mod:`methods.gradients`).
     """
     iso = check_iso(volume, iso)
     if size is not None:
@@ -138,7 +140,8 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
         errors.append(measure_render(r, volume, iso, resample, trace, ref.field, params))
 
     renders = render_path(volume, iso, views, resample, trace, factor, solver, skip,
-                          precision, material, repeats=repeats, on_first=measure, **params)
+                          precision, material, repeats=repeats, on_first=measure,
+                          gradient=gradient, **params)
     result = compare(renders, trace_path(ref, views, material), views,
                      (errors, float(np.ptp(volume.value_range))))
     result.timings.update(path_timings(renders, repeats))
@@ -154,6 +157,8 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
          "reference": ("analytic field" if fld is not None else
                        f"{ref.stats.get('kind', 'neutral')} reference"),
          "reference_triangles": int(len(ref.triangles))}
+    if gradient != "analytic":
+        p["gradient"] = gradient
     p.update(params)
     result.params = p
     if not keep_frames:
@@ -164,7 +169,7 @@ def score(volume: Volume, fld, iso: float, resample: str = "catmull-rom",
 def render_path(volume: Volume, iso: float, views: list[View], resample: str = "catmull-rom",
                 trace: str = "tricubic", factor: float = DEFAULT_FACTOR, solver: str = "robust",
                 skip: bool = True, precision: str = "float32", material: Material = Material(),
-                repeats: int = 1, on_first=None, **params) -> list:
+                repeats: int = 1, on_first=None, gradient: str = "analytic", **params) -> list:
     """The method's :class:`methods.render.Render` of every view of a camera path, rendered in
     ``repeats`` passes over the path (:mod:`bench.study.spread`): the first pass's renders,
     each with ``timings["samples"]`` (stage -> seconds of every pass) and
@@ -175,7 +180,7 @@ def render_path(volume: Volume, iso: float, views: list[View], resample: str = "
     for rep in range(int(repeats)):
         for i, v in enumerate(views):
             r = render(volume, iso, v, resample, trace, factor, solver, skip, precision,
-                       material, **params)
+                       material, gradient=gradient, **params)
             if rep == 0:
                 if on_first is not None:
                     on_first(r)
