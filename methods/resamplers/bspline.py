@@ -31,6 +31,7 @@ from isobench.methods.resamplers.separable import (
     SeparableField,
     outward_float32,
     resample_separable,
+    separable_rows,
     window_extrema,
 )
 from isobench.methods.resamplers.shared import logical, prepare, vertex_ranges
@@ -68,6 +69,11 @@ def weights_and_derivatives(t):
     return w, dw
 
 
+@nb.njit(nogil=True)       # not cacheable (methods.resamplers.separable.resample_separable)
+def _rows(j0, j1, src, a, bg, reach, kstart, kstop, out):
+    separable_rows(j0, j1, src, -LO, TAPS, bspline_weights, a, bg, reach, kstart, kstop, out)
+
+
 def resample_bspline3(values, t_to_s, shape, background=None, dtype=np.float32,
                       world_scale=None, ranges=None):
     """Resample S at the vertices of T with its interpolating cubic B-spline (module docstring).
@@ -76,7 +82,7 @@ def resample_bspline3(values, t_to_s, shape, background=None, dtype=np.float32,
     """
     src, a, bg, out = prepare(values, t_to_s, shape, background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    resample_separable(coefficients(src), -LO, TAPS, bspline_weights, a, bg, out, kstart, kstop)
+    resample_separable(_rows, coefficients(src), a, bg, out, kstart, kstop)
     return logical(out)
 
 

@@ -32,6 +32,7 @@ from isobench.methods.resamplers.separable import (
     SeparableField,
     outward_float32,
     resample_separable,
+    separable_rows,
     window_extrema,
 )
 from isobench.methods.resamplers.shared import logical, prepare, vertex_ranges
@@ -116,6 +117,11 @@ def overshoot() -> float:
     return overshoot_1d() ** 3
 
 
+@nb.njit(nogil=True)       # not cacheable (methods.resamplers.separable.resample_separable)
+def _rows(j0, j1, src, a, bg, reach, kstart, kstop, out):
+    separable_rows(j0, j1, src, -LO, TAPS, lanczos_weights, a, bg, reach, kstart, kstop, out)
+
+
 def resample_lanczos3(values, t_to_s, shape, background=None, dtype=np.float32,
                       world_scale=None, ranges=None):
     """Resample S at the vertices of T with the Lanczos-3 filter (module docstring).
@@ -124,8 +130,7 @@ def resample_lanczos3(values, t_to_s, shape, background=None, dtype=np.float32,
     """
     src, a, bg, out = prepare(values, t_to_s, shape, background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    resample_separable(np.pad(src, -LO, mode="edge"), -LO, TAPS, lanczos_weights, a, bg, out,
-                       kstart, kstop)
+    resample_separable(_rows, np.pad(src, -LO, mode="edge"), a, bg, out, kstart, kstop)
     return logical(out)
 
 

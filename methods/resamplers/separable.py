@@ -10,7 +10,8 @@ for clamped values, mirrored ones for spline coefficients), positions are clampe
 vertices beyond the clamp reach get the background.
 
 :func:`separable_rows` is the numba kernel over T's ray-major rows (the weight function is a
-numba first-class function argument, so each method compiles its own specialisation);
+numba first-class function argument of it, bound in each method's own numba ``rows`` function,
+so each method compiles its own specialisation);
 :func:`separable_points` the same sum and its gradient at arbitrary points in numpy (a method's
 ``field``, the resampling error's "vs scheme").
 """
@@ -25,7 +26,7 @@ from isobench.methods.resamplers.shared import ROW_CHUNK, clamp_reach, row_cells
 POINT_CHUNK = 4096
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(nogil=True)
 def separable_rows(j0, j1, src, pad, taps, weights, a, bg, reach, kstart, kstop, out):
     """T rows j0..j1-1 (ray-major ``out``), vertices ``[kstart, kstop)`` of each row.
 
@@ -76,11 +77,19 @@ def separable_rows(j0, j1, src, pad, taps, weights, a, bg, reach, kstart, kstop,
                     out[j, i, k0 + m] = acc
 
 
-def resample_separable(src_padded, pad, taps, weights, a, bg, out, kstart, kstop):
-    """Run :func:`separable_rows` over all of T's rows (in parallel, :func:`run_rows`)."""
+def resample_separable(rows, src_padded, a, bg, out, kstart, kstop):
+    """Run a method's ``rows`` kernel over all of T's rows (in parallel, :func:`run_rows`).
+
+    ``rows(j0, j1, src, a, bg, reach, kstart, kstop, out)`` is the method's own numba function
+    calling :func:`separable_rows` with its padding, taps and weight function: the weight
+    function is then a compile-time constant of ``rows``. Neither is cached on disk: numba
+    cannot cache a function that holds a function pointer (a dispatcher passed from Python as
+    an argument would even add a new cache entry in every process), so each process compiles
+    them once, about 1-2 s per method here.
+    """
     from isobench.methods.parallel import run_rows
-    run_rows(separable_rows, out.shape[0], np.ascontiguousarray(src_padded), pad, taps, weights,
-             a, bg, clamp_reach(a), kstart, kstop, out)
+    run_rows(rows, out.shape[0], np.ascontiguousarray(src_padded), a, bg, clamp_reach(a),
+             kstart, kstop, out)
 
 
 def separable_points(src_padded, pad, idx, weights_np):

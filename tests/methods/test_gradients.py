@@ -88,3 +88,17 @@ def test_unknown_gradient_is_an_input_error():
     ph = get_phantom("sphere")
     with pytest.raises(InputError, match="gradient: expected one of analytic, central"):
         render(ph.volume(), 0.0, VIEW, gradient="sobel")
+
+
+def test_cli_render_takes_the_gradient_and_refuses_others(tmp_path):
+    import subprocess
+    import sys
+    base = [sys.executable, "-m", "isobench.bench.cli", "render", "sphere", "--size", "32",
+            "-o", str(tmp_path / "s.png")]
+    ok = subprocess.run(base + ["--gradient", "central"], capture_output=True, text=True,
+                        timeout=600)
+    assert ok.returncode == 0, ok.stderr
+    assert (tmp_path / "s.png").exists()
+    bad = subprocess.run(base + ["--gradient", "sobel"], capture_output=True, text=True,
+                         timeout=600)
+    assert bad.returncode == 2 and "--gradient" in bad.stderr

@@ -121,3 +121,21 @@ def test_renders_the_sphere_where_it_is_and_sparse_equals_dense(tracer):
     # grazing silhouette (measured: median 0.012, p95 0.038, max 0.26 voxel; normals < 6.6 deg)
     err = np.abs(dense.hits.depth - truth.hits.depth)[m & t]
     assert np.median(err) < 0.02 and np.percentile(err, 95) < 0.05 and err.max() < 0.3
+
+
+def test_listed_with_its_bound_and_field():
+    import subprocess
+    import sys
+
+    from isobench.methods.registry import get_resampler, resolve
+    out = subprocess.run([sys.executable, "-m", "isobench.bench.cli", "methods"],
+                         capture_output=True, text=True, timeout=600).stdout
+    for name in ("lanczos3", "bspline3"):
+        spec = get_resampler(name)
+        assert spec.s_bound is not None and spec.field is not None
+        line = next(x for x in out.splitlines() if x.strip().startswith(name))
+        assert "sparse T" in line
+    vol = _volume((6, 6, 6))
+    p = np.array([[2.5, 1.25, 3.75]])
+    field = resolve(get_resampler("lanczos3").field)(vol)
+    assert np.isclose(field.value(p)[0], _lanczos_at(vol.values, p[0]), rtol=1e-12)
