@@ -102,3 +102,17 @@ def test_cli_render_takes_the_gradient_and_refuses_others(tmp_path):
     bad = subprocess.run(base + ["--gradient", "sobel"], capture_output=True, text=True,
                          timeout=600)
     assert bad.returncode == 2 and "--gradient" in bad.stderr
+
+
+def test_score_records_the_gradient_and_measures_its_normals():
+    from isobench.bench.study.scoring import score
+    ph = get_phantom("sphere")
+    vol = ph.volume()
+    kw = dict(view=View(20, 30, 0, 48, 48), size=(48, 48), ref_factor=2)
+    a = score(vol, ph.field(), ph.default_iso, "catmull-rom", "trilinear", **kw)
+    c = score(vol, ph.field(), ph.default_iso, "catmull-rom", "trilinear", gradient="central",
+              **kw)
+    assert "gradient" not in a.params and c.params["gradient"] == "central"
+    # trilinear cells' own normals err by about a degree; central differences are exact for
+    # the quadratic (the reference mesh's normals are the field's)
+    assert c.metrics["normal_err_deg_mean"] < a.metrics["normal_err_deg_mean"]
