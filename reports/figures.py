@@ -371,3 +371,59 @@ def resampling_figure(records: list[dict], path, title: str = "") -> str | None:
     if title:
         fig.suptitle(title, fontsize=11)
     return _save_svg(fig, Path(path))
+
+
+def _ranks(values: dict) -> dict:
+    """Label -> rank (1 = lowest value; equal values share the lowest rank)."""
+    order = sorted(values.values())
+    return {lab: 1 + order.index(v) for lab, v in values.items()}
+
+
+def trade_ranks(scenes_records: list[list[dict]]) -> dict[str, list[tuple[int, int]]]:
+    """Label -> ``(time rank, accuracy rank)`` in each scene that has it: ranks among the
+    scene's methods with a finite time and accuracy (:func:`reports.verdict.accuracy` on
+    :data:`reports.verdict.VALUE_METRICS`), 1 = fastest / most accurate."""
+    from isobench.reports.verdict import VALUE_METRICS, accuracy
+    out: dict[str, list[tuple[int, int]]] = {}
+    for records in scenes_records:
+        acc = accuracy(records, VALUE_METRICS)
+        ok = [r for r in records if acc[r["label"]] is not None and
+              _finite(r["timings"].get("total_s"))]
+        t_rank = _ranks({r["label"]: r["timings"]["total_s"] for r in ok})
+        a_rank = _ranks({r["label"]: -acc[r["label"]] for r in ok})
+        for r in ok:
+            out.setdefault(r["label"], []).append((t_rank[r["label"]], a_rank[r["label"]]))
+    return out
+
+
+def trade_figure(scenes_records: list[list[dict]], path) -> str | None:
+    """Write the trade across scenes as SVG: per method, its mean accuracy rank against its
+    mean time rank over the scenes (:func:`trade_ranks`), bars from the best to the worst
+    rank; labels placed without overlaps (:func:`place_labels`). None without records."""
+    from matplotlib.figure import Figure
+
+    ranks = trade_ranks(scenes_records)
+    if not ranks:
+        return None
+    fig = Figure(figsize=(8.0, 5.6), layout="constrained")
+    ax = fig.add_subplot()
+    for label, rs in ranks.items():
+        ts, accs = [t for t, _ in rs], [a for _, a in rs]
+        x, y = sum(ts) / len(ts), sum(accs) / len(accs)
+        resample = label.split("/")[0]
+        ax.errorbar([x], [y], xerr=[[x - min(ts)], [max(ts) - x]],
+                    yerr=[[y - min(accs)], [max(accs) - y]], fmt="o", ms=5,
+                    color=_colour(resample), elinewidth=0.7, alpha=0.9)
+        ax.annotate(label, (x, y), xytext=LABEL_OFFSETS[0], textcoords="offset points",
+                    fontsize=6.5, color="#333", gid="point-label")
+    n = max(max(max(t, a) for t, a in rs) for rs in ranks.values())
+    ax.set_xlim(0.5, n + 0.5)
+    ax.set_ylim(n + 0.5, 0.5)
+    ax.set_xlabel("time rank (1 = fastest), mean over scenes; bar: best to worst", fontsize=9)
+    ax.set_ylabel("accuracy rank (1 = most accurate), mean over scenes", fontsize=9)
+    ax.set_title(f"The trade across {len(scenes_records)} scene(s): top left is fast and "
+                 "accurate", fontsize=10)
+    ax.grid(True, lw=0.4, alpha=0.4)
+    ax.spines[["top", "right"]].set_visible(False)
+    place_labels(fig)
+    return _save_svg(fig, Path(path))

@@ -45,6 +45,7 @@ from isobench.reports.figures import (
     pareto_figure,
     pareto_front,
     resampling_figure,
+    trade_figure,
 )
 from isobench.reports.perf import perf_section
 from isobench.reports.schema import (
@@ -54,6 +55,7 @@ from isobench.reports.schema import (
     records_by_scene,
     validate,
 )
+from isobench.reports.verdict import DEFINITIONS, scene_verdict
 
 VIEWS = (("image", "Image", None, "reference"),
          ("sobel", "Sobel of L*", "sobel", "reference_sobel"),
@@ -206,9 +208,12 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
         vals = [r["metrics"][k] for r in records if r["metrics"][k] is not None]
         best[k] = min(vals) if vals else None
     fronts = undominated(records, metric_cols)
+    commands = scene.get("commands") or {}
     rows = []
     for r in records:
         rows.append({"label": r["label"], "series": ", ".join(r["series"]),
+                     "anchor": row_anchor(s, r["label"]),
+                     "command": commands.get(r["label"], ""),
                      "own": bool(r["judged_by_own_interpolant"]),
                      "kind": r["kind"], "front": len(fronts[r["label"]]),
                      "front_metrics": ", ".join(METRIC_SHORT.get(k, k)
@@ -229,6 +234,8 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
             return None
         total = r["timings"]["total_s"]
         return {"label": r["label"], "assets": method_assets.get(r["label"], {}),
+                "anchor": f"card-{s}-{slug(r['label'])}", "own": bool(
+                    r["judged_by_own_interpolant"]), "command": commands.get(r["label"], ""),
                 "sub": (f"Sobel {fmt(r['metrics']['sobel_energy'], 3)} · flicker "
                         f"{fmt(r['metrics']['flicker'], 3)} · "
                         f"{fmt_ms(None if total is None else 1000 * total)} ms")}
@@ -262,7 +269,63 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
             "rows": rows, "stages": STAGES, "tracers": tracers,
             "matrix": [(rs, [card(r) for r in cells]) for rs, cells in mrows],
             "extras": [card(r) for r in extras], "reference": a.get("reference", {}),
-            "bars": bars, "n_records": len(records)}
+            "bars": bars, "n_records": len(records),
+            "verdict": verdict_rows(s, scene_verdict(records, metric_cols)),
+            "crops": _crops(scene, a, records)}
+
+
+def row_anchor(scene_slug: str, label: str) -> str:
+    """The id of a method's row in its scene's metric table (the verdict links to it)."""
+    return f"row-{scene_slug}-{slug(label)}"
+
+
+VERDICT_CLAIMS = (("value", "best value", "best value"), ("fastest", "fastest", "fastest"))
+
+
+def verdict_rows(scene_slug: str, verdict: dict) -> list[dict]:
+    """The verdict table's rows (:mod:`reports.verdict`): ``{"claim", "title", "who": [{"label",
+    "own", "href"}], "tie", "text", "detail"}``; ``who`` empty where nobody has the claim."""
+    def who(items):
+        return [{"label": w["label"], "own": w["own"], "why": w.get("why", ""),
+                 "href": "#" + row_anchor(scene_slug, w["label"])} for w in items]
+
+    def row(claim, title, cell):
+        if cell is None:
+            return {"claim": claim, "title": title, "who": [], "tie": False,
+                    "text": "not measured", "detail": ""}
+        return {"claim": claim, "title": title, "who": who(cell["winners"]),
+                "tie": cell["tie"], "text": cell["text"], "detail": cell["title"]}
+
+    rows = [row(f"most accurate: {fam}", DEFINITIONS["most accurate"], cell)
+            for fam, cell in verdict["families"]]
+    rows += [row(claim, DEFINITIONS[key], verdict[name]) for name, claim, key in VERDICT_CLAIMS]
+    failed = verdict["failed"]
+    rows.append({"claim": "failed", "title": DEFINITIONS["failed"], "who": who(failed),
+                 "tie": False, "text": "" if failed else "none", "detail": ""})
+    return rows
+
+
+CROP_VIEW_PX = 128
+
+
+def _crops(scene: dict, a: dict, records: list[dict]) -> dict | None:
+    """The zoom strip of a scene: the window ``scene["crop"]`` of the reference's and every
+    method's pictures, magnified (nearest neighbour) to :data:`CROP_VIEW_PX`."""
+    crop = scene.get("crop")
+    if not crop or not a:
+        return None
+    row, col, side = crop
+    k = CROP_VIEW_PX / side
+    w, h = scene["size"]
+    style = (f"left:{-col * k:g}px;top:{-row * k:g}px;width:{w * k:g}px;"
+             f"height:{h * k:g}px")
+    ref = a.get("reference", {})
+    items = [{"label": "reference", "assets": {key: ref.get(refkey)
+                                               for key, _, _, refkey in VIEWS}}]
+    items += [{"label": r["label"], "assets": a.get("methods", {}).get(r["label"], {})}
+              for r in records if r["label"] in a.get("methods", {})]
+    return {"row": row, "col": col, "side": side, "style": style, "cells": items,
+            "px": CROP_VIEW_PX}
 
 
 def render_report(results: dict, assets: dict, out_dir) -> Path:
@@ -284,13 +347,16 @@ def render_report(results: dict, assets: dict, out_dir) -> Path:
     env_ = results["environment"]
     run = results["run"]
     perf = perf_section(out_dir, env_)
+    trade = trade_figure([by_scene.get(sc["name"], []) for sc in results["scenes"]],
+                         out_dir / "figures" / "trade.svg")
     html = env.get_template("report.html").render(
         results=results, scenes=scenes, views=VIEWS, catalog=cat, paper=results["paper"],
         env_rows=_env_rows(env_), load_rows=_load_rows(run),
         packages=sorted((env_.get("packages") or {}).items()),
         metric_defs=[(k, METRIC_LABELS.get(k, k), v) for k, v in METRIC_FIELDS.items()],
         timing_defs=list(TIMING_FIELDS.items()), run=run, fmt=fmt,
-        n_records=len(results["records"]), perf=perf)
+        n_records=len(results["records"]), perf=perf, verdict_defs=list(DEFINITIONS.items()),
+        trade=Path(trade).relative_to(out_dir).as_posix() if trade else None)
     path = out_dir / "index.html"
     _atomic_write(path, html.encode("utf-8"))
     return path

@@ -193,6 +193,12 @@ SCENE_FIELDS: dict[str, str] = {
     "sweeps": "{'factor': [...], 'factor_method', 'r2': [...], 'r2_method', 'mesh': [...]}",
 }
 SCENE_KEYS = tuple(SCENE_FIELDS)
+#: Optional fields of a scene object (the run writes them; older documents lack them).
+SCENE_OPTIONAL: dict[str, str] = {
+    "crop": "the report's zoom window [row, col, side] in image pixels: the scene's 'crop', "
+            "else the window where the methods' L* disagree most",
+    "commands": "{label: the shell command that reproduces the method on the scene}",
+}
 
 #: The fields of a scene's ``reference`` object.
 REFERENCE_FIELDS: dict[str, str] = {
@@ -389,8 +395,18 @@ def validate_reference(ref, where: str) -> None:
 def validate_scene(scene, where: str = ".scenes[?]") -> None:
     """Check one scene object (:data:`SCENE_FIELDS`)."""
     _obj(scene, where)
-    _exact_keys(scene, SCENE_KEYS, where)
+    _exact_keys({k: v for k, v in scene.items() if k not in SCENE_OPTIONAL}, SCENE_KEYS,
+                where)
     _str(scene["name"], f"{where}.name")
+    crop = scene.get("crop")
+    if crop is not None and not (isinstance(crop, list) and len(crop) == 3 and all(
+            isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in crop)
+            and crop[2] > 0):
+        _fail(f"{where}.crop", f"expected [row, col, side] (integers >= 0), got {crop!r}")
+    cmds = scene.get("commands")
+    if cmds is not None and not (isinstance(cmds, dict) and all(
+            isinstance(k, str) and isinstance(v, str) for k, v in cmds.items())):
+        _fail(f"{where}.commands", "expected {label: command string}")
     _num_or_null(scene["iso"], f"{where}.iso")
     if not _is_num(scene["iso"]):
         _fail(f"{where}.iso", f"expected a number, got {scene['iso']!r}")

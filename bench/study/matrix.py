@@ -290,6 +290,7 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
         records = [rec if rec is not None else computed[str(d)] for _, _, d, rec in jobs]
         # pictures into out_dir/images
         assets = {"scenes": {}}
+        views = {}
         for sc in scenes:
             img_dir = out_dir / "images" / slug(sc.name)
             img_dir.mkdir(parents=True, exist_ok=True)
@@ -307,6 +308,7 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
                 entry["methods"][m.label] = {n.split(".")[0]: _copy(d / n, sub / n, out_dir)
                                              for n in RECORD_ASSETS}
             assets["scenes"][sc.name] = entry
+            views[sc.name] = _scene_views(sc, entry, out_dir)
         results = {
             "schema": "isobench.results", "schema_version": _schema_version(),
             "generated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
@@ -316,7 +318,8 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
                     "cached_records": len(jobs) - len(todo), "computed_records": len(todo),
                     "executor": executor.describe(), "command": command,
                     "cache": cache_root if use_cache else None, "load": load.result()},
-            "scenes": [scene_info(sc, refs[sc.name]["stats"]) for sc in scenes],
+            "scenes": [{**scene_info(sc, refs[sc.name]["stats"]), **views[sc.name]}
+                       for sc in scenes],
             "catalog": catalog(), "records": records}
         from isobench.reports.schema import json_safe
         results = json_safe(results)
@@ -329,6 +332,18 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
     finally:
         if tmp_cache is not None:
             shutil.rmtree(tmp_cache, ignore_errors=True)
+
+
+def _scene_views(sc: Scene, entry: dict, out_dir: Path) -> dict:
+    """A scene's report fields beside its pictures (:data:`reports.schema.SCENE_OPTIONAL`):
+    the zoom window (:func:`bench.study.pictures.scene_crop`) and each method's command
+    (:func:`bench.study.commands.score_command`)."""
+    from isobench.bench.study.commands import score_command
+    from isobench.bench.study.pictures import scene_crop
+    pngs = [out_dir / entry["reference"]["reference"]] + \
+        [out_dir / a["image"] for a in entry["methods"].values()]
+    return {"crop": scene_crop(sc.crop, pngs),
+            "commands": {m.label: score_command(sc, m) for m in sc.methods}}
 
 
 def _copy(src: Path, dst: Path, root: Path) -> str:

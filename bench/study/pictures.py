@@ -116,3 +116,52 @@ def nice_ceiling(x: float) -> float:
         if m * p >= x * (1 - 1e-12):
             return float(m * p)
     return float(10 * p)
+
+
+#: The side (pixels) of the report's zoom window.
+CROP_SIZE = 32
+
+
+def disagreement_window(lightness_maps, size: int = CROP_SIZE) -> list[int]:
+    """``[row, col, side]`` of the ``side`` x ``side`` window (``side = min(size, H, W)``)
+    where the maps disagree most: the window with the largest sum of the per-pixel spread
+    (max - min over the maps, e.g. L* of every method and of the reference). Sums by a
+    summed-area table; the first such window in row-major order on a tie."""
+    stack = np.asarray(lightness_maps, np.float64)
+    if stack.ndim != 3 or stack.shape[0] < 1:
+        raise ValueError(f"expected a stack (n, H, W) of maps, got shape {stack.shape}")
+    spread = np.nan_to_num(stack.max(axis=0) - stack.min(axis=0))
+    h, w = spread.shape
+    side = int(min(size, h, w))
+    sat = np.zeros((h + 1, w + 1))
+    sat[1:, 1:] = spread.cumsum(0).cumsum(1)
+    sums = sat[side:, side:] - sat[:-side, side:] - sat[side:, :-side] + sat[:-side, :-side]
+    row, col = np.unravel_index(int(np.argmax(sums)), sums.shape)
+    return [int(row), int(col), side]
+
+
+def png_lightness(path) -> np.ndarray:
+    """CIE L* (H, W) of an 8-bit sRGB PNG (:func:`metrics.image.lightness` of its decoded
+    linear RGB)."""
+    import colour
+    from PIL import Image
+
+    from isobench.metrics.image import lightness
+    with Image.open(path) as im:
+        srgb = np.asarray(im.convert("RGB"), np.float64) / 255.0
+    return lightness(colour.cctf_decoding(srgb, function="sRGB"))
+
+
+def scene_crop(crop, pngs: list) -> list[int]:
+    """The zoom window of a scene's report (``[row, col, side]``): the scene's own ``crop``
+    (moved inside the image if the run's image size cut it off), else
+    :func:`disagreement_window` of the L* of ``pngs`` (the reference's and every method's
+    image; those of another size than the first are left out)."""
+    maps = [png_lightness(p) for p in pngs]
+    maps = [m for m in maps if m.shape == maps[0].shape]
+    h, w = maps[0].shape
+    if crop is None:
+        return disagreement_window(maps)
+    row, col, side = (int(x) for x in crop)
+    side = min(side, h, w)
+    return [min(max(row, 0), h - side), min(max(col, 0), w - side), side]

@@ -32,6 +32,8 @@ key                 meaning (default)
                     "catmull-rom" (S's Catmull-Rom interpolant: explicit opt-in only; it is
                     the catmull-rom and tricubic methods' own) (analytic for phantoms,
                     decimated for data with ``decimate`` > 1, neutral otherwise)
+``crop``            the report's zoom window [row, col, size] in image pixels (default: the
+                    32 x 32 window where the methods disagree most, chosen by the run)
 ``ref_factor``      refinement of the reference mesh over S (4; ``decimate`` for decimated
                     truth, so the mesh is marching cubes of the full-resolution samples)
 ``solver``          a registered root solver ("robust"); ``precision``: "float32" | "float64";
@@ -96,7 +98,7 @@ DEFAULT_SWEEPS = {"factor": [1.0, 2.0, 3.0], "factor_method": "catmull-rom/tricu
                   "mesh": [1.0, 2.0]}
 SCENE_KEYS = ("name", "description", "volume", "shape", "spacing", "iso", "size", "factor",
               "methods", "metrics", "reference", "ref_factor", "solver", "precision", "skip",
-              "camera", "sweeps", "decimate", "prefilter", "repeats", "external")
+              "camera", "sweeps", "decimate", "prefilter", "repeats", "external", "crop")
 CAMERA_KEYS = ("rotate", "frames", "step", "axis", "zoom")
 SWEEP_KEYS = ("enabled", "factor", "factor_method", "mesh")
 REFERENCES = REFERENCE_KINDS
@@ -188,6 +190,7 @@ class Scene:
     decimate: int = 1
     prefilter: str = "none"
     method_strings: tuple[str, ...] = ("all",)
+    crop: tuple[int, int, int] | None = field(default=None, compare=False)
 
     @property
     def is_phantom(self) -> bool:
@@ -565,6 +568,7 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
     axis = _choice(cam.get("axis", "yaw"), AXES, _where(src, "camera.axis"))
     zoom = _number(cam.get("zoom", cam_zoom), _where(src, "camera.zoom"), positive=True)
     sweeps = _parse_sweeps(d.get("sweeps"), src)
+    crop = _crop(d.get("crop"), size, _where(src, "crop"))
     items = d.get("methods", "all")
     methods = expand_methods(items, factor, sweeps, _where(src, "methods")) + \
         external_methods(d.get("external"), _where(src, "external"))
@@ -573,8 +577,21 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
                  metrics=tuple(metrics), reference=reference, ref_factor=ref_factor,
                  solver=solver, precision=precision, skip=skip, repeats=repeats,
                  rotate=rotate, frames=frames, step=step, axis=axis, zoom=zoom, sweeps=sweeps,
-                 decimate=decimate, prefilter=prefilter,
+                 decimate=decimate, prefilter=prefilter, crop=crop,
                  method_strings=tuple([items] if isinstance(items, str) else items))
+
+
+def _crop(v, size, what):
+    """The report's zoom window ``[row, col, side]`` in image pixels, inside the image
+    (``size`` is [W, H]); None when not set (the report chooses it)."""
+    if v is None:
+        return None
+    row, col, side = _numbers(v, 3, what, integer=True)
+    w, h = size
+    if side < 1 or row < 0 or col < 0 or row + side > h or col + side > w:
+        raise InputError(f"{what}: expected [row, col, size] of a window inside the {w}x{h} "
+                         f"image, got {list(v)!r}")
+    return (row, col, side)
 
 
 def scene_to_dict(scene: Scene) -> dict:
@@ -593,6 +610,8 @@ def scene_to_dict(scene: Scene) -> dict:
         d["shape"] = list(scene.shape)
     if scene.spacing is not None:
         d["spacing"] = list(scene.spacing)
+    if scene.crop is not None:
+        d["crop"] = list(scene.crop)
     ext = {m.trace: shlex.join(m.command) for m in scene.methods if m.kind == "external"}
     if ext:
         d["external"] = ext
