@@ -130,13 +130,29 @@ def _series_key(rec, series):
     return p.get("r2") if series == "r2" else p.get("factor")
 
 
+def hover_title(artist, text: str) -> None:
+    """Give ``artist`` an SVG ``<title>`` (a browser's hover tooltip): its gid names it, and
+    :func:`_save_svg` writes ``text`` into its group."""
+    fig = artist.figure
+    titles = fig.__dict__.setdefault("_isobench_titles", {})
+    gid = f"hover-{len(titles)}"
+    artist.set_gid(gid)
+    titles[gid] = text
+
+
 def _save_svg(fig, path: Path) -> str:
+    from xml.sax.saxutils import escape
+
     import matplotlib as mpl
     buf = io.BytesIO()
     with mpl.rc_context({"svg.hashsalt": "isobench", "svg.fonttype": "none"}):
         fig.savefig(buf, format="svg", metadata={"Date": None, "Creator": "isobench"},
                     bbox_inches="tight")
-    _atomic_write(path, buf.getvalue())
+    svg = buf.getvalue()
+    for gid, text in fig.__dict__.get("_isobench_titles", {}).items():
+        tag = f'<g id="{gid}">'.encode()
+        svg = svg.replace(tag, tag + f"<title>{escape(text)}</title>".encode(), 1)
+    _atomic_write(path, svg)
     return str(path)
 
 
@@ -200,8 +216,10 @@ def _draw_panel(ax, records: list[dict], metric: str) -> None:
         colour = _colour(r["resample"])
         ax.errorbar([x], [y], xerr=[[x - lo], [hi - x]], fmt="none", ecolor=colour,
                     elinewidth=0.9, capsize=2.0, alpha=0.9, zorder=2.5)
-        ax.scatter([x], [y], s=34, marker=_marker(r["trace"]), color=colour,
-                   edgecolor="white", linewidth=0.5, zorder=3)
+        pt = ax.scatter([x], [y], s=34, marker=_marker(r["trace"]), color=colour,
+                        edgecolor="white", linewidth=0.5, zorder=3)
+        hover_title(pt, f"{r['label']}: {METRIC_LABELS.get(metric, metric)} {y:.4g}; "
+                        f"{x:.3g} ms per frame ({lo:.3g}–{hi:.3g})")
         if id(r) in on_front:
             ax.scatter([x], [y], s=110, marker="o", facecolor="none", edgecolor="#222",
                        linewidth=0.9, zorder=4)
@@ -411,9 +429,11 @@ def trade_figure(scenes_records: list[list[dict]], path) -> str | None:
         ts, accs = [t for t, _ in rs], [a for _, a in rs]
         x, y = sum(ts) / len(ts), sum(accs) / len(accs)
         resample = label.split("/")[0]
-        ax.errorbar([x], [y], xerr=[[x - min(ts)], [max(ts) - x]],
-                    yerr=[[y - min(accs)], [max(accs) - y]], fmt="o", ms=5,
-                    color=_colour(resample), elinewidth=0.7, alpha=0.9)
+        bars = ax.errorbar([x], [y], xerr=[[x - min(ts)], [max(ts) - x]],
+                           yerr=[[y - min(accs)], [max(accs) - y]], fmt="o", ms=5,
+                           color=_colour(resample), elinewidth=0.7, alpha=0.9)
+        hover_title(bars.lines[0], f"{label}: time rank {x:.3g}, accuracy rank {y:.3g} "
+                                   f"over {len(rs)} scene(s)")
         ax.annotate(label, (x, y), xytext=LABEL_OFFSETS[0], textcoords="offset points",
                     fontsize=6.5, color="#333", gid="point-label")
     n = max(max(max(t, a) for t, a in rs) for rs in ranks.values())
