@@ -20,7 +20,7 @@ def _num(v) -> str:
     return f"{float(v):g}"
 
 
-def score_command(scene: Scene, method: MethodSpec, out: str = "out-score") -> str:
+def score_command(scene: Scene, method: MethodSpec) -> str:
     """The shell-quoted command that reproduces ``method`` on ``scene`` (module docstring)."""
     if method.kind == "mesh":
         return shlex.join(["isobench", "run", scene.name, "--size",
@@ -46,9 +46,9 @@ def score_command(scene: Scene, method: MethodSpec, out: str = "out-score") -> s
         if not scene.skip:
             argv.append("--no-skip")
     argv += ["--reference", scene.reference, "--ref-factor", str(scene.ref_factor)]
-    if scene.decimate > 1:
+    if not scene.is_phantom:
         argv += ["--decimate", str(scene.decimate)]
     if scene.prefilter != "none":
         argv += ["--prefilter", scene.prefilter]
-    argv += ["--repeats", str(scene.repeats), "-o", out]
+    argv += ["--repeats", str(scene.repeats)]
     return shlex.join(argv)
