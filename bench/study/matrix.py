@@ -32,6 +32,7 @@ from isobench.bench.study.executors import Executor, InProcessExecutor
 from isobench.bench.study.lock import folder_lock
 from isobench.bench.study.scenes import MESH_LABEL, Scene
 from isobench.bench.study.tasks import (
+    RECORD_ARRAYS,
     RECORD_ASSETS,
     REFERENCE_ASSETS,
     check_scene,
@@ -223,7 +224,8 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
 def _cached_record(record_dir: Path) -> dict | None:
     """A verified cached record whose pictures are all there, or None (recompute)."""
     rec = read_json_entry(record_dir / "record.json")
-    if rec is not None and all((record_dir / n).is_file() for n in RECORD_ASSETS):
+    if rec is not None and all((record_dir / n).is_file()
+                               for n in RECORD_ASSETS + RECORD_ARRAYS):
         return rec
     return None
 
@@ -296,7 +298,7 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
             img_dir.mkdir(parents=True, exist_ok=True)
             ref_dir = Path(refs[sc.name]["path"])
             entry = {"reference": {}, "methods": {},
-                     "scales": refs[sc.name]["stats"]["scales"]}
+                     "scales": dict(refs[sc.name]["stats"]["scales"])}
             for name in REFERENCE_ASSETS:
                 entry["reference"][name.split(".")[0]] = _copy(ref_dir / name, img_dir / name,
                                                                out_dir)
@@ -307,6 +309,8 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
                 sub.mkdir(exist_ok=True)
                 entry["methods"][m.label] = {n.split(".")[0]: _copy(d / n, sub / n, out_dir)
                                              for n in RECORD_ASSETS}
+            _scene_scaled_maps(entry, [(d, img_dir / slug(m.label)) for s2, m, d, _ in jobs
+                                       if s2 is sc])
             assets["scenes"][sc.name] = entry
             views[sc.name] = _scene_views(sc, entry, out_dir)
         results = {
@@ -332,6 +336,22 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
     finally:
         if tmp_cache is not None:
             shutil.rmtree(tmp_cache, ignore_errors=True)
+
+
+def _scene_scaled_maps(entry: dict, folders: list[tuple[Path, Path]]) -> None:
+    """Redraw a scene's difference maps with scales over all its methods
+    (:func:`bench.study.pictures.scene_scales`) from the records' cached arrays, over the
+    copies in the output folder; the scales go into ``entry["scales"]`` (the colour bars)."""
+    from isobench.bench.study.cache import read_npz_entry
+    from isobench.bench.study.pictures import draw_difference_maps, scene_scales
+    arrays = [(read_npz_entry(d / "maps.npz"), sub) for d, sub in folders]
+    arrays = [(a, sub) for a, sub in arrays if a is not None]
+    if not arrays:
+        return
+    scales = scene_scales([a for a, _ in arrays])
+    entry["scales"].update(scales)
+    for a, sub in arrays:
+        draw_difference_maps(a, scales, sub)
 
 
 def _scene_views(sc: Scene, entry: dict, out_dir: Path) -> dict:

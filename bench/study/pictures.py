@@ -55,12 +55,14 @@ def colormap(values: np.ndarray, scale: dict, mask: np.ndarray | None = None,
     return out
 
 
-def error_map(l_method, l_reference, mask, ref_mask) -> np.ndarray:
-    """8-bit RGB of L*_method - L*_reference through ``SCALES["l_error"]`` on the common hits;
+def error_map(l_method, l_reference, mask, ref_mask, scale=None) -> np.ndarray:
+    """8-bit RGB of L*_method - L*_reference through ``scale`` (default
+    ``SCALES["l_error"]``) on the common hits;
     :data:`ONLY_METHOD` / :data:`ONLY_REFERENCE` where one of them hits; the background where
     neither does."""
     m, r = np.asarray(mask, bool), np.asarray(ref_mask, bool)
-    out = colormap(np.where(m & r, l_method - l_reference, 0.0), SCALES["l_error"], m | r)
+    out = colormap(np.where(m & r, l_method - l_reference, 0.0), scale or SCALES["l_error"],
+                   m | r)
     out[m & ~r] = ONLY_METHOD
     out[~m & r] = ONLY_REFERENCE
     return out
@@ -165,3 +167,63 @@ def scene_crop(crop, pngs: list) -> list[int]:
     row, col, side = (int(x) for x in crop)
     side = min(side, h, w)
     return [min(max(row, 0), h - side), min(max(col, 0), w - side), side]
+
+
+#: The per-scene difference scales (:func:`scene_scales`): key -> (colormap, symmetric, label).
+SCENE_SCALES = {
+    "sobel_diff": ("berlin", True, "Sobel(method) − Sobel(reference) (L* per pixel)"),
+    "delta_e": ("magma", False, "CIEDE2000 ΔE (ΔE units)"),
+    "l_error": ("berlin", True, "L* error, method − reference (L* units)"),
+}
+#: The percentile of the per-scene scales (robust against a few extreme pixels).
+SCALE_PERCENTILE = 99.0
+
+
+def map_arrays(sobel_diff, delta_e, l_error, mask, ref_mask) -> dict:
+    """What :func:`draw_difference_maps` draws from, as float32 arrays (saved with a
+    method's cached record): the first frame's Sobel difference and ΔE map, every frame's L*
+    error, and the hit masks of the method and of the reference (frames, H, W)."""
+    return {"sobel_diff": np.asarray(sobel_diff, np.float32),
+            "delta_e": np.asarray(delta_e, np.float32),
+            "l_error": np.asarray(l_error, np.float32),
+            "mask": np.asarray(mask, bool), "ref_mask": np.asarray(ref_mask, bool)}
+
+
+def _pixels(arrays: dict, key: str) -> np.ndarray:
+    from isobench.metrics.image import eroded
+    m, r = arrays["mask"], arrays["ref_mask"]
+    where = {"sobel_diff": eroded(m[0] & r[0]), "delta_e": m[0] | r[0],
+             "l_error": m & r}[key]
+    return np.abs(arrays[key][where]).astype(np.float64)
+
+
+def scene_scales(all_arrays: list[dict]) -> dict:
+    """The colour scales of a scene's difference maps over *all* its methods: for each of
+    :data:`SCENE_SCALES`, vmax = :func:`nice_ceiling` of the :data:`SCALE_PERCENTILE`-th
+    percentile of |value| over every method's pixels of that map (the common hits away from
+    the silhouettes, :func:`metrics.image.eroded`, for the Sobel difference, as the Sobel
+    metric; the union of the hits for ΔE; the common hits for the L* error); symmetric maps span
+    [-vmax, vmax], ΔE [0, vmax]."""
+    out = {}
+    for key, (cmap, symmetric, label) in SCENE_SCALES.items():
+        vals = np.concatenate([_pixels(a, key) for a in all_arrays] or [np.zeros(0)])
+        vmax = nice_ceiling(float(np.percentile(vals, SCALE_PERCENTILE)) if vals.size else 1.0)
+        out[key] = {"cmap": cmap, "vmin": -vmax if symmetric else 0.0, "vmax": vmax,
+                    "label": f"{label}; scale: p{SCALE_PERCENTILE:g} of |value| over the "
+                             "scene's methods"}
+    return out
+
+
+def draw_difference_maps(arrays: dict, scales: dict, folder) -> dict:
+    """Write a method's ``sobel_diff.png``, ``delta_e.png`` and ``error.gif`` into ``folder``
+    with the scene's ``scales`` (:func:`scene_scales`); returns name -> path."""
+    from pathlib import Path
+    folder = Path(folder)
+    m, r = arrays["mask"], arrays["ref_mask"]
+    either = m[0] | r[0]
+    write_map(folder / "sobel_diff.png", arrays["sobel_diff"], scales["sobel_diff"], either)
+    write_map(folder / "delta_e.png", arrays["delta_e"], scales["delta_e"], either)
+    write_gif(folder / "error.gif",
+              [error_map(arrays["l_error"][t], 0.0, m[t], r[t], scales["l_error"])
+               for t in range(len(m))])
+    return {n: str(folder / n) for n in ("sobel_diff.png", "delta_e.png", "error.gif")}

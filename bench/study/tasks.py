@@ -486,6 +486,9 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
                       m0 | r0)
     _assets.write_map(folder / "delta_e.png", de[0], scales["delta_e"], either[0])
     _assets.write_gif(folder / "anim.gif", [_srgb8(x) for x in cat["rgb"]])
+    _save_npz(folder / "maps.npz", **_assets.map_arrays(
+        S[0] - ref["sobel"][0], de[0], np.where(cat["mask"] & ref["mask"], L - ref["L"], 0.0),
+        cat["mask"], ref["mask"]))
     _assets.write_gif(folder / "error.gif", [_assets.error_map(L[t], ref["L"][t],
                                                                cat["mask"][t], ref["mask"][t])
                                              for t in range(len(views))])
@@ -498,6 +501,9 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
 
 RECORD_ASSETS = ("image.png", "sobel.png", "sobel_diff.png", "delta_e.png", "anim.gif",
                  "error.gif")
+#: The arrays a record keeps for the report's per-scene difference maps
+#: (:func:`bench.study.pictures.draw_difference_maps`).
+RECORD_ARRAYS = ("maps.npz",)
 REFERENCE_ASSETS = ("reference.png", "reference_sobel.png", "reference_anim.gif")
 
 
