@@ -87,3 +87,33 @@ def test_the_command_parses_back_to_the_scene():
     assert (args.resample, args.trace, args.factor, args.param_r2) == \
         ("hardy", "tricubic", 3.0, "2.5")
     assert args.reference == "analytic" and args.ref_factor == s.ref_factor
+
+
+def test_scene_scales_are_the_p99_over_all_methods(tmp_path):
+    from PIL import Image
+
+    from isobench.bench.study.pictures import draw_difference_maps, map_arrays, scene_scales
+    from isobench.metrics.image import eroded
+    h, w, frames = 40, 50, 2
+    full = np.ones((frames, h, w), bool)
+    ring = ~eroded(full[0])                      # the silhouette band the Sobel metric drops
+    methods = []
+    for de, le in ((2.0, 3.0), (4.0, -3.0)):
+        delta_e = np.full((h, w), de)
+        delta_e.flat[:5] = 1000.0                # 5 of 4000 pixels: above the 99th percentile
+        sd = np.where(ring, 50.0, 0.7)
+        l_err = np.stack([np.full((h, w), le), np.full((h, w), le / 2)])   # frames differ
+        methods.append(map_arrays(sd, delta_e, l_err, full, full))
+    scales = scene_scales(methods)
+    # ΔE: half the pixels 2, half 4 (and 10 outliers) -> p99 = 4 -> the bar ends at 5
+    assert (scales["delta_e"]["vmin"], scales["delta_e"]["vmax"]) == (0.0, 5.0)
+    # Sobel difference: 0.7 inside, the ring's 50 left out -> ±1
+    assert (scales["sobel_diff"]["vmin"], scales["sobel_diff"]["vmax"]) == (-1.0, 1.0)
+    # L* error: |±3| and |±1.5| -> p99 = 3 -> ±5
+    assert (scales["l_error"]["vmin"], scales["l_error"]["vmax"]) == (-5.0, 5.0)
+    assert "ΔE units" in scales["delta_e"]["label"]
+    paths = draw_difference_maps(methods[0], scales, tmp_path)
+    with Image.open(paths["delta_e.png"]) as im:
+        assert im.size == (w, h)
+    with Image.open(paths["error.gif"]) as im:
+        assert im.n_frames == frames            # ping-pong of 2 frames: 2
