@@ -15,6 +15,15 @@ no network, CSS and JavaScript inline, every picture a relative path. jinja2 tem
         "scales": {"sobel" | "sobel_diff" | "delta_e" | "l_error":
                    {"cmap", "vmin", "vmax", "label"}}}}}
 
+The page opens with the *verdict* (:mod:`reports.verdict`): per scene the most accurate method
+per metric family (ties within 1 % named as such), the best value (accuracy per ms with its
+timing spread), the fastest and the methods that failed, each name a link to its row of the
+scene's metric table, and the trade chart across scenes (:func:`reports.figures.trade_figure`).
+Every picture opens at its natural size on click (a lightbox, inline JavaScript); each card
+flips to the reference's picture of the same view (A/B) and copies the command that reproduces
+it (``scene["commands"]``); beside the grid, the window ``scene["crop"]`` of every method's
+and the reference's pictures, magnified nearest-neighbour.
+
 A scene or method missing from ``assets`` is shown without pictures. Per scene the page has:
 its parameters, the speed / accuracy chart (times with min-max bars), a sortable metric table
 (with ``undominated``: on how many metrics the method is on the front with the timing spread,

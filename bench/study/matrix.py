@@ -30,6 +30,7 @@ from isobench.bench.study.cache import (
 )
 from isobench.bench.study.executors import Executor, InProcessExecutor
 from isobench.bench.study.lock import folder_lock
+from isobench.bench.study.report_assets import scene_scaled_maps, scene_views_info
 from isobench.bench.study.scenes import MESH_LABEL, Scene
 from isobench.bench.study.tasks import (
     RECORD_ARRAYS,
@@ -309,10 +310,10 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
                 sub.mkdir(exist_ok=True)
                 entry["methods"][m.label] = {n.split(".")[0]: _copy(d / n, sub / n, out_dir)
                                              for n in RECORD_ASSETS}
-            _scene_scaled_maps(entry, [(d, img_dir / slug(m.label)) for s2, m, d, _ in jobs
+            scene_scaled_maps(entry, [(d, img_dir / slug(m.label)) for s2, m, d, _ in jobs
                                        if s2 is sc])
             assets["scenes"][sc.name] = entry
-            views[sc.name] = _scene_views(sc, entry, out_dir)
+            views[sc.name] = scene_views_info(sc, entry, out_dir)
         results = {
             "schema": "isobench.results", "schema_version": _schema_version(),
             "generated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
@@ -336,34 +337,6 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
     finally:
         if tmp_cache is not None:
             shutil.rmtree(tmp_cache, ignore_errors=True)
-
-
-def _scene_scaled_maps(entry: dict, folders: list[tuple[Path, Path]]) -> None:
-    """Redraw a scene's difference maps with scales over all its methods
-    (:func:`bench.study.pictures.scene_scales`) from the records' cached arrays, over the
-    copies in the output folder; the scales go into ``entry["scales"]`` (the colour bars)."""
-    from isobench.bench.study.cache import read_npz_entry
-    from isobench.bench.study.pictures import draw_difference_maps, scene_scales
-    arrays = [(read_npz_entry(d / "maps.npz"), sub) for d, sub in folders]
-    arrays = [(a, sub) for a, sub in arrays if a is not None]
-    if not arrays:
-        return
-    scales = scene_scales([a for a, _ in arrays])
-    entry["scales"].update(scales)
-    for a, sub in arrays:
-        draw_difference_maps(a, scales, sub)
-
-
-def _scene_views(sc: Scene, entry: dict, out_dir: Path) -> dict:
-    """A scene's report fields beside its pictures (:data:`reports.schema.SCENE_OPTIONAL`):
-    the zoom window (:func:`bench.study.pictures.scene_crop`) and each method's command
-    (:func:`bench.study.commands.score_command`)."""
-    from isobench.bench.study.commands import score_command
-    from isobench.bench.study.pictures import scene_crop
-    pngs = [out_dir / entry["reference"]["reference"]] + \
-        [out_dir / a["image"] for a in entry["methods"].values()]
-    return {"crop": scene_crop(sc.crop, pngs),
-            "commands": {m.label: score_command(sc, m) for m in sc.methods}}
 
 
 def _copy(src: Path, dst: Path, root: Path) -> str:
