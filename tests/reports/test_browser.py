@@ -220,7 +220,8 @@ def test_verdict_lightbox_crops_in_chromium(browser, tiny, tmp_path):
     btn = page.locator("table.metrics button.copy").first
     assert btn.get_attribute("data-cmd").startswith("isobench ")
     btn.click()
-    assert btn.inner_text() == "copied"
+    from playwright.sync_api import expect
+    expect(btn).to_have_text("copied", timeout=1000)   # the clipboard answers asynchronously
     # the screenshot of the first screen
     page.evaluate("window.scrollTo(0, 0)")
     shot = tmp_path / "report-top.png"
