@@ -15,6 +15,15 @@ no network, CSS and JavaScript inline, every picture a relative path. jinja2 tem
         "scales": {"sobel" | "sobel_diff" | "delta_e" | "l_error":
                    {"cmap", "vmin", "vmax", "label"}}}}}
 
+The page opens with the *verdict* (:mod:`reports.verdict`): per scene the most accurate method
+per metric family (ties within 1 % named as such), the best value (accuracy per ms with its
+timing spread), the fastest and the methods that failed, each name a link to its row of the
+scene's metric table, and the trade chart across scenes (:func:`reports.figures.trade_figure`).
+Every picture opens at its natural size on click (a lightbox, inline JavaScript); each card
+flips to the reference's picture of the same view (A/B) and copies the command that reproduces
+it (``scene["commands"]``); beside the grid, the window ``scene["crop"]`` of every method's
+and the reference's pictures, magnified nearest-neighbour.
+
 A scene or method missing from ``assets`` is shown without pictures. Per scene the page has:
 its parameters, the speed / accuracy chart (times with min-max bars), a sortable metric table
 (with ``undominated``: on how many metrics the method is on the front with the timing spread,
@@ -45,6 +54,7 @@ from isobench.reports.figures import (
     pareto_figure,
     pareto_front,
     resampling_figure,
+    trade_figure,
 )
 from isobench.reports.perf import perf_section
 from isobench.reports.schema import (
@@ -54,6 +64,7 @@ from isobench.reports.schema import (
     records_by_scene,
     validate,
 )
+from isobench.reports.verdict import DEFINITIONS, scene_verdict
 
 VIEWS = (("image", "Image", None, "reference"),
          ("sobel", "Sobel of L*", "sobel", "reference_sobel"),
@@ -206,9 +217,12 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
         vals = [r["metrics"][k] for r in records if r["metrics"][k] is not None]
         best[k] = min(vals) if vals else None
     fronts = undominated(records, metric_cols)
+    commands = scene.get("commands") or {}
     rows = []
     for r in records:
         rows.append({"label": r["label"], "series": ", ".join(r["series"]),
+                     "anchor": row_anchor(s, r["label"]),
+                     "command": commands.get(r["label"], ""),
                      "own": bool(r["judged_by_own_interpolant"]),
                      "kind": r["kind"], "front": len(fronts[r["label"]]),
                      "front_metrics": ", ".join(METRIC_SHORT.get(k, k)
@@ -229,6 +243,8 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
             return None
         total = r["timings"]["total_s"]
         return {"label": r["label"], "assets": method_assets.get(r["label"], {}),
+                "anchor": f"card-{s}-{slug(r['label'])}", "own": bool(
+                    r["judged_by_own_interpolant"]), "command": commands.get(r["label"], ""),
                 "sub": (f"Sobel {fmt(r['metrics']['sobel_energy'], 3)} · flicker "
                         f"{fmt(r['metrics']['flicker'], 3)} · "
                         f"{fmt_ms(None if total is None else 1000 * total)} ms")}
@@ -262,7 +278,63 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
             "rows": rows, "stages": STAGES, "tracers": tracers,
             "matrix": [(rs, [card(r) for r in cells]) for rs, cells in mrows],
             "extras": [card(r) for r in extras], "reference": a.get("reference", {}),
-            "bars": bars, "n_records": len(records)}
+            "bars": bars, "n_records": len(records),
+            "verdict": verdict_rows(s, scene_verdict(records, metric_cols)),
+            "crops": _crops(scene, a, records)}
+
+
+def row_anchor(scene_slug: str, label: str) -> str:
+    """The id of a method's row in its scene's metric table (the verdict links to it)."""
+    return f"row-{scene_slug}-{slug(label)}"
+
+
+VERDICT_CLAIMS = (("value", "best value", "best value"), ("fastest", "fastest", "fastest"))
+
+
+def verdict_rows(scene_slug: str, verdict: dict) -> list[dict]:
+    """The verdict table's rows (:mod:`reports.verdict`): ``{"claim", "title", "who": [{"label",
+    "own", "href"}], "tie", "text", "detail"}``; ``who`` empty where nobody has the claim."""
+    def who(items):
+        return [{"label": w["label"], "own": w["own"], "why": w.get("why", ""),
+                 "href": "#" + row_anchor(scene_slug, w["label"])} for w in items]
+
+    def row(claim, title, cell):
+        if cell is None:
+            return {"claim": claim, "title": title, "who": [], "tie": False,
+                    "text": "not measured", "detail": ""}
+        return {"claim": claim, "title": title, "who": who(cell["winners"]),
+                "tie": cell["tie"], "text": cell["text"], "detail": cell["title"]}
+
+    rows = [row(f"most accurate: {fam}", DEFINITIONS["most accurate"], cell)
+            for fam, cell in verdict["families"]]
+    rows += [row(claim, DEFINITIONS[key], verdict[name]) for name, claim, key in VERDICT_CLAIMS]
+    failed = verdict["failed"]
+    rows.append({"claim": "failed", "title": DEFINITIONS["failed"], "who": who(failed),
+                 "tie": False, "text": "" if failed else "none", "detail": ""})
+    return rows
+
+
+CROP_VIEW_PX = 128
+
+
+def _crops(scene: dict, a: dict, records: list[dict]) -> dict | None:
+    """The zoom strip of a scene: the window ``scene["crop"]`` of the reference's and every
+    method's pictures, magnified (nearest neighbour) to :data:`CROP_VIEW_PX`."""
+    crop = scene.get("crop")
+    if not crop or not a:
+        return None
+    row, col, side = crop
+    k = CROP_VIEW_PX / side
+    w, h = scene["size"]
+    style = (f"left:{-col * k:g}px;top:{-row * k:g}px;width:{w * k:g}px;"
+             f"height:{h * k:g}px")
+    ref = a.get("reference", {})
+    items = [{"label": "reference", "assets": {key: ref.get(refkey)
+                                               for key, _, _, refkey in VIEWS}}]
+    items += [{"label": r["label"], "assets": a.get("methods", {}).get(r["label"], {})}
+              for r in records if r["label"] in a.get("methods", {})]
+    return {"row": row, "col": col, "side": side, "style": style, "cells": items,
+            "px": CROP_VIEW_PX}
 
 
 def _history_section(series: dict | None, out_dir: Path) -> dict | None:
@@ -297,13 +369,17 @@ def render_report(results: dict, assets: dict, out_dir, history: dict | None = N
     run = results["run"]
     perf = perf_section(out_dir, env_)
     hist = _history_section(history, out_dir)
+    trade = trade_figure([by_scene.get(sc["name"], []) for sc in results["scenes"]],
+                         out_dir / "figures" / "trade.svg")
     html = env.get_template("report.html").render(
         results=results, scenes=scenes, views=VIEWS, catalog=cat, paper=results["paper"],
         env_rows=_env_rows(env_), load_rows=_load_rows(run),
         packages=sorted((env_.get("packages") or {}).items()),
         metric_defs=[(k, METRIC_LABELS.get(k, k), v) for k, v in METRIC_FIELDS.items()],
         timing_defs=list(TIMING_FIELDS.items()), run=run, fmt=fmt,
-        n_records=len(results["records"]), perf=perf, history=hist)
+        n_records=len(results["records"]), perf=perf, history=hist,
+        verdict_defs=list(DEFINITIONS.items()),
+        trade=Path(trade).relative_to(out_dir).as_posix() if trade else None)
     path = out_dir / "index.html"
     _atomic_write(path, html.encode("utf-8"))
     return path

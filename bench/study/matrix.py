@@ -30,8 +30,10 @@ from isobench.bench.study.cache import (
 )
 from isobench.bench.study.executors import Executor, InProcessExecutor
 from isobench.bench.study.lock import folder_lock
+from isobench.bench.study.report_assets import scene_scaled_maps, scene_views_info
 from isobench.bench.study.scenes import MESH_LABEL, Scene
 from isobench.bench.study.tasks import (
+    RECORD_ARRAYS,
     RECORD_ASSETS,
     REFERENCE_ASSETS,
     check_scene,
@@ -225,7 +227,8 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
 def _cached_record(record_dir: Path) -> dict | None:
     """A verified cached record whose pictures are all there, or None (recompute)."""
     rec = read_json_entry(record_dir / "record.json")
-    if rec is not None and all((record_dir / n).is_file() for n in RECORD_ASSETS):
+    if rec is not None and all((record_dir / n).is_file()
+                               for n in RECORD_ASSETS + RECORD_ARRAYS):
         return rec
     return None
 
@@ -292,12 +295,13 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
         records = [rec if rec is not None else computed[str(d)] for _, _, d, rec in jobs]
         # pictures into out_dir/images
         assets = {"scenes": {}}
+        views = {}
         for sc in scenes:
             img_dir = out_dir / "images" / slug(sc.name)
             img_dir.mkdir(parents=True, exist_ok=True)
             ref_dir = Path(refs[sc.name]["path"])
             entry = {"reference": {}, "methods": {},
-                     "scales": refs[sc.name]["stats"]["scales"]}
+                     "scales": dict(refs[sc.name]["stats"]["scales"])}
             for name in REFERENCE_ASSETS:
                 entry["reference"][name.split(".")[0]] = _copy(ref_dir / name, img_dir / name,
                                                                out_dir)
@@ -308,7 +312,10 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
                 sub.mkdir(exist_ok=True)
                 entry["methods"][m.label] = {n.split(".")[0]: _copy(d / n, sub / n, out_dir)
                                              for n in RECORD_ASSETS}
+            scene_scaled_maps(entry, [(d, img_dir / slug(m.label)) for s2, m, d, _ in jobs
+                                       if s2 is sc])
             assets["scenes"][sc.name] = entry
+            views[sc.name] = scene_views_info(sc, entry, out_dir)
         results = {
             "schema": "isobench.results", "schema_version": _schema_version(),
             "generated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
@@ -318,7 +325,8 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
                     "cached_records": len(jobs) - len(todo), "computed_records": len(todo),
                     "executor": executor.describe(), "command": command,
                     "cache": cache_root if use_cache else None, "load": load.result()},
-            "scenes": [scene_info(sc, refs[sc.name]["stats"]) for sc in scenes],
+            "scenes": [{**scene_info(sc, refs[sc.name]["stats"]), **views[sc.name]}
+                       for sc in scenes],
             "catalog": catalog(), "records": records}
         from isobench.reports.schema import json_safe
         results = json_safe(results)
