@@ -15,8 +15,10 @@ Definitions (also in the report's glossary, :data:`DEFINITIONS`):
   spread overlaps the winner's are named with it as a tie.
 * *Fastest*: the lowest median time per frame; methods whose min-max time range overlaps the
   fastest's are named with it as a tie.
-* *Failed*: ``pinholes > 0``, or ``coverage_fp`` or ``coverage_fn`` above
-  :data:`COVERAGE_FAIL`.
+* *Failed*: interior pinholes in more than :data:`PINHOLE_FAIL` of the reference's hit pixels
+  (``pinholes / details.pixels_reference``; any pinhole where the record has no pixel count),
+  or ``coverage_fp`` or ``coverage_fn`` above :data:`COVERAGE_FAIL`. (A bare "pinholes > 0"
+  fails every method of an aliased phantom, which says nothing.)
 
 A method judged by its own interpolant (``judged_by_own_interpolant``) keeps that tag in every
 cell that names it.
@@ -28,6 +30,7 @@ import math
 
 TIE = 0.01
 COVERAGE_FAIL = 0.01
+PINHOLE_FAIL = 0.001
 FAMILIES = (("geometry", ("depth_err_mean", "normal_err_deg_mean", "coverage")),
             ("shading / colour", ("sobel_energy", "delta_e_mean", "flip_mean")),
             ("temporal", ("flicker", "flicker_free")))
@@ -42,8 +45,8 @@ DEFINITIONS = {
                   "the median time per frame; the range is the same ratio at the slowest and "
                   "the fastest time sample; overlapping ranges are a tie",
     "fastest": "lowest median time per frame; overlapping min–max ranges are a tie",
-    "failed": f"pinholes > 0, or coverage FP or FN above {COVERAGE_FAIL:g} "
-              f"({COVERAGE_FAIL:.0%} of the pixels)",
+    "failed": f"pinholes in more than {PINHOLE_FAIL:.1%} of the reference's hit pixels, or "
+              f"coverage FP or FN above {COVERAGE_FAIL:g} ({COVERAGE_FAIL:.0%} of the pixels)",
 }
 
 
@@ -149,8 +152,11 @@ def failures(records: list[dict]) -> list[dict]:
     for r in records:
         why = []
         pin = metric_value(r, "pinholes")
-        if pin is not None and pin > 0:
-            why.append(f"{pin:g} pinholes")
+        ref_px = (r.get("details") or {}).get("pixels_reference")
+        limit = PINHOLE_FAIL * ref_px if ref_px else 0.0
+        if pin is not None and pin > limit:
+            why.append(f"{pin:g} pinholes" + (f" ({pin / ref_px:.2%} of the reference's "
+                                              f"pixels)" if ref_px else ""))
         for k, name in (("coverage_fp", "coverage FP"), ("coverage_fn", "coverage FN")):
             v = metric_value(r, k)
             if v is not None and v > COVERAGE_FAIL:

@@ -52,6 +52,16 @@ def test_own_interpolant_keeps_its_tag_in_every_claim():
         assert c["winners"] == [{"label": "catmull-rom/tricubic", "own": True}]
 
 
+def test_pinholes_fail_only_above_their_share_of_the_reference_pixels():
+    few = {**rec("few", pinholes=4, coverage_fp=0.0, coverage_fn=0.0),
+           "details": {"pixels_reference": 10_000}}          # 0.04 % <= 0.1 %
+    many = {**rec("many", pinholes=40, coverage_fp=0.0, coverage_fn=0.0),
+            "details": {"pixels_reference": 10_000}}         # 0.4 % > 0.1 %
+    got = failures([few, many])
+    assert [g["label"] for g in got] == ["many"]
+    assert got[0]["why"] == "40 pinholes (0.40% of the reference's pixels)"
+
+
 def test_failed_methods_pinholes_and_coverage_above_the_threshold():
     ok = rec("ok", pinholes=0, coverage_fp=COVERAGE_FAIL, coverage_fn=0.0)
     holes = rec("holes", pinholes=3, coverage_fp=0.0, coverage_fn=0.0)
