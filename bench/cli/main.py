@@ -93,6 +93,22 @@ def flag_message(message: str, flags) -> str:
     return ", ".join(as_flags) + message[m.end():]
 
 
+#: The commands that render, and so compile the numba kernels on a machine's first run.
+RENDERING_COMMANDS = ("render", "score", "animate", "run", "check", "stress")
+
+
+def first_run_notice(command: str, file=None) -> bool:
+    """Say so (one line on stderr) when a rendering command will compile the kernels first:
+    the caster's kernel cache holds none yet. Returns whether it said so."""
+    from isobench.methods.defaults import kernel_cache_dir
+    if command not in RENDERING_COMMANDS or any(kernel_cache_dir().glob("isobench_cast_*.py")):
+        return False
+    print("isobench: compiling the numba kernels (the first run on this machine: about 20-40 s "
+          "on 2 cores; later runs load them from the cache)",
+          file=sys.stderr if file is None else file)
+    return True
+
+
 def _one_line_warning(message, category, filename, lineno, file=None, line=None):
     return f"isobench: warning: {message}\n"
 
@@ -104,6 +120,7 @@ def main(argv=None) -> int:
     warnings.formatwarning = _one_line_warning
     try:
         args = build_parser().parse_args(argv)
+        first_run_notice(args.command)
         return int(args._run(args) or 0)
     except InputError as exc:
         msg = flag_message(str(exc), getattr(args, "_flags", ()))

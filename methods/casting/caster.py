@@ -56,6 +56,7 @@ import sys
 from pathlib import Path
 
 from isobench.methods import registry
+from isobench.methods.defaults import kernel_cache_dir
 from isobench.methods.parallel import run_rows
 
 KERNEL_TEMPLATE = '''\
@@ -262,15 +263,6 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
 SCANLINE_CHUNK = 2
 #: Profile values within this relative distance of iso are iso (module doc, "Snapping").
 PROFILE_SNAP = 64.0 * 2.0**-52
-
-
-def kernel_cache_dir() -> Path:
-    """Where generated kernels live: ``$ISOBENCH_KERNEL_CACHE`` or ``~/.cache/isobench``."""
-    root = os.environ.get("ISOBENCH_KERNEL_CACHE")
-    base = Path(root) if root else Path(os.path.expanduser("~")) / ".cache" / "isobench"
-    path = base / "kernels"
-    path.mkdir(parents=True, exist_ok=True)
-    return path
 
 
 _KERNELS: dict = {}
