@@ -1,7 +1,7 @@
 """The hit buffer: what a ray caster or the reference renderer returns, per pixel.
 
-DESIGN.md, "The house": both the caster and the Embree reference produce it; shading and
-metrics consume it.
+DESIGN.md, "The house": both the caster and the Embree reference produce it; shading and metrics
+consume it.
 
 * ``mask`` (H, W) bool: the ray hit the isosurface.
 * ``depth`` (H, W) float64: distance from the image plane along the view direction, S voxel

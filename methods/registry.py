@@ -11,9 +11,9 @@ knows its name or its parameters:
   cell, an interval holding every value the resampler takes in that cell, or None (no proven
   bound: sparse T falls back to dense and says so);
 * a :class:`TracerSpec` names the module holding its numba interpolant
-  (:mod:`methods.casting.caster`) and declares its *overshoot factor* (the bound of its patch
-  over the range of its stencil values, see :attr:`TracerSpec.overshoot`), or None (sparse T
-  falls back to dense);
+  (:mod:`methods.casting.caster`) and declares its *overshoot factor* (the bound of its patch over
+  the range of its stencil values, see :attr:`TracerSpec.overshoot`), or None (sparse T falls back
+  to dense);
 * a :class:`SolverSpec` names the numba root solver the caster compiles in.
 
 Functions are referenced as ``"module:attribute"`` strings and imported on first use

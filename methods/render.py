@@ -111,12 +111,11 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
-    of
-    columns and cells on or off (the image is the same either way). ``hits.stats`` holds the
+    of columns and cells on or off (the image is the same either way). ``hits.stats`` holds the
     counters and the seconds spent on bounds and tracing; ``tracer`` and ``solver`` are names or
-    specs (:mod:`methods.registry`). ``gradient``: the normals' estimator,
-    :mod:`methods.gradients` (``analytic``: the tracer's interpolant; ``central``: central
-    differences of T at the hit; caps keep their face's normal either way).
+    specs (:mod:`methods.registry`). ``gradient``: the normals' estimator, :mod:`methods.gradients`
+    (``analytic``: the tracer's interpolant; ``central``: central differences of T at the hit; caps
+    keep their face's normal either way).
     """
     gradient = check_gradient(gradient)
     spec = registry.get_tracer(tracer)
@@ -260,11 +259,10 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
 
     ``sparse`` (the default) resamples only the part of T the isosurface can reach
     (:mod:`methods.casting.sparse`; the image is identical to dense resampling); it applies only
-    with
-    interval skipping on (``skip=False`` walks every cell of a dense T). ``params`` are the
-    resampler's declared parameters; methods and the solver are names or specs. ``gradient``
-    picks the normals' estimator (:func:`cast`); ``central`` keeps T sparse only where the
-    tracer's stencil holds its differences (:func:`methods.gradients.sparse_holds_central`).
+    with interval skipping on (``skip=False`` walks every cell of a dense T). ``params`` are the
+    resampler's declared parameters; methods and the solver are names or specs. ``gradient`` picks
+    the normals' estimator (:func:`cast`); ``central`` keeps T sparse only where the tracer's
+    stencil holds its differences (:func:`methods.gradients.sparse_holds_central`).
     """
     iso = check_iso(volume, iso)
     gradient = check_gradient(gradient)

@@ -5,9 +5,8 @@ root-finding precision. For each pixel ray ``x(t) = o + t d`` of
 :meth:`methods.view.ImagePlane.rays_world` (``o`` on the image plane, ``d`` the unit view
 direction, so ``t`` is the depth in S voxel units):
 
-1. *Clip* the ray to S's box ``[0, (n - 1) world_scale]`` (slab method): ``[t_in, t_out]``.
-2. *Closure at the faces.* As in the caster (:mod:`methods.resamplers.shared`: outside S the value
-is
+1. *Clip* the ray to S's box ``[0, (n - 1) world_scale]`` (slab method): ``[t_in, t_out]``. 2.
+*Closure at the faces.* As in the caster (:mod:`methods.resamplers.shared`: outside S the value is
    the *background*, by default S's minimum), the field is taken to be ``background`` outside the
    box. So if ``f(x(t_in)) - iso`` and ``background - iso`` lie on different sides of 0 (the
    *inside* of the surface is ``f >= iso``), the ray hits S's face at ``t_in``; its normal is the
@@ -15,8 +14,8 @@ is
 3. *Bracket.* Otherwise sample ``f`` at ``t_in + k step`` (and ``t_out``) and take the first pair
    of consecutive samples on different sides (``f >= iso`` vs ``f < iso``).
 4. *Refine* the bracket by vectorised bisection to ``tol`` (an interval of ``step`` halved until
-   it is below ``tol``; scipy.optimize.brentq per pixel gives the same root but costs a Python
-   call per pixel).
+   it is below ``tol``; scipy.optimize.brentq per pixel gives the same root but costs a Python call
+   per pixel).
 5. *Normal*: the analytic gradient at the root, rotated to eye space
    (:meth:`ImagePlane.world_to_eye`), normalised and flipped to face the viewer, as in
    :mod:`methods.hits`.

@@ -57,12 +57,12 @@ def _stats(x, percentiles=(95,)) -> dict:
 def rgb_to_lab(rgb_linear) -> np.ndarray:
     """CIELAB (L* 0..100, a*, b*; D65, CIE 1931 2-degree observer) of linear RGB (..., 3).
 
-    Definition: linear RGB with sRGB / BT.709 primaries and D65 white (IEC 61966-2-1) ->
-    CIE XYZ by the sRGB matrix (``colour.RGB_to_XYZ(rgb, "sRGB", apply_cctf_decoding=False)``:
-    the values are already linear, so the sRGB encoding that a PNG would carry and its
-    decoding, which cancel, are skipped exactly; no 8-bit quantisation) -> CIELAB with the D65
-    white point (``colour.XYZ_to_Lab``; CIE 15:2004). Values are clipped to [0, 1] first, as the
-    shaded images are.
+    Definition: linear RGB with sRGB / BT.709 primaries and D65 white (IEC 61966-2-1) -> CIE XYZ by
+    the sRGB matrix (``colour.RGB_to_XYZ(rgb, "sRGB", apply_cctf_decoding=False)``: the values are
+    already linear, so the sRGB encoding that a PNG would carry and its decoding, which cancel, are
+    skipped exactly; no 8-bit quantisation) -> CIELAB with the D65 white point
+    (``colour.XYZ_to_Lab``; CIE 15:2004). Values are clipped to [0, 1] first, as the shaded images
+    are.
     """
     rgb = np.clip(np.asarray(rgb_linear, np.float64), 0.0, 1.0)
     xyz = colour.RGB_to_XYZ(rgb, "sRGB", apply_cctf_decoding=False)
@@ -217,9 +217,8 @@ def sobel_energy(L, ref_L, mask, erosion: int = SOBEL_EROSION) -> float:
 
     Definition: ``mean over E of (sobel(L*_method) - sobel(L*_ref))^2``, with :func:`sobel` the
     scikit-image Sobel magnitude of each CIE L* image (L* per pixel) and E the common-hit mask
-    ``mask`` eroded by ``erosion`` pixels (:func:`eroded`), which keeps the 3 x 3 Sobel window
-    off the silhouettes. Units: (L* per pixel)^2. Pooled over frames for stacks. NaN if E is
-    empty.
+    ``mask`` eroded by ``erosion`` pixels (:func:`eroded`), which keeps the 3 x 3 Sobel window off
+    the silhouettes. Units: (L* per pixel)^2. Pooled over frames for stacks. NaN if E is empty.
     """
     a = _stack(L, 2, "L")
     b = _stack(ref_L, 2, "ref_L")

@@ -26,8 +26,8 @@ chosen by :func:`reference_for`):
 * ``catmull-rom``: the tricubic Catmull-Rom interpolant of S
   (:class:`methods.field.CatmullRomField`, sampled by :func:`catmull_rom_fine_sampler`). It
   *is* the catmull-rom resampler's and the tricubic tracer's interpolant, so it is only an
-  explicit opt-in, and every method that shares it is flagged "judged by its own interpolant"
-  in the results.
+  explicit opt-in, and every method that shares it is flagged "judged by its own interpolant" in the
+  results.
 
 Construction (:meth:`ReferenceMesh.build`):
 

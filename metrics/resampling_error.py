@@ -19,8 +19,8 @@ Definitions. For a render with resampler R at T factor F and tracer P:
     field the scene's reference is built from), any :class:`methods.field.Field`.
 
 * sample points, all at least ``inset`` S index steps inside S's box on every axis (so the caps
-  where S's box cuts the solid, and the boundary cells where every interpolant is clamped, are
-  left out):
+  where S's box cuts the solid, and the boundary cells where every interpolant is clamped, are left
+  out):
 
   - ``hits``: the render's hit points ``x = o + depth d`` (pixel ray origin ``o`` on the image
     plane, unit view direction ``d``, :meth:`methods.view.ImagePlane.rays_world`), all of them

@@ -17,10 +17,10 @@ commit: :func:`per_commit` takes the median of the runs of one commit):
   ``|delta| > threshold * sigma``. With ``threshold`` 5 and ``sigma`` from the MAD, a series of
   independent normal noise flags with a probability well under 1e-3 per series of ~20 runs.
 
-:func:`check_latest` answers the gate's question for a new value against the last ``window``
-values of the history: ``|y - median| > threshold * sigma`` (sigma from their MAD and the floors).
-All functions are pure (lists of floats in, dataclasses out) so the report and the command line
-share them.
+:func:`check_latest` answers the gate's question for a new value against the last ``window`` values
+of the history: ``|y - median| > threshold * sigma`` (sigma from their MAD and the floors). All
+functions are pure (lists of floats in, dataclasses out) so the report and the command line share
+them.
 """
 
 from __future__ import annotations

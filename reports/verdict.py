@@ -20,8 +20,8 @@ Definitions (also in the report's glossary, :data:`DEFINITIONS`):
   or ``coverage_fp`` or ``coverage_fn`` above :data:`COVERAGE_FAIL`. (A bare "pinholes > 0"
   fails every method of an aliased phantom, which says nothing.)
 
-A method judged by its own interpolant (``judged_by_own_interpolant``) keeps that tag in every
-cell that names it.
+A method judged by its own interpolant (``judged_by_own_interpolant``) keeps that tag in every cell
+that names it.
 """
 
 from __future__ import annotations

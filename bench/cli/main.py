@@ -1,15 +1,14 @@
 """The ``isobench`` command line.
 
-Each command lives in a module of its own that exposes ``COMMANDS``: a list of
-``(name, help, add_arguments(parser), run(args) -> int)``. Bad input anywhere is an
+Each command lives in a module of its own that exposes ``COMMANDS``: a list of ``(name, help,
+add_arguments(parser), run(args) -> int)``. Bad input anywhere is an
 :class:`methods.errors.InputError` (or an argparse error): one line on stderr, exit code 2, no
-traceback, no partial output. An output that cannot be written (a read-only or missing
-folder, a full disk, a file size limit: :class:`reports.files.OutputError`, or any ``OSError``
-naming a path) is one line naming the path and the reason, also exit code 2; commands check
-that their output can be written before they start the work. Exit codes (README, "Exit
-codes"): 0 success (``check``: pass), 1 an internal error (a bug; ``check``: warn), 2 bad input
-or an unwritable output (``check``: fail), 130 interrupted. Set ``ISOBENCH_DEBUG=1`` to see
-tracebacks.
+traceback, no partial output. An output that cannot be written (a read-only or missing folder, a
+full disk, a file size limit: :class:`reports.files.OutputError`, or any ``OSError`` naming a path)
+is one line naming the path and the reason, also exit code 2; commands check that their output can
+be written before they start the work. Exit codes (README, "Exit codes"): 0 success (``check``:
+pass), 1 an internal error (a bug; ``check``: warn), 2 bad input or an unwritable output (``check``:
+fail), 130 interrupted. Set ``ISOBENCH_DEBUG=1`` to see tracebacks.
 
 The numerics name what is wrong by its parameter (``iso: ...``, ``r2: ...``); only here is that
 name mapped to the command's flag (:func:`flag_message`). Warnings (a refused plugin, a method

@@ -28,16 +28,15 @@ resampling error (:mod:`metrics.resampling_error`), vs S's own interpolant of th
 vs the reference's field; ``details`` adds their counts, maxima at the hits and
 ``resample_hit_residual_max``.
 
-``animate -o DIR`` writes, for frame t = 000, 001, ...: ``method_t.png`` and
-``reference_t.png`` (the shaded images, sRGB), ``error_t.png`` (L*_method - L*_ref on the
-common hits through the study's ``l_error`` scale, -5 .. +5 L*; green: only the method hits,
-magenta: only the reference hits; grey: neither) and ``sobel_t.png`` (the Sobel magnitude of
-the method's L*, the paper's Fig. 6c/d, black 0 .. white 10 L*/pixel), drawn by the study's
-picture pipeline (:mod:`bench.study.pictures`: the report's scales and writers); the
-animations ``method``, ``reference``, ``error`` and ``sobel`` as ``.gif`` and lossless ``.webp``,
-and ``score.json`` (as ``score --json``). DIR must not exist or be empty; everything is written
-into a temporary folder beside it that is renamed to DIR at the end, so a failure leaves no
-partial output.
+``animate -o DIR`` writes, for frame t = 000, 001, ...: ``method_t.png`` and ``reference_t.png``
+(the shaded images, sRGB), ``error_t.png`` (L*_method - L*_ref on the common hits through the
+study's ``l_error`` scale, -5 .. +5 L*; green: only the method hits, magenta: only the reference
+hits; grey: neither) and ``sobel_t.png`` (the Sobel magnitude of the method's L*, the paper's Fig.
+6c/d, black 0 .. white 10 L*/pixel), drawn by the study's picture pipeline
+(:mod:`bench.study.pictures`: the report's scales and writers); the animations ``method``,
+``reference``, ``error`` and ``sobel`` as ``.gif`` and lossless ``.webp``, and ``score.json`` (as
+``score --json``). DIR must not exist or be empty; everything is written into a temporary folder
+beside it that is renamed to DIR at the end, so a failure leaves no partial output.
 """
 
 from __future__ import annotations

@@ -2,13 +2,13 @@
 
 Writes ``DIR/stability.json`` (the document of :func:`bench.stress.run_stress`, schema
 ``"isobench.stability"``, NaN written as null) and ``DIR/stability.html`` (the self-contained
-section of the report, :func:`reports.stability.render_stability`), and prints the summary, one
-line per finding. DIR must not exist or be empty; both files are written into a temporary
-folder beside it that is renamed to DIR at the end, so a failure leaves no partial output.
-The exit code is 0 when the suite ran and every root solver handled every case it claims to
-handle (:mod:`bench.stress.claims`; documented limits and the comparison solvers' wrong cubics
-are findings, reported with ``note``), 1 when a solver failed a case it claims, 2 for bad input
-or an unwritable output.
+section of the report, :func:`reports.stability.render_stability`), and prints the summary, one line
+per finding. DIR must not exist or be empty; both files are written into a temporary folder beside
+it that is renamed to DIR at the end, so a failure leaves no partial output. The exit code is 0 when
+the suite ran and every root solver handled every case it claims to handle
+(:mod:`bench.stress.claims`; documented limits and the comparison solvers' wrong cubics are
+findings, reported with ``note``), 1 when a solver failed a case it claims, 2 for bad input or an
+unwritable output.
 """
 
 from __future__ import annotations

@@ -4,8 +4,7 @@ limit"), single-threaded, ns per computed T vertex:
 * *arithmetic*: the kernel's per-vertex work (the cell pass of
   :func:`methods.resamplers.shared.row_cells` and the stencil sum
   :func:`methods.resamplers.stencil.tensor_stencil`) on one small S that stays in L1, positions
-  walking
-  a line through it as a ray does;
+  walking a line through it as a ray does;
 * *the kernel* on Marschner-Lobb S of growing size (64^3: S in L2; 256^3: 64 MB, far beyond
   L2), over the T vertices within reach of S (the others are background stores);
 * *memory bandwidth*: a streaming write of a large array; a T vertex is 4 bytes written (the

@@ -1,8 +1,7 @@
 """The core speed benchmark (issue: core): resampler throughput and frame times.
 
 Run ``python -m isobench.bench.perf.speed [-o isobench-bench/speed.json] [--quick]``. It prints
-tables and
-writes JSON; it asserts nothing (timings are data, not tests).
+tables and writes JSON; it asserts nothing (timings are data, not tests).
 
 * resampling throughput, output Mvox/s, of every registered resampler and, side by side in the
   same run, VTK's ``vtkImageReslice`` (cubic = the same Catmull-Rom scheme, and linear) and

@@ -1,9 +1,8 @@
 """The performance benchmark (issue: performance): isobench against its peers, in one run.
 
 Run ``python -m isobench.bench.perf [-o isobench-bench/perf.json] [--quick] [--max-size 256]``. It
-prints
-tables and writes JSON (timings are data; nothing is asserted). All numbers come from the same
-run on the same machine:
+prints tables and writes JSON (timings are data; nothing is asserted). All numbers come from the
+same run on the same machine:
 
 * resampling throughput (output Mvox/s), in steady state (each tool keeps its output buffer
   from call to call; calls interleaved round by round), of every resampler against scipy's

@@ -3,10 +3,9 @@ of :func:`bench.stress.cubics.cubic_cases`, against exact roots.
 
 LaMar, Hamann & Joy (1999) intersect each cell's cubic analytically (Section 5, Cardan's formula,
 eqs. 5-6). :func:`cubic_suite` solves every case on [0, 1] and compares the roots with the exact
-real roots of the *given float64 coefficients* computed with mpmath (:func:`mp_roots`; the
-number of real roots from the exact rational discriminant, multiple roots from exact rational
-formulas, the others by ``mpmath.polyroots`` at 60 + (decimal spread of the coefficients)
-digits).
+real roots of the *given float64 coefficients* computed with mpmath (:func:`mp_roots`; the number of
+real roots from the exact rational discriminant, multiple roots from exact rational formulas, the
+others by ``mpmath.polyroots`` at 60 + (decimal spread of the coefficients) digits).
 
 * *Root error* of a root t against an exact root t*: ``|t - t*| / max(|t*|, 2**-10)``: the
   relative error, with |t*| floored at 2**-10 so that roots at the cell's near end (t* = 0,

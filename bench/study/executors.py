@@ -1,8 +1,7 @@
 """Executors: how the matrix runner's independent tasks are run.
 
 The runner (:mod:`bench.study.matrix`) expresses its work as *stages* of independent tasks: a task
-is
-a module-level function and a tuple of picklable arguments, its result is picklable too. One
+is a module-level function and a tuple of picklable arguments, its result is picklable too. One
 interface runs a stage:
 
 ``executor.map(fn, args_list, on_done=None) -> list``

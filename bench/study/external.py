@@ -4,8 +4,8 @@ A user's renderer (a GLSL or CUDA ray caster, a VTK pipeline, an OSPRay scene) t
 study as ``external:NAME``: isobench writes its inputs, runs it once for all frames of the scene,
 reads one EXR per frame and scores the frames against the same reference as every other method.
 
-**The command** is an argument template, split like argv (:func:`shlex.split`; no shell), with
-the placeholders
+**The command** is an argument template, split like argv (:func:`shlex.split`; no shell), with the
+placeholders
 
 ===============  ================================================================================
 ``{volume}``     S as NRRD (``volume.nrrd``: the values in (z, y, x) C order written with

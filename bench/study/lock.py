@@ -1,10 +1,10 @@
 """A lock on an output folder, so two runs into one folder cannot lose each other's results.
 
-``fcntl.flock`` (exclusive, non-blocking) on ``DIR/.isobench.lock``, with the holder's process
-id written into it. The kernel drops the lock when its holder exits, however it exits (also
-SIGKILL), so a stale lock file never blocks a later run. A second run into a locked folder
-raises :class:`methods.errors.InputError` (one line, exit 2) naming the folder and the process
-that holds it.
+``fcntl.flock`` (exclusive, non-blocking) on ``DIR/.isobench.lock``, with the holder's process id
+written into it. The kernel drops the lock when its holder exits, however it exits (also SIGKILL),
+so a stale lock file never blocks a later run. A second run into a locked folder raises
+:class:`methods.errors.InputError` (one line, exit 2) naming the folder and the process that holds
+it.
 """
 
 from __future__ import annotations

@@ -1,10 +1,9 @@
 """The report's pictures: false-colour maps and looping animations, written atomically.
 
 The runner (:mod:`bench.study.matrix`) turns per-pixel arrays into files the HTML report shows;
-:mod:`reports` only receives their paths and the colour scales (DESIGN.md: ``reports/``
-imports nothing of ours but its schema). A *scale* is plain data,
-``{"cmap": matplotlib colormap name, "vmin", "vmax", "label"}``; the report draws its colour bar
-from the same numbers.
+:mod:`reports` only receives their paths and the colour scales (DESIGN.md: ``reports/`` imports
+nothing of ours but its schema). A *scale* is plain data, ``{"cmap": matplotlib colormap name,
+"vmin", "vmax", "label"}``; the report draws its colour bar from the same numbers.
 
 * PNG through OpenImageIO (:func:`bench.imageio.write_srgb8_png`);
 * animations through Pillow (:func:`write_animation`): GIF (``Image.save(save_all=True,

@@ -1,12 +1,11 @@
 """Score one method (a resampler and a tracer) against the reference, over one view or a path.
 
 For every frame of the camera path (:func:`bench.study.animation.camera_path`) the method is
-rendered
-with :func:`methods.render.render` and the reference is traced on a
+rendered with :func:`methods.render.render` and the reference is traced on a
 :class:`metrics.reference.ReferenceMesh` built *once* for the scene (the analytic field for a
 phantom, the Catmull-Rom interpolant of S otherwise), both shaded with the same material. The
-metrics of :mod:`metrics.image` and :mod:`metrics.temporal` are then taken over all frames
-together (pooled over the pixels of all frames):
+metrics of :mod:`metrics.image` and :mod:`metrics.temporal` are then taken over all frames together
+(pooled over the pixels of all frames):
 
 =======================  =========================================================================
 key                      definition

@@ -5,15 +5,14 @@ explicit ``reference = "catmull-rom"``), no such verdict is silent. :func:`refer
 ``reference`` object of each scene in results.json; :func:`judged_by_own_interpolant` is each
 record's flag.
 
-A method's interpolants (:func:`method_interpolants`): the ``interpolant`` its resampler's and
-its tracer's specs declare (:mod:`methods.registry`; trilinear resampler and tracer:
-``trilinear``; Catmull-Rom resampler and tricubic tracer: ``catmull-rom``, the tricubic tracer
-being the Catmull-Rom spline through T; Hardy: ``hardy``), and for the marching-cubes
-competitor the interpolant it meshes (factor 1: S's samples, piecewise ``trilinear``; factor
-> 1: S upsampled with ``catmull-rom``). A reference's
-interpolant (:data:`REFERENCE_INTERPOLANT`): ``catmull-rom`` for the Catmull-Rom reference,
-``quintic-bspline`` for the decimated and neutral ones (not a method under test), none for an
-analytic field.
+A method's interpolants (:func:`method_interpolants`): the ``interpolant`` its resampler's and its
+tracer's specs declare (:mod:`methods.registry`; trilinear resampler and tracer: ``trilinear``;
+Catmull-Rom resampler and tricubic tracer: ``catmull-rom``, the tricubic tracer being the
+Catmull-Rom spline through T; Hardy: ``hardy``), and for the marching-cubes competitor the
+interpolant it meshes (factor 1: S's samples, piecewise ``trilinear``; factor > 1: S upsampled with
+``catmull-rom``). A reference's interpolant (:data:`REFERENCE_INTERPOLANT`): ``catmull-rom`` for the
+Catmull-Rom reference, ``quintic-bspline`` for the decimated and neutral ones (not a method under
+test), none for an analytic field.
 """
 
 from __future__ import annotations

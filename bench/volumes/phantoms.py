@@ -7,12 +7,11 @@ function that ``volume(shape)`` samples, with its analytic gradient d f / d worl
 the reference renderer (DESIGN.md, "The house": phantoms supply their analytic field).
 
 *Shape.* Every phantom is defined in a *canonical frame* tied to its default grid. A phantom
-sampled at another shape is the same object at another resolution: the canonical frame is
-centred on the grid centre and scaled uniformly by ``s = min_i (n_i - 1) / (d_i - 1)`` (n the
-requested, d the default shape), so lengths quoted "in voxels" below are voxels of the default
-grid. The Marschner-Lobb signal is the exception that proves the rule: its canonical frame is
-the cube [-1, 1]^3 spanned by the grid on every axis (index 0 -> -1, n - 1 -> +1), as in
-Marschner & Lobb (1994).
+sampled at another shape is the same object at another resolution: the canonical frame is centred on
+the grid centre and scaled uniformly by ``s = min_i (n_i - 1) / (d_i - 1)`` (n the requested, d the
+default shape), so lengths quoted "in voxels" below are voxels of the default grid. The
+Marschner-Lobb signal is the exception that proves the rule: its canonical frame is the cube [-1,
+1]^3 spanned by the grid on every axis (index 0 -> -1, n - 1 -> +1), as in Marschner & Lobb (1994).
 
 Phantoms (LaMar, Hamann & Joy 1999 use a CT skull and an equine metacarpal, Section 7; these
 phantoms give the same kind of surfaces with a known ground truth):

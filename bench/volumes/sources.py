@@ -130,9 +130,9 @@ def data_root() -> Path:
     """The folder holding the known real volumes.
 
     ``$ISOBENCH_DATA`` if set (it must exist), else the first existing of ``./../shared/data``
-    (relative to the current directory) and ``<repository root>/../shared/data`` (DESIGN.md,
-    "Data": tests and CI reach the data as ``../shared/data``). Raises :class:`InputError`
-    saying where it looked.
+    (relative to the current directory) and ``<repository root>/../shared/data`` (DESIGN.md, "Data":
+    tests and CI reach the data as ``../shared/data``). Raises :class:`InputError` saying where it
+    looked.
     """
     env = os.environ.get("ISOBENCH_DATA")
     if env:
@@ -362,12 +362,11 @@ def load_volume(source, spacing=None, name: str | None = None) -> Volume:
     """Load a volume source as a validated :class:`methods.volume.Volume` (float32, (z, y, x)).
 
     ``source`` is a built-in phantom name (:data:`bench.volumes.phantoms.PHANTOMS`: its default
-    volume),
-    a known real volume name (:data:`KNOWN_VOLUMES`, under :func:`data_root`) or a path to a
-    ``.npy``, ``.nrrd``/``.nhdr``, ``.nii``/``.nii.gz`` or ``.mhd``/``.mha`` file (see the
-    module docstring for axis order and spacing). ``spacing`` (dz, dy, dx) overrides the file's
-    or the known volume's spacing; a phantom's spacing is part of its analytic field and cannot
-    be changed. ``name`` labels the volume (default: the phantom / known name or the file stem).
+    volume), a known real volume name (:data:`KNOWN_VOLUMES`, under :func:`data_root`) or a path to
+    a ``.npy``, ``.nrrd``/``.nhdr``, ``.nii``/``.nii.gz`` or ``.mhd``/``.mha`` file (see the module
+    docstring for axis order and spacing). ``spacing`` (dz, dy, dx) overrides the file's or the
+    known volume's spacing; a phantom's spacing is part of its analytic field and cannot be changed.
+    ``name`` labels the volume (default: the phantom / known name or the file stem).
 
     Bad input raises :class:`methods.errors.InputError` naming the source and what was expected:
     a missing file, a directory, an unknown extension, a corrupt or truncated file (with the

@@ -1,15 +1,14 @@
 """Interpolating cubic B-spline resampling: prefiltered coefficients, the 4^3 B-spline sum.
 
-Unser, Aldroubi & Eden (1991), "Fast B-spline transforms for continuous image representation
-and interpolation": the cubic spline interpolating S is ``f(p) = sum_{i,j,k} c_{ijk}
-B(z - i) B(y - j) B(x - k)`` with the uniform cubic B-spline B and coefficients c obtained from S
-by the recursive prefilter, here :func:`scipy.ndimage.spline_filter` (``order=3``,
-``mode="mirror"``: S extended by whole-sample symmetry, ``c[-k] = c[k]``, the classic boundary
-of Unser et al.). For a point at fraction t of its S cell c (per axis) the four taps c-1 .. c+2
-carry the weights
+Unser, Aldroubi & Eden (1991), "Fast B-spline transforms for continuous image representation and
+interpolation": the cubic spline interpolating S is ``f(p) = sum_{i,j,k} c_{ijk} B(z - i) B(y - j)
+B(x - k)`` with the uniform cubic B-spline B and coefficients c obtained from S by the recursive
+prefilter, here :func:`scipy.ndimage.spline_filter` (``order=3``, ``mode="mirror"``: S extended by
+whole-sample symmetry, ``c[-k] = c[k]``, the classic boundary of Unser et al.). For a point at
+fraction t of its S cell c (per axis) the four taps c-1 .. c+2 carry the weights
 
-    b_0 = (1 - t)^3 / 6,  b_1 = (3 t^3 - 6 t^2 + 4) / 6,  b_2 = (-3 t^3 + 3 t^2 + 3 t + 1) / 6,
-    b_3 = t^3 / 6,
+    b_0 = (1 - t)^3 / 6,  b_1 = (3 t^3 - 6 t^2 + 4) / 6,  b_2 = (-3 t^3 + 3 t^2 + 3 t + 1) / 6, b_3
+    = t^3 / 6,
 
 non-negative with sum 1; the result is C^2 and equals S at the grid points. Positions are
 clamped to S's box as for the other resamplers (:mod:`methods.resamplers.shared`); the

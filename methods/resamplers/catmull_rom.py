@@ -1,13 +1,12 @@
 """Tricubic Catmull-Rom resampling: the 64-point tensor stencil of the S cell containing p.
 
-LaMar, Hamann & Joy (1999), Section 4: ``f(p) = sum_{i,j,k=0..3} f_{x0+i-1, y0+j-1, z0+k-1}
-C_i(u) C_j(v) C_k(w)`` with the Catmull-Rom blending functions C_i of Section 3 (see
-:mod:`methods.catmull_rom`). Border indices are clamped (VTK's vtkImageInterpolator cubic mode
-with the default clamp border mode computes the same values): the kernel reads S padded by
-one edge sample per side, so every stencil is 16 contiguous rows of 4 and the sum is
+LaMar, Hamann & Joy (1999), Section 4: ``f(p) = sum_{i,j,k=0..3} f_{x0+i-1, y0+j-1, z0+k-1} C_i(u)
+C_j(v) C_k(w)`` with the Catmull-Rom blending functions C_i of Section 3 (see
+:mod:`methods.catmull_rom`). Border indices are clamped (VTK's vtkImageInterpolator cubic mode with
+the default clamp border mode computes the same values): the kernel reads S padded by one edge
+sample per side, so every stencil is 16 contiguous rows of 4 and the sum is
 :func:`methods.resamplers.stencil.tensor_stencil` (one vector load per row), in the kernel shared
-with
-trilinear, :func:`methods.resamplers.shared.resample_rows`.
+with trilinear, :func:`methods.resamplers.shared.resample_rows`.
 """
 
 from __future__ import annotations

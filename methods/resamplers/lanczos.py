@@ -8,16 +8,15 @@ constants are reproduced exactly. L(0) = 1 and L(n) = 0 at the other integers, s
 interpolates S. The 3-D estimate is the tensor sum (:mod:`methods.resamplers.separable`); border
 indices are clamped as for the other resamplers (S padded by 2 edge samples per side).
 
-S-side bound (sparse T, :mod:`methods.casting.sparse`). Let the 6^3 stencil values of cell c lie
-in ``[m - h, m + h]``. As the weights sum to one, ``f - m = sum w_{pqr} (f_{pqr} - m)``, hence
-``|f - m| <= h sum |w_{pqr}| = h S1(w) S1(v) S1(u) <= W h`` with ``S1(t) = sum_o |w_o(t)|`` and
-``W = (max_t S1(t))^3``. :func:`overshoot_1d` bounds ``max_t S1`` rigorously: S1 = A / N with
-``A = sum |l_o|``, ``N = sum l_o``; ``|L'(x)| <= pi/2 + pi/6`` (|sinc'| <= pi/2 as
-``sinc(x) = int_{-1/2}^{1/2} cos(2 pi x s) ds``, |sinc| <= 1), so A and N are Lipschitz with
-constant ``K = 6 (2 pi / 3) = 4 pi`` and ``|S1'| <= K (A + N) / N^2``. On a grid of step d the
-maximum exceeds the grid's by at most ``d/2`` times that derivative bound, evaluated with
-A's grid max plus ``K d/2`` and N's grid min minus ``K d/2``. (Numerically max S1 is 1.5436 at
-t = 1/2, so W is about 3.68.)
+S-side bound (sparse T, :mod:`methods.casting.sparse`). Let the 6^3 stencil values of cell c lie in
+``[m - h, m + h]``. As the weights sum to one, ``f - m = sum w_{pqr} (f_{pqr} - m)``, hence ``|f -
+m| <= h sum |w_{pqr}| = h S1(w) S1(v) S1(u) <= W h`` with ``S1(t) = sum_o |w_o(t)|`` and ``W =
+(max_t S1(t))^3``. :func:`overshoot_1d` bounds ``max_t S1`` rigorously: S1 = A / N with ``A = sum
+|l_o|``, ``N = sum l_o``; ``|L'(x)| <= pi/2 + pi/6`` (|sinc'| <= pi/2 as ``sinc(x) =
+int_{-1/2}^{1/2} cos(2 pi x s) ds``, |sinc| <= 1), so A and N are Lipschitz with constant ``K = 6 (2
+pi / 3) = 4 pi`` and ``|S1'| <= K (A + N) / N^2``. On a grid of step d the maximum exceeds the
+grid's by at most ``d/2`` times that derivative bound, evaluated with A's grid max plus ``K d/2``
+and N's grid min minus ``K d/2``. (Numerically max S1 is 1.5436 at t = 1/2, so W is about 3.68.)
 """
 
 from __future__ import annotations

@@ -9,8 +9,7 @@ extension (the interpolant at the nearest point of the box, per axis), so that T
 across S's faces for every cell a ray inside the box can test; a point farther out gets the
 *background* value (by default the minimum of S). The caster clips rays to S's box and closes
 the solid there (:mod:`methods.casting.caster`, "Clipping"), so no value outside S is ever seen: a
-step
-to a background value just outside S would make the cubic interpolants overshoot and draw
+step to a background value just outside S would make the cubic interpolants overshoot and draw
 surfaces that are not in the data.
 """
 
@@ -100,11 +99,10 @@ def resample_rows(j0, j1, src, pad, cubic, a, bg, reach, kstart, kstop, out):
     rows j0..j1-1 of T (``out``), vertices ``[kstart, kstop)`` of each row.
 
     ``src`` is S padded by ``pad`` edge samples per side (Catmull-Rom: 1, so that the stencil
-    c-1..c+2 of every cell c is ``src``'s c..c+3 whatever the border; trilinear: 0). A vertex
-    within ``reach`` of S's box gets the tensor sum of its cell's stencil
+    c-1..c+2 of every cell c is ``src``'s c..c+3 whatever the border; trilinear: 0). A vertex within
+    ``reach`` of S's box gets the tensor sum of its cell's stencil
     (:func:`methods.resamplers.stencil.tensor_stencil`) with the Catmull-Rom weights (``cubic``) or
-    the
-    linear ones; the others get ``bg``.
+    the linear ones; the others get ``bg``.
     """
     pz, py, px = src.shape
     dims = np.array([pz - 2 * pad, py - 2 * pad, px - 2 * pad])
@@ -145,8 +143,8 @@ def prepare(values, t_to_s, shape, background, dtype):
 
     The output (:func:`methods.workspace.empty`: reused from frame to frame) is in T's
     *ray-major* memory layout (j, i, k): depth is the fastest axis, so a ray's samples are
-    contiguous for the caster. Resamplers return the (k, j, i) view ``out.transpose(2, 0, 1)``
-    (see :func:`logical`).
+    contiguous for the caster. Resamplers return the (k, j, i) view ``out.transpose(2, 0, 1)`` (see
+    :func:`logical`).
     """
     values = np.ascontiguousarray(values)
     if values.dtype.kind not in "iuf" or not values.dtype.isnative:

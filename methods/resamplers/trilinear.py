@@ -1,11 +1,10 @@
 """Trilinear resampling: the 8 vertices of the S cell containing p.
 
-LaMar, Hamann & Joy (1999), Section 4, eq. (3) and the formula after it:
-``f(p) = sum_{i,j,k in {0,1}} f_{x0+i, y0+j, z0+k} L_i(u) L_j(v) L_k(w)`` with
-``L_0(t) = 1 - t``, ``L_1(t) = t`` and (u, v, w) p's local parameters in its S cell, the sum
-:func:`methods.resamplers.stencil.tensor_stencil` (one vector load per pair of x-neighbours) in the
-kernel
-shared with Catmull-Rom, :func:`methods.resamplers.shared.resample_rows`.
+LaMar, Hamann & Joy (1999), Section 4, eq. (3) and the formula after it: ``f(p) = sum_{i,j,k in
+{0,1}} f_{x0+i, y0+j, z0+k} L_i(u) L_j(v) L_k(w)`` with ``L_0(t) = 1 - t``, ``L_1(t) = t`` and (u,
+v, w) p's local parameters in its S cell, the sum :func:`methods.resamplers.stencil.tensor_stencil`
+(one vector load per pair of x-neighbours) in the kernel shared with Catmull-Rom,
+:func:`methods.resamplers.shared.resample_rows`.
 """
 
 from __future__ import annotations

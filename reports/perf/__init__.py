@@ -13,8 +13,8 @@ from the cache). Without ``perf.json`` the report has no performance section. A 
 that cannot be read or is not a benchmark document does not stop the report: the section is
 replaced by a note that names the file and what is wrong with it.
 
-The document (plain JSON, as ``bench.perf.main`` writes it; ``NaN`` is accepted and read as
-null) has the keys:
+The document (plain JSON, as ``bench.perf.main`` writes it; ``NaN`` is accepted and read as null)
+has the keys:
 
 * ``environment``: the machine (``processor``, ``machine``, ``cpus``, ``numba_threads``) and
   package versions (``python``, ``numpy``, ``numba``, ``scipy``, ``vtk``);

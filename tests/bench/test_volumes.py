@@ -1,7 +1,7 @@
 """Tests of bench/volumes.py with real files written by each format's own library.
 
-The array is anisotropic, (5, 6, 7) (z, y, x) with spacing (1.5, 2.0, 3.2) (dz, dy, dx), so an
-axis or spacing mix-up fails.
+The array is anisotropic, (5, 6, 7) (z, y, x) with spacing (1.5, 2.0, 3.2) (dz, dy, dx), so an axis
+or spacing mix-up fails.
 """
 
 from __future__ import annotations

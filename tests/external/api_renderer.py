@@ -2,9 +2,9 @@
 
 Usage: python api_renderer.py VOLUME_NPY ISO CAMERAS OUT RESAMPLE TRACE
 
-It reads the inputs isobench writes for an external method (bench.study.external) and renders
-every frame with ``isobench.methods.render.render``, so its frames must equal the built-in
-method's to the last bit.
+It reads the inputs isobench writes for an external method (bench.study.external) and renders every
+frame with ``isobench.methods.render.render``, so its frames must equal the built-in method's to the
+last bit.
 """
 
 import json

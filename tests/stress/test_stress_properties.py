@@ -9,8 +9,8 @@
   tricubic, the vertex hull for trilinear) excludes the isovalue, and interval skipping does not
   change the image, for random data, rotations and isovalues.
 
-The root solvers' properties are in tests/methods/test_roots.py; the float32 variants' contract
-in test_stress_roots.py.
+The root solvers' properties are in tests/methods/test_roots.py; the float32 variants' contract in
+test_stress_roots.py.
 """
 
 from __future__ import annotations

@@ -5,8 +5,8 @@
 * ``keys6`` (:mod:`isobench_demo.keys6`): a 6-tap tracer (Keys' 6-point cubic convolution
   kernel along each axis) with its own proven cell bound and overshoot factor (27/8).
 
-This module holds only the specs (strings name the numerics), so listing the methods imports
-no numba.
+This module holds only the specs (strings name the numerics), so listing the methods imports no
+numba.
 """
 
 from isobench.methods.errors import InputError
