@@ -91,16 +91,18 @@ def machine_name(environment: dict) -> str:
 
 
 def record_points(rec: dict):
-    """(quantity, value, lo, hi) of every number of a record (module docstring)."""
+    """(quantity, value, lo, hi) of every number of a record (module docstring): its metrics,
+    and its timings with the min–max of their repeats (``timings.spread``, bench.study.spread)."""
     for k, v in rec.get("metrics", {}).items():
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             yield k, _finite(v), None, None
-    for k, v in rec.get("timings", {}).items():
-        if isinstance(v, dict):
-            yield (f"timings.{k}", _finite(v.get("median")), _finite(v.get("min")),
-                   _finite(v.get("max")))
-        elif isinstance(v, (int, float)) and not isinstance(v, bool):
-            yield f"timings.{k}", _finite(v), None, None
+    timings = rec.get("timings", {})
+    spreads = timings.get("spread") or {}
+    for k, v in timings.items():
+        if k in ("spread", "repeats") or isinstance(v, bool) or not isinstance(v, (int, float)):
+            continue
+        sp = spreads.get(k) or {}
+        yield f"timings.{k}", _finite(v), _finite(sp.get("min")), _finite(sp.get("max"))
 
 
 def _finite(v):

@@ -22,7 +22,10 @@ def _results(values: dict, code="c0", spread=None) -> dict:
     """A minimal results document: one record per (scene, method) with the given metrics."""
     recs = []
     for (scene, method), metrics in values.items():
-        t = {"total_s": 0.1} if spread is None else {"total_s": spread}
+        t = {"total_s": 0.1} if spread is None else {
+            "total_s": spread["median"], "repeats": 3,
+            "spread": {"total_s": {**spread, "samples": [spread["min"], spread["median"],
+                                                        spread["max"]]}}}
         recs.append({"scene": scene, "label": method, "metrics": metrics, "timings": t})
     return {"code_version": code, "environment": {"processor": "test cpu", "cpus": 2},
             "run": {"command": "isobench run"}, "records": recs}
@@ -108,6 +111,10 @@ def test_timing_spread_is_stored(tmp_path):
     assert (p.value, p.lo, p.hi) == (0.1, 0.09, 0.12)
     assert list(record_points({"metrics": {"a": None, "b": 1}, "timings": {"t": 2.0}})) == \
         [("b", 1.0, None, None), ("timings.t", 2.0, None, None)]
+    # "spread" and the count of repeats are no quantities of their own
+    pts = list(record_points({"metrics": {}, "timings": {
+        "total_s": 0.2, "repeats": 3, "spread": {"total_s": {"min": 0.1, "max": 0.3}}}}))
+    assert pts == [("timings.total_s", 0.2, 0.1, 0.3)]
 
 
 def test_schema_version_and_wal(tmp_path):
