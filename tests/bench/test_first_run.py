@@ -15,10 +15,17 @@ def test_first_run_is_announced_once_the_cache_is_empty(tmp_path, monkeypatch):
     assert not first_run_notice("run", io.StringIO())              # kernels are there
 
 
-def test_a_real_render_into_an_empty_cache_says_so(tmp_path, monkeypatch, capsys):
-    from isobench.bench.cli.main import main
-    monkeypatch.setenv("ISOBENCH_KERNEL_CACHE", str(tmp_path / "cache"))
-    assert main(["render", "sphere", "--size", "16", "-o", str(tmp_path / "s.png")]) == 0
-    assert "compiling the numba kernels" in capsys.readouterr().err
-    assert main(["render", "sphere", "--size", "16", "-o", str(tmp_path / "t.png")]) == 0
-    assert "compiling" not in capsys.readouterr().err
+def test_a_real_render_into_an_empty_cache_says_so(tmp_path):
+    """Two real processes (the caster memoises its kernels within one): the first, with an
+    empty kernel cache, says it compiles; the second, which finds the kernels, does not."""
+    import os
+    import subprocess
+    import sys
+    env = dict(os.environ, ISOBENCH_KERNEL_CACHE=str(tmp_path / "cache"))
+    argv = [sys.executable, "-m", "isobench.bench.cli", "render", "sphere", "--size", "16"]
+    first = subprocess.run(argv + ["-o", str(tmp_path / "s.png")], capture_output=True,
+                           text=True, env=env, timeout=600)
+    assert first.returncode == 0 and "compiling the numba kernels" in first.stderr
+    second = subprocess.run(argv + ["-o", str(tmp_path / "t.png")], capture_output=True,
+                            text=True, env=env, timeout=600)
+    assert second.returncode == 0 and "compiling" not in second.stderr
