@@ -112,12 +112,19 @@ def scene_full_volume(scene: Scene):
                       scene.decimate, scene.prefilter)[1]
 
 
-def scene_field(scene: Scene, volume):
+def scene_field(scene: Scene):
     """The reference's field in S's world frame (:func:`metrics.reference.reference_field`):
     the phantom's analytic field, the quintic B-spline of the full-resolution data
     (``decimated``) or of S (``neutral``), or S's Catmull-Rom interpolant (``catmull-rom``,
-    opt-in only)."""
+    opt-in only). Memoised per process like :func:`scene_volume` (the spline's prefilter of a
+    full CT takes about a second, and every method's first pass needs the field)."""
+    return _scene_field(scene, _stamp(scene))
+
+
+@functools.lru_cache(maxsize=4)
+def _scene_field(scene: Scene, stamp):
     from isobench.metrics.reference import reference_field
+    volume = scene_volume(scene)
     fld = None
     if scene.reference == "analytic":
         from isobench.bench.volumes.phantoms import PHANTOMS
@@ -152,7 +159,7 @@ def _reference_mesh(scene: Scene, cache: Cache):
     path = cache.mesh_path(scene)
     z = read_npz_entry(path)           # verified: a bad entry is None (and rebuilt)
     if z is not None:
-        fld = scene_field(scene, vol)
+        fld = scene_field(scene)
         stats = json.loads(str(z["stats"]))
         mesh = ReferenceMesh.from_arrays(z["vertices"], z["triangles"], z["normals"], vol,
                                          scene.iso, scene.ref_factor, fld,
@@ -160,7 +167,7 @@ def _reference_mesh(scene: Scene, cache: Cache):
                                          float(stats["build_s"]), stats)
         return mesh, True
     full = scene_full_volume(scene)
-    fld = scene_field(scene, vol) if scene.reference == "analytic" else None
+    fld = scene_field(scene) if scene.reference == "analytic" else None
     mesh = reference_for(vol, scene.iso, fld,
                          scene.ref_factor, kind=scene.reference,
                          full=None if full is None else full.values, decimate=scene.decimate)
@@ -324,7 +331,7 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
                scene.solver, scene.skip, scene.precision, material, **params)
         tested = skipped = 0
         out["resampling"] = [] if repeat == 0 else None
-        truth = scene_field(scene, vol) if repeat == 0 else None
+        truth = scene_field(scene) if repeat == 0 else None
         for v in views:
             with _PeakMemory() as pm:
                 r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
