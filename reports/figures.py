@@ -5,7 +5,9 @@
   is a point (colour: resampler; marker: tracer) with a horizontal bar from the min to the max
   of its time samples (``timings.spread.total_s``). Points on the *Pareto front with its
   spread* (:func:`pareto_front`: no other method is at least as accurate and faster beyond the
-  spread, nor equally fast and more accurate) are ringed and joined by a step line. Point
+  spread, nor equally fast and more accurate) are joined by a step line and ringed; points
+  whose place the measurements do not decide (:func:`front_status`: *within the spread of the
+  front*) have a dashed grey ring instead. Point
   labels are placed so that no two overlap (:func:`place_labels`). The sweeps are their own
   series, joined in parameter order: the T factor (``factor``), Hardy's R^2 (``r2``) and the
   marching-cubes competitor's factor (``mesh``).
@@ -113,6 +115,50 @@ def pareto_front(points: list[tuple]) -> list:
     return sorted(front, key=lambda p: (p[0], p[3]))
 
 
+#: a point's place with respect to the front (:func:`front_status`)
+ON_FRONT, WITHIN_SPREAD, OFF_FRONT = "on", "within", "off"
+
+
+def beaten_beyond_spread(a, b) -> bool:
+    """Whether ``a`` beats ``b`` with an ordering claimed beyond the timing spread: at least as
+    accurate and faster beyond the spread (``t_max_a < t_min_b``). It implies
+    :func:`dominates` (``t_min_a <= t_max_a < t_min_b <= t_max_b``), not the reverse."""
+    return a[3] <= b[3] and a[2] < b[1]
+
+
+def front_status(points: list[tuple]) -> dict:
+    """``id(item)`` -> :data:`ON_FRONT`, :data:`WITHIN_SPREAD` or :data:`OFF_FRONT` for the
+    points ``(time, t_min, t_max, error, item)`` with a finite time and error.
+
+    * *on the front*: better than every other point in a way the measurements decide: strictly
+      more accurate, or faster beyond the spread (``t_max`` below the other's ``t_min``);
+    * *off the front beyond the spread*: some other point is at least as accurate and faster
+      beyond the spread (:func:`beaten_beyond_spread`);
+    * *within the spread of the front*: neither (a point tied with another in error whose time
+      range overlaps its own, or beaten only by a more accurate point as fast within the spread).
+
+    The tiers are disjoint, and "on" implies :func:`pareto_front`. A verdict can only reverse
+    between two runs of the same methods (on the front in one, off it beyond the spread in the
+    other) if the runs claim opposite speed orderings beyond the spread for some pair of methods:
+    off means some ``q`` at least as accurate was faster beyond the spread, on means this point
+    was faster than that ``q`` beyond the spread (it cannot be more accurate). The spread's own
+    guarantee (:func:`bench.perf.stability.orderings` counts the reversed orderings) is thus
+    the fronts' guarantee; a point may move between a decided tier and "within the spread" as
+    the spreads widen and narrow.
+    """
+    pts = [p for p in points if all(_finite(v) for v in p[:4])]
+    out = {}
+    for p in pts:
+        others = [q for q in pts if q is not p]
+        if all(p[3] < q[3] or p[2] < q[1] for q in others):
+            out[id(p[4])] = ON_FRONT
+        elif any(beaten_beyond_spread(q, p) for q in others):
+            out[id(p[4])] = OFF_FRONT
+        else:
+            out[id(p[4])] = WITHIN_SPREAD
+    return out
+
+
 def _finite(v) -> bool:
     return isinstance(v, (int, float)) and math.isfinite(v)
 
@@ -211,7 +257,7 @@ def _draw_panel(ax, records: list[dict], metric: str) -> None:
     if len(front) > 1:
         ax.step([p[0] for p in front], [p[3] for p in front], where="post", color="#222",
                 lw=0.8, alpha=0.55, zorder=2)
-    on_front = {id(p[4]) for p in front}
+    status = front_status(pts)
     for x, lo, hi, y, r in pts:
         colour = _colour(r["resample"])
         ax.errorbar([x], [y], xerr=[[x - lo], [hi - x]], fmt="none", ecolor=colour,
@@ -220,9 +266,12 @@ def _draw_panel(ax, records: list[dict], metric: str) -> None:
                         edgecolor="white", linewidth=0.5, zorder=3)
         hover_title(pt, f"{r['label']}: {METRIC_LABELS.get(metric, metric)} {y:.4g}; "
                         f"{x:.3g} ms per frame ({lo:.3g}–{hi:.3g})")
-        if id(r) in on_front:
+        if status[id(r)] == ON_FRONT:
             ax.scatter([x], [y], s=110, marker="o", facecolor="none", edgecolor="#222",
                        linewidth=0.9, zorder=4)
+        elif status[id(r)] == WITHIN_SPREAD:
+            ax.scatter([x], [y], s=110, marker="o", facecolor="none", edgecolor="#999",
+                       linewidth=0.8, linestyle=(0, (2, 1.5)), zorder=4)
     xs = [p[1] for p in pts] + [p[2] for p in pts]
     if max(xs) / max(min(xs), 1e-9) > 4:
         ax.set_xscale("log")
@@ -250,6 +299,8 @@ def _legend(fig, records: list[dict]) -> None:
             handles.append(Line2D([], [], ls=ls, color="#666", label=f"sweep: {text}"))
     handles.append(Line2D([], [], ls="-", marker="o", mfc="none", color="#222",
                           label="Pareto front (beyond the timing spread)"))
+    handles.append(Line2D([], [], ls="", marker="o", mfc="none", mec="#999",
+                          label="within the spread of the front"))
     fig.legend(handles=handles, loc="outside lower center", ncols=min(6, len(handles)),
                fontsize=8, frameon=False)
 

@@ -27,9 +27,9 @@ and the reference's pictures, magnified nearest-neighbour.
 A scene or method missing from ``assets`` is shown without pictures. Per scene the page has:
 its parameters, the speed / accuracy chart (times with min-max bars), a sortable metric table
 (with ``undominated``: on how many metrics the method is on the front with the timing spread,
-:func:`undominated`) and a stage-time table (every time ``median (min–max)`` over frames and
-repeats), the matrix of pictures (resamplers x tracers, beside the reference; the sweeps and
-the mesh competitor below) with a switch between image, Sobel map, Sobel difference, CIEDE2000
+and on how many more within the spread of the front, :func:`front_tiers`) and a stage-time
+table (every time ``median (min–max)`` over frames and repeats), the matrix of pictures
+(resamplers x tracers, beside the reference; the sweeps and the mesh competitor below) with a switch between image, Sobel map, Sobel difference, CIEDE2000
 heat map and the looping animations of the method and of its L* error (with colour bars).
 Then the methods (descriptions and citations from ``results["catalog"]``), the metric
 definitions and the environment with the machine's load during the run (``run.load``).
@@ -49,10 +49,12 @@ from pathlib import Path
 
 from isobench.reports.figures import (
     METRIC_LABELS,
+    ON_FRONT,
+    WITHIN_SPREAD,
     _atomic_write,
     colorbar_figure,
+    front_status,
     pareto_figure,
-    pareto_front,
     resampling_figure,
     trade_figure,
 )
@@ -143,18 +145,27 @@ def _s_spread(timings: dict, key: str) -> dict:
     return cell
 
 
+def front_tiers(records: list[dict], metric_keys) -> dict[str, dict[str, list[str]]]:
+    """Label -> ``{"on": metrics, "within": metrics}``: the metrics (of ``metric_keys``) on
+    which the method is on the front with its spread, and those on which it is within the
+    spread of the front (:func:`reports.figures.front_status`)."""
+    out = {r["label"]: {ON_FRONT: [], WITHIN_SPREAD: []} for r in records}
+    for k in metric_keys:
+        pts = [(r["timings"]["total_s"], r["timings"]["spread"]["total_s"]["min"],
+                r["timings"]["spread"]["total_s"]["max"], r["metrics"][k], r)
+               for r in records]
+        for r in records:
+            tier = front_status(pts).get(id(r)) if r["metrics"][k] is not None else None
+            if tier in (ON_FRONT, WITHIN_SPREAD):
+                out[r["label"]][tier].append(k)
+    return out
+
+
 def undominated(records: list[dict], metric_keys) -> dict[str, list[str]]:
     """Label -> the metrics (of ``metric_keys``) on which the method is on the front with its
     spread (:func:`reports.figures.pareto_front`: no other method is at least as accurate and
     faster beyond the timing spread, nor equally fast and strictly more accurate)."""
-    out = {r["label"]: [] for r in records}
-    for k in metric_keys:
-        pts = [(r["timings"]["total_s"], r["timings"]["spread"]["total_s"]["min"],
-                r["timings"]["spread"]["total_s"]["max"], r["metrics"][k], r["label"])
-               for r in records]
-        for p in pareto_front(pts):
-            out[p[4]].append(k)
-    return out
+    return {label: t[ON_FRONT] for label, t in front_tiers(records, metric_keys).items()}
 
 
 LOAD_LABELS = (("loadavg_start", "load average at the start (1, 5, 15 min)"),
@@ -197,6 +208,10 @@ def _matrix(records: list[dict]):
     return tracers, rows, extras
 
 
+def _short_list(keys) -> str:
+    return ", ".join(METRIC_SHORT.get(k, k) for k in keys) or "none"
+
+
 def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path) -> dict:
     name = scene["name"]
     s = slug(name)
@@ -216,7 +231,7 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
     for k in metric_cols:
         vals = [r["metrics"][k] for r in records if r["metrics"][k] is not None]
         best[k] = min(vals) if vals else None
-    fronts = undominated(records, metric_cols)
+    tiers = front_tiers(records, metric_cols)
     commands = scene.get("commands") or {}
     rows = []
     for r in records:
@@ -224,9 +239,10 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
                      "anchor": row_anchor(s, r["label"]),
                      "command": commands.get(r["label"], ""),
                      "own": bool(r["judged_by_own_interpolant"]),
-                     "kind": r["kind"], "front": len(fronts[r["label"]]),
-                     "front_metrics": ", ".join(METRIC_SHORT.get(k, k)
-                                                for k in fronts[r["label"]]) or "none",
+                     "kind": r["kind"], "front": len(tiers[r["label"]][ON_FRONT]),
+                     "front_metrics": _short_list(tiers[r["label"]][ON_FRONT]),
+                     "within": len(tiers[r["label"]][WITHIN_SPREAD]),
+                     "within_metrics": _short_list(tiers[r["label"]][WITHIN_SPREAD]),
                      "metrics": [_cell(r["metrics"][k], best=(r["metrics"][k] is not None
                                                                and r["metrics"][k] == best[k]))
                                  for k in metric_cols],

@@ -4,13 +4,15 @@
 (two ``isobench run``s of the same matrix, :mod:`reports.schema`; R1, R2 may be the files or
 their folders). For every (scene, method) in both: each run's median time per frame
 (``timings.total_s``) and its min-max (``timings.spread.total_s``), whether each median lies
-within the *other* run's min-max, the ratio of the medians and the 1-minute load average
-each was measured under (``timings.loadavg``). For every scene and metric: the
-front with its spread (:func:`reports.figures.pareto_front`) in each run, and whether it is the
-same set of methods. For every pair of methods: whether the runs claim opposite speed orderings
-beyond the spread (:func:`orderings`). It prints a table, the fronts that differ and both runs' load
-(``run.load``), and writes the comparison as JSON (default ``isobench-bench/stability.json``).
-It asserts nothing: timings are data.
+within the *other* run's min-max, the ratio of the medians and the 1-minute load average each
+was measured under (``timings.loadavg``). For every scene and metric: the front with its spread
+(:func:`reports.figures.pareto_front`) in each run, whether it is the same set of methods,
+whether every method is in the same tier (on the front, within its spread, off it beyond the
+spread: :func:`reports.figures.front_status`) and which methods one run puts on the front and
+the other off it beyond the spread (a *reversed* verdict). For every pair of methods: whether
+the runs claim opposite speed orderings beyond the spread (:func:`orderings`). It prints a
+table, the fronts that differ and both runs' load (``run.load``), and writes the comparison as
+JSON (default ``isobench-bench/stability.json``). It asserts nothing: timings are data.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import sys
 from pathlib import Path
 
 from isobench.bench.perf.timing import print_table, write_json
-from isobench.reports.figures import pareto_front
+from isobench.reports.figures import OFF_FRONT, ON_FRONT, front_status
 from isobench.reports.schema import records_by_scene, validate
 
 
@@ -47,14 +49,29 @@ def _time(rec) -> tuple[float, float, float]:
 
 def fronts(results: dict) -> dict[str, dict[str, list[str]]]:
     """Scene -> metric -> the labels on that metric's front with its spread, sorted."""
+    return {scene: {k: sorted(label for label, t in tiers.items() if t == ON_FRONT)
+                    for k, tiers in metrics.items()}
+            for scene, metrics in front_tiers(results).items()}
+
+
+def front_tiers(results: dict) -> dict[str, dict[str, dict[str, str]]]:
+    """Scene -> metric -> label -> its tier (:func:`reports.figures.front_status`: on the
+    front, within its spread, off it beyond the spread); methods without a value are left out."""
     out = {}
     for sc in results["scenes"]:
         recs = records_by_scene(results)[sc["name"]]
-        out[sc["name"]] = {
-            k: sorted(p[4] for p in pareto_front([(*_time(r), r["metrics"][k], r["label"])
-                                                  for r in recs]))
-            for k in sc["metrics"]}
+        out[sc["name"]] = {}
+        for k in sc["metrics"]:
+            pts = [(*_time(r), r["metrics"][k], r["label"]) for r in recs]
+            status = front_status(pts)
+            out[sc["name"]][k] = {p[4]: status[id(p[4])] for p in pts if id(p[4]) in status}
     return out
+
+
+def reversed_verdicts(ta: dict[str, str], tb: dict[str, str]) -> list[str]:
+    """The labels that one run puts on the front and the other off it beyond the spread."""
+    return sorted(label for label in ta.keys() & tb.keys()
+                  if {ta[label], tb[label]} == {ON_FRONT, OFF_FRONT})
 
 
 def _claim(x, y) -> int:
@@ -106,22 +123,29 @@ def compare_runs(a: dict, b: dict) -> dict:
                      "ratio": mb / ma if ma > 0 else None,
                      "a_load": ra["timings"]["loadavg"], "b_load": rb["timings"]["loadavg"],
                      "a_in_b": lo_b <= ma <= hi_b, "b_in_a": lo_a <= mb <= hi_a})
-    fa, fb = fronts(a), fronts(b)
+    tiers_a, tiers_b = front_tiers(a), front_tiers(b)
     front_rows = []
-    for scene, metrics in fa.items():
-        for k, labels in metrics.items():
-            other = fb.get(scene, {}).get(k)
-            if other is None:
+    for scene, metrics in tiers_a.items():
+        for k, ta in metrics.items():
+            tb = tiers_b.get(scene, {}).get(k)
+            if tb is None:
                 continue
-            front_rows.append({"scene": scene, "metric": k, "a": labels, "b": other,
-                               "same": labels == other,
-                               "only_a": sorted(set(labels) - set(other)),
-                               "only_b": sorted(set(other) - set(labels))})
+            common = ta.keys() & tb.keys()
+            on_a = sorted(x for x in common if ta[x] == ON_FRONT)
+            on_b = sorted(x for x in common if tb[x] == ON_FRONT)
+            front_rows.append({"scene": scene, "metric": k, "a": on_a, "b": on_b,
+                               "same": on_a == on_b,
+                               "only_a": sorted(set(on_a) - set(on_b)),
+                               "only_b": sorted(set(on_b) - set(on_a)),
+                               "tiers_same": all(ta[x] == tb[x] for x in common),
+                               "reversed": reversed_verdicts(ta, tb)})
     summary = {"methods": len(rows),
                "within_both": sum(r["a_in_b"] and r["b_in_a"] for r in rows),
                "within_either": sum(r["a_in_b"] or r["b_in_a"] for r in rows),
                "fronts": len(front_rows),
-               "fronts_same": sum(r["same"] for r in front_rows)}
+               "fronts_same": sum(r["same"] for r in front_rows),
+               "tiers_same": sum(r["tiers_same"] for r in front_rows),
+               "fronts_without_reversal": sum(not r["reversed"] for r in front_rows)}
     return {"methods": rows, "fronts": front_rows, "summary": summary,
             "orderings": orderings(a, b),
             "load": {"a": a["run"]["load"], "b": b["run"]["load"]}}
@@ -145,7 +169,9 @@ def print_report(cmp: dict) -> None:
     print(f"\nmedian within the other run's min-max: {s['within_both']} of {s['methods']} "
           f"methods both ways, {s['within_either']} at least one way")
     print(f"fronts (per scene and metric) the same in both runs: {s['fronts_same']} of "
-          f"{s['fronts']}")
+          f"{s['fronts']}; every method in the same tier (on / within the spread / off): "
+          f"{s['tiers_same']}; no method on the front in one run and off it beyond the spread "
+          f"in the other: {s['fronts_without_reversal']} of {s['fronts']}")
     o = cmp["orderings"]
     print(f"speed orderings beyond the spread, of {o['pairs']} pairs of methods: R1 claims "
           f"{o['claimed_a']}, R2 {o['claimed_b']}, both alike {o['claimed_both']}, reversed "
@@ -153,7 +179,8 @@ def print_report(cmp: dict) -> None:
           f"{o['medians_reversed']})")
     for r in cmp["fronts"]:
         if not r["same"]:
-            print(f"  {r['scene']} {r['metric']}: only R1 {r['only_a']}, only R2 {r['only_b']}")
+            print(f"  {r['scene']} {r['metric']}: only R1 {r['only_a']}, only R2 {r['only_b']}"
+                  + (f"; REVERSED {r['reversed']}" if r["reversed"] else ""))
     for name, load in (("R1", cmp["load"]["a"]), ("R2", cmp["load"]["b"])):
         print(f"{name} load: loadavg {_triple(load['loadavg_start'])} -> "
               f"{_triple(load['loadavg_end'])}, "

@@ -100,6 +100,8 @@ def test_stability_of_a_run_against_itself_and_a_slower_copy(run_twice):
     same = compare_runs(run_twice, run_twice)
     assert same["summary"]["within_both"] == same["summary"]["methods"] == 2
     assert same["summary"]["fronts_same"] == same["summary"]["fronts"] > 0
+    assert same["summary"]["tiers_same"] == same["summary"]["fronts"]
+    assert same["summary"]["fronts_without_reversal"] == same["summary"]["fronts"]
     # every time times a power of two (exact in floating point) above every max / min: no
     # median lies within the other run's range, and every ordering of the times is kept
     ratios = [t["spread"]["total_s"]["max"] / t["spread"]["total_s"]["min"]
@@ -116,6 +118,7 @@ def test_stability_of_a_run_against_itself_and_a_slower_copy(run_twice):
     assert cmp["summary"]["within_either"] == 0
     assert all(np.isclose(r["ratio"], scale) for r in cmp["methods"])
     assert cmp["summary"]["fronts_same"] == cmp["summary"]["fronts"]
+    assert cmp["summary"]["tiers_same"] == cmp["summary"]["fronts"]
     assert cmp["orderings"]["reversed"] == 0 and cmp["orderings"]["medians_reversed"] == 0
     assert cmp["orderings"]["claimed_a"] == cmp["orderings"]["claimed_b"]
 
@@ -143,3 +146,10 @@ def test_orderings_on_hand_made_ranges():
     assert o["pairs"] == 3 and o["claimed_a"] == 1 and o["claimed_b"] == 3
     assert o["reversed"] == 1 and o["reversed_pairs"] == [["s", "x", "y"]]
     assert o["claimed_both"] == 0 and o["medians_reversed"] == 3
+
+
+def test_reversed_front_verdicts_on_hand_made_tiers():
+    from isobench.bench.perf.stability import reversed_verdicts
+    a = {"x": "on", "y": "off", "z": "within", "w": "on"}
+    b = {"x": "off", "y": "on", "z": "off", "v": "off"}
+    assert reversed_verdicts(a, b) == ["x", "y"]       # z moved from undecided; w, v unshared

@@ -8,12 +8,17 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from isobench.reports.figures import (
+    OFF_FRONT,
+    ON_FRONT,
+    WITHIN_SPREAD,
+    beaten_beyond_spread,
     build_pareto_figure,
     dominates,
+    front_status,
     label_boxes,
     pareto_front,
 )
-from isobench.reports.html import undominated
+from isobench.reports.html import front_tiers, undominated
 
 
 def labels(points):
@@ -95,6 +100,62 @@ def test_without_spread_it_is_the_classical_front(raw):
     assert set(labels(pts)) == classical
 
 
+def tiers(points):
+    status = front_status(points)
+    return {p[4]: status[id(p[4])] for p in points if id(p[4]) in status}
+
+
+def test_tiers_on_hand_made_points():
+    pts = [(10.0, 9.0, 11.0, 5.0, "A"),     # overlaps B, less accurate: within the spread
+           (10.5, 10.0, 12.0, 3.0, "B"),    # on the front
+           (20.0, 19.0, 21.0, 3.0, "C"),    # as accurate as B, slower beyond the spread: off
+           (20.0, 18.0, 22.0, 1.0, "D"),    # most accurate: on
+           (30.0, 29.0, 31.0, 1.0, "E"),    # as accurate as D, slower beyond it: off
+           (5.0, 4.0, 6.0, math.nan, "F")]  # not measured: no tier
+    assert tiers(pts) == {"A": WITHIN_SPREAD, "B": ON_FRONT, "C": OFF_FRONT, "D": ON_FRONT,
+                          "E": OFF_FRONT}
+
+
+@settings(deadline=None)   # no timing in tests: a loaded machine is slow
+@given(st.lists(_point, min_size=1, max_size=8))
+def test_tier_properties(raw):
+    pts = _pts(raw)
+    t = tiers(pts)
+    front = {p[4] for p in pareto_front(pts)}
+    for p in pts:
+        others = [q for q in pts if q is not p]
+        decided = all(p[3] < q[3] or p[2] < q[1] for q in others)
+        off = any(beaten_beyond_spread(q, p) for q in others)
+        assert not (decided and off)                     # the tiers are disjoint
+        assert t[p[4]] == (ON_FRONT if decided else OFF_FRONT if off else WITHIN_SPREAD)
+        if decided:
+            assert p[4] in front                         # on implies the Pareto front
+        if off:
+            assert p[4] not in front and any(dominates(q, p) for q in others)
+
+
+@settings(deadline=None)   # no timing in tests: a loaded machine is slow
+@given(st.lists(st.tuples(st.integers(0, 6), st.integers(0, 3), st.integers(0, 6),
+                          st.integers(0, 3), st.integers(0, 4)), min_size=2, max_size=7))
+def test_a_reversed_front_verdict_needs_a_reversed_speed_ordering(raw):
+    """Two runs of the same methods (same errors, any time ranges): a method on the front in
+    one run and off it beyond the spread in the other exists only where the two runs claim
+    opposite speed orderings beyond the spread for some pair."""
+    a = [(lo + w / 2, float(lo), float(lo + w), float(y), i)
+         for i, (lo, w, _, _, y) in enumerate(raw)]
+    b = [(lo + w / 2, float(lo), float(lo + w), float(y), i)
+         for i, (_, _, lo, w, y) in enumerate(raw)]
+    ta, tb = tiers(a), tiers(b)
+
+    def faster(x, y):
+        return x[2] < y[1]
+    for first, second, t1, t2 in ((a, b, ta, tb), (b, a, tb, ta)):
+        for i in t1:
+            if t1[i] == ON_FRONT and t2[i] == OFF_FRONT:
+                assert any(faster(first[i], first[j]) and faster(second[j], second[i])
+                           for j in range(len(raw)) if j != i)
+
+
 def _record(label, ms, lo, hi, errors, series=("matrix",), resample="hardy", r2=None,
             factor=2.0):
     sp = {"median": ms / 1e3, "min": lo / 1e3, "max": hi / 1e3, "samples": [lo / 1e3, hi / 1e3]}
@@ -108,6 +169,15 @@ def test_undominated_counts_metrics():
             _record("good", 11, 9, 15, {"a": 1.0, "b": 2.0}),
             _record("slow", 50, 45, 55, {"a": 1.0, "b": 0.5})]
     assert undominated(recs, ["a", "b"]) == {"fast": ["b"], "good": ["a"], "slow": ["b"]}
+
+
+def test_front_tiers_of_records():
+    recs = [_record("fast", 10, 8, 14, {"a": 9.0}),
+            _record("good", 11, 9, 15, {"a": 1.0}),
+            _record("slow", 50, 45, 55, {"a": 1.0})]
+    assert front_tiers(recs, ["a"]) == {"fast": {"on": [], "within": ["a"]},
+                                        "good": {"on": ["a"], "within": []},
+                                        "slow": {"on": [], "within": []}}
 
 
 def test_point_labels_do_not_overlap():
