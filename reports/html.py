@@ -24,15 +24,16 @@ flips to the reference's picture of the same view (A/B) and copies the command t
 it (``scene["commands"]``); beside the grid, the window ``scene["crop"]`` of every method's
 and the reference's pictures, magnified nearest-neighbour.
 
-A scene or method missing from ``assets`` is shown without pictures. Per scene the page has:
-its parameters, the speed / accuracy chart (times with min-max bars), a sortable metric table
-(with ``undominated``: on how many metrics the method is on the front with the timing spread,
-and on how many more within the spread of the front, :func:`front_tiers`) and a stage-time
-table (every time ``median (min–max)`` over frames and repeats), the matrix of pictures
-(resamplers x tracers, beside the reference; the sweeps and the mesh competitor below) with a switch between image, Sobel map, Sobel difference, CIEDE2000
-heat map and the looping animations of the method and of its L* error (with colour bars).
-Then the methods (descriptions and citations from ``results["catalog"]``), the metric
-definitions and the environment with the machine's load during the run (``run.load``).
+A scene or method missing from ``assets`` is shown without pictures. Per scene the page has: its
+parameters, the speed / accuracy chart (times with min-max bars), a sortable metric table (with
+``undominated``: on how many metrics the method is on the front with the timing spread, and on
+how many more within the spread of the front, :func:`front_tiers`) and a stage-time table (every
+time ``median (min–max)`` over frames and repeats), the matrix of pictures (resamplers x
+tracers, beside the reference; the sweeps and the mesh competitor below) with a switch between
+image, Sobel map, Sobel difference, CIEDE2000 heat map and the looping animations of the method
+and of its L* error (with colour bars). Then the methods (descriptions and citations from
+``results["catalog"]``), the metric definitions and the environment with the machine's load
+during the run (``run.load``).
 
 When the output folder holds ``perf.json`` (``python -m isobench.bench.perf -o OUT/perf.json``, run
 before or after ``isobench run -o OUT``; after it, run again to refresh the page) the page
