@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 from isobench.methods import registry, workspace
-from isobench.methods.casting import sparse
+from isobench.methods.casting import lazy, sparse
 from isobench.methods.casting.bounds import (
     PREFIX_CAPACITY,
     active_ranges,
@@ -78,25 +78,61 @@ def resample(volume: Volume, view: View, method="catmull-rom",
     with ``sparse_note`` saying why, where the pair declares no bound); the other entries of
     ``values`` are then undefined and ``plan`` records which are set.
     """
-    spec = registry.get_resampler(method)
-    params = spec.check_params(params)
-    dtype = _dtype(precision)
-    grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize)
-    background = volume.value_range[0] if background is None else float(background)
     t0 = time.perf_counter()
-    sparse_plan = note = None
-    if sparse_for is not None:
-        iso, tracer = sparse_for
-        tracer = registry.get_tracer(tracer)
-        note = sparse.why_dense(spec, tracer)
-        if note is None:
-            sparse_plan = sparse.plan(volume, grid, spec, tracer, float(iso), background)
-    if sparse_plan is not None:
-        params["ranges"] = (sparse_plan.vert_start, sparse_plan.vert_stop)
-    values = registry.resolve(spec.function)(volume.values, grid.t_to_s, grid.shape, background,
-                                             dtype, volume.world_scale, **params)
-    return Resampled(values, grid, spec.name, time.perf_counter() - t0, background, sparse_plan,
-                     volume.shape, note)
+    job = _ResampleJob.of(volume, view, method, factor, precision, background, sparse_for, params)
+    plan = job.plan
+    values = job.run(None if plan is None else (plan.vert_start, plan.vert_stop))
+    return Resampled(values, job.grid, job.spec.name, time.perf_counter() - t0, job.background,
+                     plan, volume.shape, job.note)
+
+
+@dataclass
+class _ResampleJob:
+    """One view's resampling, checked and planned: run it on all of T or on vertex ranges."""
+
+    volume: Volume
+    spec: registry.ResamplerSpec
+    params: dict
+    dtype: type
+    grid: TGrid
+    background: float
+    plan: SparsePlan | None
+    note: str | None
+
+    @classmethod
+    def of(cls, volume, view, method, factor, precision, background, sparse_for, params):
+        spec = registry.get_resampler(method)
+        params = spec.check_params(params)
+        dtype = _dtype(precision)
+        grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize)
+        background = volume.value_range[0] if background is None else float(background)
+        sparse_plan = note = None
+        if sparse_for is not None:
+            iso, tracer = sparse_for
+            tracer = registry.get_tracer(tracer)
+            note = sparse.why_dense(spec, tracer)
+            if note is None:
+                sparse_plan = sparse.plan(volume, grid, spec, tracer, float(iso), background)
+        return cls(volume, spec, params, dtype, grid, background, sparse_plan, note)
+
+    def run(self, ranges=None, into: np.ndarray | None = None) -> np.ndarray:
+        """T's values (k, j, i) at the vertex ``ranges`` (per ray-major vertex row ``(start,
+        stop)``; default all); with ``into`` (T from an earlier call), into that array, whose
+        other entries are kept."""
+        params = dict(self.params)
+        if ranges is not None:
+            params["ranges"] = ranges
+        function = registry.resolve(self.spec.function)
+        args = (self.volume.values, self.grid.t_to_s, self.grid.shape, self.background,
+                self.dtype, self.volume.world_scale)
+        if into is None:
+            return function(*args, **params)
+        target = ray_major(into)
+        with workspace.reuse("T", target):
+            values = function(*args, **params)
+        if not np.may_share_memory(values, into):      # a resampler not using the workspace
+            lazy.copy_ranges(ray_major(values), target, *ranges)
+        return into
 
 
 @dataclass
@@ -107,7 +143,7 @@ class CastResult:
 
 
 def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
-         skip: bool = True, gradient: str = "analytic") -> HitBuffer:
+         skip: bool = True, gradient: str = "analytic", ranges=None) -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
@@ -115,7 +151,9 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     counters and the seconds spent on bounds and tracing; ``tracer`` and ``solver`` are names or
     specs (:mod:`methods.registry`). ``gradient``: the normals' estimator, :mod:`methods.gradients`
     (``analytic``: the tracer's interpolant; ``central``: central differences of T at the hit; caps
-    keep their face's normal either way).
+    keep their face's normal either way). ``ranges``: per column of cells the k range
+    ``(start, stop)`` to walk, within the sparse plan's (lazy T, :mod:`methods.casting.lazy`);
+    default the plan's, or with no plan every cell that can differ from the background.
     """
     gradient = check_gradient(gradient)
     spec = registry.get_tracer(tracer)
@@ -134,7 +172,9 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     if plan is not None and gradient == "central" and not sparse_holds_central(module):
         raise InputError(f"gradient 'central': T was resampled sparsely for tracer "
                          f"{spec.name!r}, whose stencil misses the central differences")
-    if plan is not None:
+    if ranges is not None:
+        cstart, cstop = ranges
+    elif plan is not None:
         cstart, cstop = plan.cell_start, plan.cell_stop
     elif skip:
         # cells whose whole stencil is background cannot hold a crossing (methods.casting.bounds)
@@ -191,6 +231,49 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
                   "bounds_s": (t_ranges - t0) + (t1 - t_caps),
                   "trace_s": (t_caps - t_ranges) + (t2 - t1)}
     return hits
+
+
+def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-rom",
+                      tracer="tricubic", factor: float = DEFAULT_FACTOR,
+                      precision: str = "float32", solver: str = "robust",
+                      gradient: str = "analytic", background: float | None = None,
+                      initial_window: int = lazy.INITIAL_WINDOW,
+                      **params) -> tuple[Resampled, HitBuffer]:
+    """Lazy T: resample and cast window by window, front to back, only the cells the rays
+    reach up to their first hit (:mod:`methods.casting.lazy`); the hit buffer is
+    :func:`cast`'s of :func:`resample` with ``sparse_for=(iso, tracer)``, bit for bit. Where
+    the pair has no sparse plan, that is what it does. ``hits.stats`` adds ``lazy_passes``,
+    ``cells_windowed`` and ``vertices_resampled``; ``Resampled.seconds`` is the plan and every
+    pass's resampling."""
+    t0 = time.perf_counter()
+    job = _ResampleJob.of(volume, view, method, factor, precision, background, (iso, tracer),
+                          params)
+    plan, grid = job.plan, job.grid
+    if plan is None:
+        res = Resampled(job.run(), grid, job.spec.name, time.perf_counter() - t0,
+                        job.background, None, volume.shape, job.note)
+        return res, cast(res, iso, tracer, solver, True, gradient)
+    module = importlib.import_module(plan.tracer_module)
+    nk, nj, ni = grid.shape
+    jrow, icol = grid.pixel_t_coords()
+    pj, pi = lazy.pixel_columns(jrow, nj), lazy.pixel_columns(icol, ni)
+    seen = np.zeros(plan.cell_start.shape, bool)
+    seen[np.ix_(pj[pj >= 0], pi[pi >= 0])] = True
+    windows = lazy.Windows(plan, module.LO, module.N_TAPS, nk, seen, initial_window)
+    res = Resampled(None, grid, job.spec.name, time.perf_counter() - t0, job.background, plan,
+                    volume.shape, None)
+
+    def resample_more(vfrom, vto):
+        t = time.perf_counter()
+        res.values = job.run((vfrom, vto), res.values)
+        res.seconds += time.perf_counter() - t
+
+    def cast_window(cstart, cstop):
+        return cast(res, iso, tracer, solver, True, gradient, ranges=(cstart, cstop))
+
+    hits = lazy.trace_lazily(windows, pj, pi, resample_more, cast_window)
+    hits.stats["plan_vertices"] = plan.vertices
+    return res, hits
 
 
 def normals_from_t_gradient(grad: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -254,7 +337,8 @@ def check_iso(volume: Volume, iso, what: str = "iso") -> float:
 def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom",
            trace="tricubic", factor: float = DEFAULT_FACTOR, solver: str = "robust",
            skip: bool = True, precision: str = "float32", material: Material = Material(),
-           sparse: bool = True, gradient: str = "analytic", **params) -> Render:
+           sparse: bool = True, gradient: str = "analytic", lazy_t: bool = True,
+           **params) -> Render:
     """Resample, cast and shade in one call (Section 6 of the paper); times every stage.
 
     ``sparse`` (the default) resamples only the part of T the isosurface can reach
@@ -262,16 +346,22 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     with interval skipping on (``skip=False`` walks every cell of a dense T). ``params`` are the
     resampler's declared parameters; methods and the solver are names or specs. ``gradient`` picks
     the normals' estimator (:func:`cast`); ``central`` keeps T sparse only where the tracer's
-    stencil holds its differences (:func:`methods.gradients.sparse_holds_central`).
+    stencil holds its differences (:func:`methods.gradients.sparse_holds_central`). With
+    ``sparse`` and ``lazy_t`` (the default) T is computed front to back only as far as the rays
+    reach (:func:`resample_and_cast`, :mod:`methods.casting.lazy`; the same image again).
     """
     iso = check_iso(volume, iso)
     gradient = check_gradient(gradient)
     tracer_module = importlib.import_module(registry.get_tracer(trace).module)
     sparse = sparse and skip and (gradient == "analytic" or sparse_holds_central(tracer_module))
     t0 = time.perf_counter()
-    res = resample(volume, view, resample_method, factor, precision,
-                   sparse_for=(iso, trace) if sparse else None, **params)
-    hits = cast(res, iso, trace, solver, skip, gradient)
+    if sparse and lazy_t:
+        res, hits = resample_and_cast(volume, view, iso, resample_method, trace, factor,
+                                      precision, solver, gradient, **params)
+    else:
+        res = resample(volume, view, resample_method, factor, precision,
+                       sparse_for=(iso, trace) if sparse else None, **params)
+        hits = cast(res, iso, trace, solver, skip, gradient)
     t1 = time.perf_counter()
     rgb = shade(hits, material)
     t2 = time.perf_counter()

@@ -16,12 +16,14 @@ from __future__ import annotations
 
 import sys
 import threading
+from contextlib import contextmanager
 
 import numpy as np
 
 MIN_BYTES = 64 * 2**20
 _KEPT: dict[str, np.ndarray] = {}
 _LOCK = threading.Lock()
+_PINNED: dict[str, np.ndarray] = {}
 
 
 def empty(name: str, shape, dtype) -> np.ndarray:
@@ -29,6 +31,9 @@ def empty(name: str, shape, dtype) -> np.ndarray:
     for ``name`` when that buffer is large enough and no longer referenced elsewhere."""
     shape = tuple(int(n) for n in shape)
     dtype = np.dtype(dtype)
+    pinned = _PINNED.get(name)
+    if pinned is not None and pinned.shape == shape and pinned.dtype == dtype:
+        return pinned
     nbytes = dtype.itemsize * int(np.prod(shape, dtype=np.int64))
     if nbytes < MIN_BYTES:
         return np.empty(shape, dtype)
@@ -40,6 +45,20 @@ def empty(name: str, shape, dtype) -> np.ndarray:
             buf = np.empty(nbytes + nbytes // 8, np.uint8)
             _KEPT[name] = buf
         return buf[:nbytes].view(dtype).reshape(shape)
+
+
+@contextmanager
+def reuse(name: str, array: np.ndarray):
+    """Within the block, :func:`empty` for ``name`` with ``array``'s shape and dtype returns
+    ``array`` itself, contents kept: a caller that fills one array in several calls (lazy T,
+    :mod:`methods.casting.lazy`)."""
+    with _LOCK:
+        _PINNED[name] = array
+    try:
+        yield array
+    finally:
+        with _LOCK:
+            _PINNED.pop(name, None)
 
 
 def release() -> None:

@@ -1,0 +1,169 @@
+"""Lazy T: resample only the cells a ray reaches up to its first hit.
+
+The sparse plan (:mod:`methods.casting.sparse`) bounds, per ray-major row of T cells (a
+*column*), the k range ``[cell_start, cell_stop)`` of the cells that can hold the surface
+anywhere along the ray. A ray stops at its first hit, usually a few cells past
+``cell_start``, so most of that range is never read (LaMar, Hamann & Joy 1999, Section 5: the
+nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells per column:
+
+1. each column that some pixel's ray runs through gets the window ``[cell_start, end)``,
+   ``end = min(cell_start + initial, cell_stop)``; the columns no pixel reads get none;
+2. the T vertices the windows' stencils read are resampled: per row of vertices the union of
+   its stencil neighbours' windows, ``[vert_start, vert_end)`` (:func:`sparse._vertex_ranges`).
+   The start is fixed after the first pass and the end only grows, so each row's computed range
+   stays contiguous and only the new part ``[done, vert_end)`` is resampled;
+3. the rays are cast with the cell ranges restricted to the windows (the caster's kernel
+   unchanged). A hit in the window is the ray's hit in the whole plan range: the caster walks
+   the same cells in the same order, with the same T values, up to the window's end, and the
+   first root there is the first root of the ray. Caps (the solid closed at S's faces) are found
+   as soon as the window holds the ray's entry cell;
+4. the columns that hold a pixel without a hit whose window ends before ``cell_stop`` double
+   their window, and steps 2-4 repeat for them alone (the other columns get an empty range).
+
+So the image is the dense one bit for bit (tested: :mod:`tests.methods.test_lazy`), and T holds
+only the vertices some ray's walk reads, plus at most as many again from the last doubling.
+T itself stays a T-shaped ``np.empty`` (:func:`methods.workspace.empty`): only the pages of the
+computed ranges are ever touched, but a 4 KiB page holds 1024 float32 along one row, so a row
+with any vertex costs at least one page.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from isobench.methods.casting.sparse import SparsePlan, _vertex_ranges
+from isobench.methods.hits import HitBuffer
+from isobench.methods.parallel import run_rows
+
+#: cells in a column's first window; later windows double
+INITIAL_WINDOW = 16
+
+
+def pixel_columns(index: np.ndarray, n_vertices: int) -> np.ndarray:
+    """The cell index along one of T's image axes of each pixel's ray at fractional T
+    coordinate ``index`` (as the caster computes it: ``min(floor(x), n - 2)``), -1 where the ray
+    lies outside T (``n_vertices`` vertices on that axis)."""
+    index = np.asarray(index, np.float64)
+    inside = (index >= 0.0) & (index <= n_vertices - 1.0)
+    cell = np.minimum(np.floor(np.where(inside, index, 0.0)), n_vertices - 2).astype(np.int64)
+    return np.where(inside, cell, -1)
+
+
+class Windows:
+    """Per column of T cells the window ``[start, end)`` of cells computed so far, and per row
+    of T vertices the range ``[vert_start, done)`` of vertices resampled so far."""
+
+    def __init__(self, plan: SparsePlan, lo_off: int, n_taps: int, nk: int,
+                 seen: np.ndarray, initial: int = INITIAL_WINDOW):
+        self.start = plan.cell_start
+        self.stop = plan.cell_stop
+        self.lo_off, self.n_taps, self.nk = int(lo_off), int(n_taps), int(nk)
+        live = seen & (self.stop > self.start)
+        self.end = np.where(live, np.minimum(self.start + int(initial), self.stop), self.start)
+        self.done: np.ndarray | None = None
+        self.passes = 0
+
+    def vertex_ranges(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per row of T vertices the k range the windows' stencils read (module doc, step 2)."""
+        nj, ni = self.start.shape[0] + 1, self.start.shape[1] + 1
+        vstart = np.empty((nj, ni), np.int64)
+        vstop = np.empty((nj, ni), np.int64)
+        run_rows(_vertex_ranges, nj, self.start, self.end, self.lo_off, self.n_taps, self.nk,
+                 vstart, vstop)
+        return vstart, vstop
+
+    def new_vertices(self) -> tuple[np.ndarray, np.ndarray]:
+        """The ranges ``[from, to)`` per vertex row not yet resampled; marks them resampled."""
+        vstart, vstop = self.vertex_ranges()
+        if self.done is None:
+            self.done = vstart
+        lo = np.minimum(self.done, vstop)
+        # a row's start is fixed after the first pass (module doc, step 2)
+        lo = np.where(vstop > vstart, np.maximum(lo, vstart), vstop)
+        self.done = np.maximum(self.done, vstop)
+        return lo, vstop
+
+    def grow(self, columns: np.ndarray) -> np.ndarray:
+        """Double the windows of ``columns`` (bool, cell-column shape) that end before
+        ``stop``; returns the columns that grew."""
+        grow = columns & (self.end < self.stop)
+        length = np.maximum(self.end - self.start, 1)
+        self.end = np.where(grow, np.minimum(self.start + 2 * length, self.stop), self.end)
+        return grow
+
+    @property
+    def cells(self) -> int:
+        """Cells in the windows."""
+        return int((self.end - self.start).sum())
+
+    @property
+    def vertices(self) -> int:
+        """T vertices resampled."""
+        vstart, _ = self.vertex_ranges()
+        return 0 if self.done is None else int(np.maximum(self.done - vstart, 0).sum())
+
+
+def _merge(into: HitBuffer, new: HitBuffer, pixels: np.ndarray) -> None:
+    """Copy the ``pixels`` (bool, image shape) of ``new`` into ``into``."""
+    into.mask[pixels] = new.mask[pixels]
+    into.depth[pixels] = new.depth[pixels]
+    into.normal[pixels] = new.normal[pixels]
+    into.cells_tested[pixels] = new.cells_tested[pixels]
+    into.cells_skipped[pixels] = new.cells_skipped[pixels]
+
+
+def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cast) -> HitBuffer:
+    """Resample and cast window by window until every ray hit or reached its column's end
+    (module doc). ``pj`` (H,), ``pi`` (W,): each pixel's cell column (:func:`pixel_columns`);
+    ``resample(vfrom, vto)`` computes the T vertices ``[vfrom, vto)`` of each vertex row;
+    ``cast(cstart, cstop)`` casts every pixel with those cell ranges and returns its hit
+    buffer. Returns the merged hit buffer, with the counters of every pass summed in ``stats``
+    (``lazy_passes``, ``cells_windowed``, ``vertices_resampled``)."""
+    inside = (pj[:, None] >= 0) & (pi[None, :] >= 0)
+    rows, cols = np.maximum(pj, 0)[:, None], np.maximum(pi, 0)[None, :]
+    active = windows.end > windows.start
+    hits = None
+    totals: dict = {}
+    while True:
+        resample(*windows.new_vertices())
+        windows.passes += 1
+        cast_here = active[rows, cols] & inside
+        new = cast(windows.start, np.where(active, windows.end, windows.start))
+        for key, value in new.stats.items():
+            if isinstance(value, (int, float)) and not isinstance(value, bool):
+                totals[key] = totals.get(key, 0) + value
+            else:
+                totals[key] = value
+        if hits is None:
+            hits = new
+        else:
+            _merge(hits, new, cast_here)
+        pending = cast_here & ~new.mask
+        columns = np.zeros(active.shape, bool)
+        columns[np.broadcast_to(rows, pending.shape)[pending],
+                np.broadcast_to(cols, pending.shape)[pending]] = True
+        active = windows.grow(columns)
+        if not active.any():
+            break
+    totals.update(pixels_hit=int(hits.mask.sum()), cells_tested=int(hits.cells_tested.sum()),
+                  cells_skipped=int(hits.cells_skipped.sum()),
+                  columns_skipped=int(((hits.cells_tested == 0)
+                                       & (hits.cells_skipped > 0)).sum()),
+                  lazy_passes=windows.passes, cells_windowed=windows.cells,
+                  vertices_resampled=windows.vertices)
+    hits.stats = totals
+    return hits
+
+
+@nb.njit(cache=True, nogil=True)
+def _copy_rows(j0, j1, src, dst, vfrom, vto):
+    for j in range(j0, j1):
+        for i in range(src.shape[1]):
+            for k in range(vfrom[j, i], vto[j, i]):
+                dst[j, i, k] = src[j, i, k]
+
+
+def copy_ranges(src: np.ndarray, dst: np.ndarray, vfrom: np.ndarray, vto: np.ndarray) -> None:
+    """Copy the vertices ``[vfrom, vto)`` of each ray-major row of ``src`` into ``dst``."""
+    run_rows(_copy_rows, src.shape[0], src, dst, vfrom, vto)
