@@ -1,0 +1,126 @@
+"""Lazy T (methods.casting.lazy): the dense image bit for bit, from fewer T vertices than
+sparse T."""
+
+import numpy as np
+import pytest
+
+from isobench.bench.stress.scenes import stress_scenes
+from isobench.bench.study.spread import bit_identical
+from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
+from isobench.methods.casting.lazy import pixel_columns
+from isobench.methods.render import cast, render, resample, resample_and_cast
+from isobench.methods.shading import shade
+from isobench.methods.view import View
+from isobench.methods.volume import make_volume
+
+COMBOS = [("catmull-rom", "tricubic"), ("trilinear", "trilinear")]
+VIEWS = [View(23, 41, 7, 72, 72), View(0, 0, 0, 64, 48), View(-120, 75, 200, 56, 64)]
+
+
+def _dense_and_lazy(vol, iso, view, resampler, tracer, factor=2.0, **kw):
+    dense = render(vol, iso, view, resampler, tracer, factor, sparse=False, **kw)
+    lazy = render(vol, iso, view, resampler, tracer, factor, **kw)
+    return dense, lazy
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+@pytest.mark.parametrize("view", VIEWS, ids=["oblique", "axis", "wide"])
+@pytest.mark.parametrize("resampler,tracer", COMBOS)
+@pytest.mark.parametrize("name", sorted(PHANTOMS))
+def test_lazy_is_dense_bit_for_bit_on_the_phantoms(name, resampler, tracer, view, precision):
+    ph = get_phantom(name)
+    dense, lazy = _dense_and_lazy(ph.volume(), ph.default_iso, view, resampler, tracer,
+                                  precision=precision)
+    assert lazy.hits.stats["lazy_passes"] >= 1 and dense.hits.stats["sparse"] == "off"
+    assert dense.hits.mask.any()
+    assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
+
+
+@pytest.mark.parametrize("precision", ["float32", "float64"])
+@pytest.mark.parametrize("resampler,tracer", COMBOS)
+@pytest.mark.parametrize("scene", stress_scenes(), ids=lambda s: s.name)
+def test_lazy_is_dense_bit_for_bit_on_the_stress_scenes(scene, resampler, tracer, precision):
+    vol, _ = scene.build()
+    dense, lazy = _dense_and_lazy(vol, scene.iso, View(*scene.rotate, 40, 40), resampler, tracer,
+                                  scene.factor, precision=precision)
+    assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
+
+
+@pytest.mark.parametrize("initial", [1, 3])
+def test_many_small_windows_give_the_same_image(initial):
+    # windows of 1 and 3 cells: every ray's walk spans several passes
+    ph = get_phantom("marschner-lobb")
+    vol, view = ph.volume(), View(23, 41, 7, 64, 64)
+    dense = render(vol, ph.default_iso, view, sparse=False)
+    res, hits = resample_and_cast(vol, view, ph.default_iso, initial_window=initial)
+    assert hits.stats["lazy_passes"] >= 4
+    assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
+
+
+def test_central_gradient_and_cardano_solver_the_same():
+    ph = get_phantom("torus")
+    dense, lazy = _dense_and_lazy(ph.volume(), ph.default_iso, View(10, 20, 30, 64, 64),
+                                  "catmull-rom", "tricubic", solver="cardano",
+                                  gradient="central")
+    assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
+
+
+def test_lazy_resamples_fewer_vertices_than_sparse_on_marschner_lobb():
+    ph = get_phantom("marschner-lobb")
+    vol, view = ph.volume((96, 96, 96)), View(30, 20, 0, 128, 128)
+    sparse = render(vol, ph.default_iso, view, lazy_t=False)
+    lazy = render(vol, ph.default_iso, view)
+    assert bit_identical(sparse.hits, sparse.rgb, lazy.hits, lazy.rgb)
+    stats = lazy.hits.stats
+    assert stats["plan_vertices"] == sparse.resampled.plan.vertices
+    # measured: about a third of the plan's vertices (most rays end in their first window)
+    assert stats["vertices_resampled"] < 0.6 * sparse.resampled.plan.vertices
+    assert stats["cells_windowed"] < 0.6 * sparse.resampled.plan.cells
+
+
+def _far_back_volume():
+    # a ripple just below iso fills the front half: its cells' bounds (tricubic overshoot)
+    # admit iso, so they are in the plan, but hold no crossing; the surface is a slab at the back
+    z, y, x = np.meshgrid(np.arange(48.0), np.arange(24.0), np.arange(24.0), indexing="ij")
+    ripple = 0.45 + 0.04 * np.sin(1.3 * x + 0.7 * y + 1.1 * z)
+    back = 1.0 / (1.0 + np.exp(-(z - 40.0)))
+    return make_volume(np.where(z < 32, ripple, np.maximum(ripple, back)), name="far-back")
+
+
+@pytest.mark.parametrize("view", [View(0, 0, 0, 48, 48), View(0, 180, 0, 48, 48),
+                                  View(8, 170, 5, 48, 48)], ids=["front", "back", "oblique"])
+def test_a_surface_far_back_grows_the_windows(view):
+    vol = _far_back_volume()
+    dense = render(vol, 0.5, view, sparse=False)
+    res, hits = resample_and_cast(vol, view, 0.5)
+    assert dense.hits.mask.any()
+    assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
+
+
+def test_far_back_needs_more_passes_than_near():
+    vol = _far_back_volume()
+    passes = {}
+    for name, view in (("near", View(0, 180, 0, 48, 48)), ("far", View(0, 0, 0, 48, 48))):
+        _, hits = resample_and_cast(vol, view, 0.5)
+        depth = hits.depth[hits.mask]
+        passes[name] = (hits.stats["lazy_passes"], float(np.median(depth)))
+    # one of the two looks through the ripple first: its hits are deeper and take more passes
+    (near_p, near_d), (far_p, far_d) = sorted(passes.values(), key=lambda p: p[1])
+    assert far_d > near_d + 10 and far_p > near_p
+
+
+def test_an_empty_image_resamples_nothing_beyond_the_plan():
+    ph = get_phantom("marschner-lobb")
+    vol, view = ph.volume(), View(30, 20, 0, 64, 64)
+    iso = vol.value_range[1] + 1.0                      # above the data: no surface
+    res, hits = resample_and_cast(vol, view, iso)
+    dense = cast(resample(vol, view), iso)
+    assert not hits.mask.any() and not dense.mask.any()
+    assert hits.stats["vertices_resampled"] <= hits.stats["plan_vertices"] == 0
+    assert bit_identical(dense, shade(dense), hits, shade(hits))
+
+
+def test_pixel_columns_follow_the_caster():
+    # the caster: j0 = min(floor(jf), nj - 2) for 0 <= jf <= nj - 1, else no ray
+    got = pixel_columns(np.array([-0.5, 0.0, 0.99, 3.0, 4.0, 4.0001]), 5)
+    assert got.tolist() == [-1, 0, 0, 3, 3, -1]
