@@ -14,6 +14,7 @@ buffers (their memory returns to the system once no array uses it).
 
 from __future__ import annotations
 
+import mmap
 import sys
 import threading
 from contextlib import contextmanager
@@ -42,9 +43,21 @@ def empty(name: str, shape, dtype) -> np.ndarray:
         # references: _KEPT, ``buf`` and getrefcount's argument; any array made from it adds one
         if buf is None or buf.nbytes < nbytes or sys.getrefcount(buf) > 3:
             # a little headroom: the next view's T is a little larger or smaller
-            buf = np.empty(nbytes + nbytes // 8, np.uint8)
+            buf = _allocate(nbytes + nbytes // 8)
             _KEPT[name] = buf
         return buf[:nbytes].view(dtype).reshape(shape)
+
+
+def _allocate(nbytes: int) -> np.ndarray:
+    """Fresh anonymous memory of ``nbytes``, advised for transparent huge pages where the
+    system offers them (``MADV_HUGEPAGE``): a 2 MiB page faults once, where 4 KiB pages fault
+    512 times (touching a 1.7 GB T measured 2.7 s against 7.6-9.6 s here, loaded)."""
+    try:
+        region = mmap.mmap(-1, nbytes)
+        region.madvise(mmap.MADV_HUGEPAGE)
+    except (AttributeError, OSError, ValueError):
+        return np.empty(nbytes, np.uint8)
+    return np.frombuffer(region, np.uint8)
 
 
 @contextmanager
