@@ -351,6 +351,11 @@ def main(argv=None) -> int:
     print_table(by_n + by_image, cols)
     print(f"fitted: frame time ~ n^{fits['volume_exponent']} over n in "
           f"{fits['volume_fit_range']}, ~ pixels^{fits['pixel_exponent']}")
+    from isobench.bench.perf import floors
+    print("\n== the floors of issue 14 (bench.perf.floors)")
+    out["floors"] = (floors.measure(64, 256, 4, 3, 96, (32, 64, 96), (64, 128, 256))
+                     if args.quick else floors.measure(frames=frames))
+    floors.print_floors(out["floors"])
     print("\n== model only what the scene requires: dense against sparse T (catmull-rom/tricubic)")
     out["sparse"] = sparse_table(args.quick)
     print_table(out["sparse"], [("volume", "volume", ""), ("mode", "mode", ""),
