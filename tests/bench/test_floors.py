@@ -1,0 +1,57 @@
+"""The floors benchmark of issue 14 (bench.perf.floors): the verdicts from known numbers, and a
+real tiny run's record."""
+
+import math
+import subprocess
+import sys
+
+from isobench.bench.perf.floors import measure, verdicts
+from isobench.bench.study.spread import spread
+
+
+def _row(method, *seconds):
+    return {"method": method, "seconds": spread(seconds), "load": [0.0, 0.0]}
+
+
+def test_verdicts_from_known_numbers():
+    first = [_row("catmull-rom/tricubic", 1.0, 0.9, 1.2),
+             _row("trilinear/trilinear", 0.7, 0.7, 0.8),
+             _row("mesh: skimage + embree", 3.0, 3.3, 2.9)]
+    anim = [_row("catmull-rom/tricubic", 0.5, 0.6, 0.5),
+            _row("trilinear/trilinear", 0.1, 0.1, 0.1),
+            _row("mesh: skimage + embree", 0.2, 0.2, 0.2)]
+    fits = {"volume_exponent": 2.31, "volume_fit_range": [128, 512], "pixel_exponent": 0.9}
+    got = verdicts(first, anim, {"rss_mb": 4095.0}, fits)
+    values = [f["value"] for f in got]
+    # medians: cr 1.0, tri 0.7, mesh 3.0 -> 3.0 and 3/0.7; animation 0.5/0.2, 0.1/0.2
+    assert math.isclose(values[0], 3.0) and math.isclose(values[1], 3.0 / 0.7)
+    assert math.isclose(values[2], 2.5) and math.isclose(values[3], 0.5)
+    assert [f["met"] for f in got] == [True, False, False, True, True, False, None]
+    assert values[4] == 4095.0 and values[5] == 2.31 and values[6] == 0.9
+    assert len(got) == 7
+
+
+def test_an_unmeasured_floor_says_so():
+    got = verdicts([], [], None, {})
+    assert all(f["met"] is None and f["value"] is None for f in got)
+
+
+def test_a_tiny_real_run_records_spreads_and_floors():
+    r = measure(24, 48, frames=2, repeats=3, big_n=32, volumes=(24, 32), images=(32, 48))
+    assert [row["method"] for row in r["first_frame"]] == [
+        "catmull-rom/tricubic", "trilinear/trilinear", "mesh: skimage + embree"]
+    for row in r["first_frame"] + r["animation"]:
+        s = row["seconds"]
+        assert len(s["samples"]) == 3 and s["min"] <= s["median"] <= s["max"]
+        assert len(row["load"]) == 2
+    cubic = r["first_frame"][0]
+    assert 0 < cubic["vertices_resampled"] <= cubic["plan_vertices"]
+    assert r["rss"]["n"] == 32 and r["rss"]["rss_mb"] > 0
+    assert len(r["floors"]) == 7 and r["floors"][4]["value"] == r["rss"]["rss_mb"]
+    assert math.isfinite(r["exponents"]["fits"]["volume_exponent"])
+
+
+def test_runs_alone():
+    p = subprocess.run([sys.executable, "-m", "isobench.bench.perf.floors", "--help"],
+                       capture_output=True, text=True)
+    assert p.returncode == 0 and "floors" in p.stdout
