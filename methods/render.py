@@ -143,7 +143,8 @@ class CastResult:
 
 
 def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
-         skip: bool = True, gradient: str = "analytic", ranges=None) -> HitBuffer:
+         skip: bool = True, gradient: str = "analytic", ranges=None,
+         rays=None) -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
@@ -154,6 +155,8 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     keep their face's normal either way). ``ranges``: per column of cells the k range
     ``(start, stop)`` to walk, within the sparse plan's (lazy T, :mod:`methods.casting.lazy`);
     default the plan's, or with no plan every cell that can differ from the background.
+    ``rays``: (rows (H,), columns (W,)) bool, the image rows and columns to cast (default
+    all); the other pixels are left without a hit.
     """
     gradient = check_gradient(gradient)
     spec = registry.get_tracer(tracer)
@@ -183,6 +186,9 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
         cstart, cstop = full_ranges(tuple(n - 1 for n in t.shape))
     t_ranges = time.perf_counter()
     jrow, icol = grid.pixel_t_coords()
+    if rays is not None:
+        # the caster skips a ray outside T, as it does a NaN coordinate
+        jrow, icol = np.where(rays[0], jrow, np.nan), np.where(rays[1], icol, np.nan)
     h, w = len(jrow), len(icol)
     mask = np.zeros((h, w), bool)
     kpos = np.full((h, w), np.nan)
@@ -268,8 +274,9 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
         res.values = job.run((vfrom, vto), res.values)
         res.seconds += time.perf_counter() - t
 
-    def cast_window(cstart, cstop):
-        return cast(res, iso, tracer, solver, True, gradient, ranges=(cstart, cstop))
+    def cast_window(cstart, cstop, rays):
+        return cast(res, iso, tracer, solver, True, gradient, ranges=(cstart, cstop),
+                    rays=rays)
 
     hits = lazy.trace_lazily(windows, pj, pi, resample_more, cast_window)
     hits.stats["plan_vertices"] = plan.vertices

@@ -117,9 +117,10 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
     """Resample and cast window by window until every ray hit or reached its column's end
     (module doc). ``pj`` (H,), ``pi`` (W,): each pixel's cell column (:func:`pixel_columns`);
     ``resample(vfrom, vto)`` computes the T vertices ``[vfrom, vto)`` of each vertex row;
-    ``cast(cstart, cstop)`` casts every pixel with those cell ranges and returns its hit
-    buffer. Returns the merged hit buffer, with the counters of every pass summed in ``stats``
-    (``lazy_passes``, ``cells_windowed``, ``vertices_resampled``)."""
+    ``cast(cstart, cstop, rays)`` casts the pixels of ``rays`` (image rows, columns: bool;
+    None: all) with those cell ranges and returns its hit buffer. Returns the merged hit
+    buffer, with the counters of every pass summed in ``stats`` (``lazy_passes``,
+    ``cells_windowed``, ``vertices_resampled``)."""
     inside = (pj[:, None] >= 0) & (pi[None, :] >= 0)
     rows, cols = np.maximum(pj, 0)[:, None], np.maximum(pi, 0)[None, :]
     active = windows.end > windows.start
@@ -129,7 +130,9 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
         resample(*windows.new_vertices())
         windows.passes += 1
         cast_here = active[rows, cols] & inside
-        new = cast(windows.start, np.where(active, windows.end, windows.start))
+        # after the first pass only the image rows and columns with a pixel to cast
+        rays = None if hits is None else (cast_here.any(axis=1), cast_here.any(axis=0))
+        new = cast(windows.start, np.where(active, windows.end, windows.start), rays)
         for key, value in new.stats.items():
             if isinstance(value, (int, float)) and not isinstance(value, bool):
                 totals[key] = totals.get(key, 0) + value

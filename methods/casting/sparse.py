@@ -37,6 +37,8 @@ from __future__ import annotations
 import importlib
 import math
 import warnings
+import weakref
+import zlib
 from dataclasses import dataclass
 
 import numba as nb
@@ -159,6 +161,31 @@ def _window_z_and_test(z0, z1, lo2, hi2, r, pad, s_shape, iso, weight, active):
                 active[z, y, x] = act or (near and top >= iso)
 
 
+_ACTIVE: dict = {}
+
+
+def _active_for(values, s_bound, pad, r, bg, iso, weight):
+    """:func:`_active_s_cells` of S's intervals (the resampler's ``s_bound``), kept for the
+    last S, isovalue and stencil reach: they do not depend on the view, so the frames of an
+    animation share them. S is known again by identity (a live weak reference to the same
+    array) and by a CRC-32 of its bytes (an array changed in place is not the same S)."""
+    values = np.ascontiguousarray(values)
+    key = (s_bound, pad, r, float(bg), iso, weight, values.shape, values.dtype.str,
+           zlib.crc32(values.view(np.uint8).reshape(-1)))
+    kept = _ACTIVE.get("last")
+    if kept is not None and kept[0] == key and kept[1]() is values:
+        return kept[2]
+    s_lo, s_hi = resolve(s_bound)(values)
+    # cells outside S hold T vertices of the clamped extension (the edge cells' values) or,
+    # farther out, the background (methods.resamplers.shared): their interval is the union of both
+    active = _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight)
+    try:
+        _ACTIVE["last"] = (key, weakref.ref(values), active)
+    except TypeError:                       # an array type without weak references
+        _ACTIVE.pop("last", None)
+    return active
+
+
 def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
     """The padded grid of S cells whose neighbourhood may hold the surface (module docstring).
 
@@ -274,15 +301,12 @@ def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: f
         return None
     tracer_module = tracer_spec.module
     tracer = importlib.import_module(tracer_module)
-    s_lo, s_hi = resolve(resampler.s_bound)(volume.values)
     h = (tracer.N_TAPS - 1) / 2.0
     # +1: the resamplers clamp a point on S's upper faces into the last cell
     r = int(math.ceil(h * math.sqrt(3.0) / grid.factor - 1e-12)) + 1
     pad = r + 1
-    # cells outside S hold T vertices of the clamped extension (the edge cells' values) or,
-    # farther out, the background (methods.resamplers.shared): their interval is the union of both
-    active = _active_s_cells(s_lo, s_hi, pad, r, np.float32(background), float(iso),
-                             float(tracer_spec.overshoot))
+    active = _active_for(volume.values, resampler.s_bound, pad, r, np.float32(background),
+                         float(iso), float(tracer_spec.overshoot))
     nk, nj, ni = grid.shape
     cstart = np.empty((nj - 1, ni - 1), np.int64)
     cstop = np.empty_like(cstart)

@@ -124,3 +124,17 @@ def test_pixel_columns_follow_the_caster():
     # the caster: j0 = min(floor(jf), nj - 2) for 0 <= jf <= nj - 1, else no ray
     got = pixel_columns(np.array([-0.5, 0.0, 0.99, 3.0, 4.0, 4.0001]), 5)
     assert got.tolist() == [-1, 0, 0, 3, 3, -1]
+
+
+def test_the_kept_plan_intervals_follow_s_and_the_isovalue():
+    # methods.casting.sparse keeps the active S cells of the last (S, iso): a new isovalue, or
+    # S changed in place, must not reuse them
+    ph = get_phantom("torus")
+    vol, view = ph.volume(), View(10, 20, 30, 48, 48)
+    for iso in (ph.default_iso, 0.5 * ph.default_iso):
+        dense, lazy = _dense_and_lazy(vol, iso, view, "catmull-rom", "tricubic")
+        assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
+    assert vol.values.flags.writeable
+    vol.values[:, :, : vol.shape[2] // 2] = vol.value_range[0]     # cut the torus in half
+    dense, lazy = _dense_and_lazy(vol, 0.5 * ph.default_iso, view, "catmull-rom", "tricubic")
+    assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
