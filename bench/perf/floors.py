@@ -223,13 +223,19 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true",
                    help="a smoke run: 64^3 at 256^2, 4 frames, small sweeps")
     p.add_argument("--frames", type=int, default=None)
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=3, help="at least 3")
+    p.add_argument("--n", type=int, default=256, help="S edge of the frame rows")
+    p.add_argument("--size", type=int, default=1024, help="image side of the frame rows")
+    p.add_argument("--volumes", type=int, nargs="+", default=[128, 256, 384, 512],
+                   help="S edges of the volume sweep (the largest: the RSS floor)")
+    p.add_argument("--images", type=int, nargs="+", default=[256, 512, 1024, 2048])
     args = p.parse_args(argv)
     repeats = max(3, args.repeats)
     if args.quick:
         result = measure(64, 256, args.frames or 4, repeats, 96, (32, 64, 96), (64, 128, 256))
     else:
-        result = measure(frames=args.frames or 24, repeats=repeats)
+        result = measure(args.n, args.size, args.frames or 24, repeats, max(args.volumes),
+                         tuple(args.volumes), tuple(args.images))
     print_floors(result)
     print(f"\nwrote {write_json(args.output, result)}")
     return 0
