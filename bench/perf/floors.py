@@ -6,14 +6,15 @@ nothing is asserted (timings are data). Every timing is ``repeats`` (>= 3) runs 
 spread (:func:`bench.study.spread.spread`: median, min, max) and the load average of the machine
 before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
 
-* *first frame*, n^3 at size^2 (default 256^3, 1024^2), in a process whose kernels are loaded
-  (a small warm-up render) but with no frame buffers kept (:func:`methods.workspace.release`
-  before each run): catmull-rom/tricubic and trilinear/trilinear against the plain mesh
-  pipeline (:func:`bench.study.mesh_peers.skimage_mesh`: marching cubes with its own normals,
-  Embree build, one trace). Floors: <= 1/3 and <= 1/5 of the mesh's time;
-* *per frame of a 24-frame animation* (0.5 degree yaw steps; the frame buffers are kept from
-  frame to frame): each method's mean frame against the mesh built once and re-traced
-  (build / frames + the mean re-trace). Floor: within 2x;
+* *first frame*, n^3 at size^2 (default 256^3, 1024^2), in a process whose kernels are
+  loaded (a small warm-up render) but with nothing kept from an earlier frame
+  (:func:`methods.workspace.release` and :func:`methods.casting.sparse.forget` before each
+  run): catmull-rom/tricubic and trilinear/trilinear against the plain mesh pipeline
+  (:func:`bench.study.mesh_peers.skimage_mesh`: marching cubes with its own normals, Embree
+  build, one trace). Floors: <= 1/3 and <= 1/5 of the mesh's time;
+* *per frame of a 24-frame animation* (0.5 degree yaw steps; the frame buffers and the plan's
+  S intervals are kept from frame to frame): each method's mean frame against the mesh built
+  once and re-traced (build / frames + the mean re-trace). Floor: within 2x;
 * *peak RSS* of a 512^3 frame at 1024^2 in a fresh process (``VmHWM``,
   :func:`bench.perf.suite._timed_frame`). Floor: < 4 GiB;
 * *exponents*: frame time against the volume edge n in {128, 256, 384, 512} at 1024^2 and
@@ -33,6 +34,7 @@ from isobench.bench.perf.suite import exponent_tables, ml_volume
 from isobench.bench.perf.timing import environment, print_table, write_json
 from isobench.bench.study.spread import spread
 from isobench.methods import workspace
+from isobench.methods.casting import sparse
 from isobench.methods.render import render
 from isobench.methods.view import View
 
@@ -73,6 +75,7 @@ def first_frames(vol, iso, view, repeats: int) -> list[dict]:
 
         def frame(rs=rs, tr=tr):
             workspace.release()
+            sparse.forget()
             out = render(vol, iso, view, rs, tr)
             return out.timings, out.hits.stats
         before = load()

@@ -37,7 +37,7 @@ from isobench.methods.hits import HitBuffer
 from isobench.methods.parallel import run_rows
 
 #: cells in a column's first window; later windows double
-INITIAL_WINDOW = 16
+INITIAL_WINDOW = 32
 
 
 def pixel_columns(index: np.ndarray, n_vertices: int) -> np.ndarray:

@@ -186,6 +186,12 @@ def _active_for(values, s_bound, pad, r, bg, iso, weight):
     return active
 
 
+def forget() -> None:
+    """Drop the kept active S cells (:func:`_active_for`): the next plan starts afresh, as a
+    first frame does."""
+    _ACTIVE.clear()
+
+
 def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
     """The padded grid of S cells whose neighbourhood may hold the surface (module docstring).
 
