@@ -48,6 +48,46 @@ def floors(doc: dict) -> list[dict]:
                         "text": f"{mine} resampling at {size_text(r['S'])}: {shown} "
                                 f"(floor {target:g}×: {status})"})
     out.append(_frame_floor(doc["frames"]))
+    out.extend(cost_floors(doc.get("floors")))
+    return out
+
+
+def _seconds_text(row) -> str:
+    s = (row or {}).get("seconds")
+    if not s:
+        return "not measured"
+    return f"{s['median']:.2f} s ({s['min']:.2f}–{s['max']:.2f}, {len(s['samples'])} runs)"
+
+
+def cost_floors(section: dict | None) -> list[dict]:
+    """The floors of the cost benchmark (``bench.perf.floors``, the document's ``floors``
+    section, whose verdicts it carries) as floor entries, each text with the spreads of the
+    timings it compares; none where the section is absent."""
+    if not section:
+        return []
+    rows = {("first", r["method"]): r for r in section.get("first_frame", [])}
+    rows.update({("anim", r["method"]): r for r in section.get("animation", [])})
+    mesh = "mesh: skimage + embree"
+    out = []
+    reported = [f for f in section.get("floors", []) if f.get("target") is None]
+    for f in section.get("floors", []):
+        if f.get("target") is None:
+            continue                      # reported, not a floor: shown with the exponent's
+        status = {True: "met", False: "not met", None: "not measured"}[f.get("met")]
+        value = f.get("value")
+        shown = "not measured" if value is None else f"{value:.3g} {f.get('unit', '')}"
+        method = f["floor"].split(" ")[0]
+        kind = "first" if "first frame" in f["floor"] else "anim"
+        if (kind, method) in rows:
+            shown += (f"; {method} {_seconds_text(rows[(kind, method)])} against "
+                      f"{_seconds_text(rows.get((kind, mesh)))}")
+        if "exponent" in f["floor"]:
+            shown += "".join(f"; {r['floor']}: {r['value']:.3g}" for r in reported
+                             if r.get("value") is not None)
+        if f.get("note"):
+            shown += f"; {f['note']}"
+        out.append({"floor": f["floor"], "status": status, "value": value,
+                    "target": f["target"], "text": f"{f['floor']}: {shown} ({status})"})
     return out
 
 
