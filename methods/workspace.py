@@ -24,7 +24,7 @@ import numpy as np
 MIN_BYTES = 64 * 2**20
 _KEPT: dict[str, np.ndarray] = {}
 _LOCK = threading.Lock()
-_PINNED: dict[str, np.ndarray] = {}
+_PINNED = threading.local()         # per thread: name -> array (reuse)
 
 
 def empty(name: str, shape, dtype) -> np.ndarray:
@@ -32,7 +32,7 @@ def empty(name: str, shape, dtype) -> np.ndarray:
     for ``name`` when that buffer is large enough and no longer referenced elsewhere."""
     shape = tuple(int(n) for n in shape)
     dtype = np.dtype(dtype)
-    pinned = _PINNED.get(name)
+    pinned = getattr(_PINNED, "arrays", {}).get(name)
     if pinned is not None and pinned.shape == shape and pinned.dtype == dtype:
         return pinned
     nbytes = dtype.itemsize * int(np.prod(shape, dtype=np.int64))
@@ -63,15 +63,18 @@ def _allocate(nbytes: int) -> np.ndarray:
 @contextmanager
 def reuse(name: str, array: np.ndarray):
     """Within the block, :func:`empty` for ``name`` with ``array``'s shape and dtype returns
-    ``array`` itself, contents kept: a caller that fills one array in several calls (lazy T,
-    :mod:`methods.casting.lazy`)."""
-    with _LOCK:
-        _PINNED[name] = array
+    ``array`` itself, contents kept, in the calling thread only: a caller that fills one array
+    in several calls (lazy T, :mod:`methods.casting.lazy`)."""
+    arrays = _PINNED.__dict__.setdefault("arrays", {})
+    previous = arrays.get(name)
+    arrays[name] = array
     try:
         yield array
     finally:
-        with _LOCK:
-            _PINNED.pop(name, None)
+        if previous is None:
+            arrays.pop(name, None)
+        else:
+            arrays[name] = previous
 
 
 def release() -> None:

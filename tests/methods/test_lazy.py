@@ -138,3 +138,19 @@ def test_the_kept_plan_intervals_follow_s_and_the_isovalue():
     vol.values[:, :, : vol.shape[2] // 2] = vol.value_range[0]     # cut the torus in half
     dense, lazy = _dense_and_lazy(vol, 0.5 * ph.default_iso, view, "catmull-rom", "tricubic")
     assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
+
+
+def test_reuse_pins_the_array_in_its_own_thread_only():
+    import threading
+
+    from isobench.methods import workspace
+    a = np.zeros((4, 4, 4), np.float32)
+    with workspace.reuse("T", a):
+        assert workspace.empty("T", a.shape, a.dtype) is a
+        assert workspace.empty("T", (4, 4, 5), a.dtype) is not a        # another shape
+        other = []
+        t = threading.Thread(target=lambda: other.append(workspace.empty("T", a.shape, a.dtype)))
+        t.start()
+        t.join()
+        assert other[0] is not a
+    assert workspace.empty("T", a.shape, a.dtype) is not a
