@@ -271,7 +271,12 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
 
     def resample_more(vfrom, vto):
         t = time.perf_counter()
-        res.values = job.run((vfrom, vto), res.values)
+        if res.values is None:
+            # huge pages only where most of T's rows get a vertex (methods.workspace)
+            with workspace.small_pages(np.count_nonzero(vto > vfrom) < vto.size // 2):
+                res.values = job.run((vfrom, vto))
+        else:
+            res.values = job.run((vfrom, vto), res.values)
         res.seconds += time.perf_counter() - t
 
     def cast_window(cstart, cstop, rays):

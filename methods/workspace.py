@@ -24,7 +24,7 @@ import numpy as np
 MIN_BYTES = 64 * 2**20
 _KEPT: dict[str, np.ndarray] = {}
 _LOCK = threading.Lock()
-_PINNED = threading.local()         # per thread: name -> array (reuse)
+_PINNED = threading.local()         # per thread: name -> array (reuse), small_pages
 
 
 def empty(name: str, shape, dtype) -> np.ndarray:
@@ -50,8 +50,11 @@ def empty(name: str, shape, dtype) -> np.ndarray:
 
 def _allocate(nbytes: int) -> np.ndarray:
     """Fresh anonymous memory of ``nbytes``, advised for transparent huge pages where the
-    system offers them (``MADV_HUGEPAGE``): a 2 MiB page faults once, where 4 KiB pages fault
-    512 times (touching a 1.7 GB T measured 2.7 s against 7.6-9.6 s here, loaded)."""
+    system offers them (``MADV_HUGEPAGE``) unless :func:`small_pages` says not: a 2 MiB page
+    faults once, where 4 KiB pages fault 512 times (touching a 1.7 GB T measured 2.7 s
+    against 7.6-9.6 s here, loaded), but one byte written makes all 2 MiB resident."""
+    if getattr(_PINNED, "small_pages", False):
+        return np.empty(nbytes, np.uint8)
     try:
         region = mmap.mmap(-1, nbytes)
         region.madvise(mmap.MADV_HUGEPAGE)
@@ -75,6 +78,18 @@ def reuse(name: str, array: np.ndarray):
             arrays.pop(name, None)
         else:
             arrays[name] = previous
+
+
+@contextmanager
+def small_pages(on: bool = True):
+    """Within the block (in the calling thread), new kept buffers use ordinary pages: for a
+    caller that writes only a small part of one (lazy T for a small image)."""
+    before = getattr(_PINNED, "small_pages", False)
+    _PINNED.small_pages = bool(on)
+    try:
+        yield
+    finally:
+        _PINNED.small_pages = before
 
 
 def release() -> None:
