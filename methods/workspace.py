@@ -14,14 +14,17 @@ buffers (their memory returns to the system once no array uses it).
 
 from __future__ import annotations
 
+import mmap
 import sys
 import threading
+from contextlib import contextmanager
 
 import numpy as np
 
 MIN_BYTES = 64 * 2**20
 _KEPT: dict[str, np.ndarray] = {}
 _LOCK = threading.Lock()
+_PINNED = threading.local()         # per thread: name -> array (reuse), small_pages
 
 
 def empty(name: str, shape, dtype) -> np.ndarray:
@@ -29,6 +32,9 @@ def empty(name: str, shape, dtype) -> np.ndarray:
     for ``name`` when that buffer is large enough and no longer referenced elsewhere."""
     shape = tuple(int(n) for n in shape)
     dtype = np.dtype(dtype)
+    pinned = getattr(_PINNED, "arrays", {}).get(name)
+    if pinned is not None and pinned.shape == shape and pinned.dtype == dtype:
+        return pinned
     nbytes = dtype.itemsize * int(np.prod(shape, dtype=np.int64))
     if nbytes < MIN_BYTES:
         return np.empty(shape, dtype)
@@ -37,9 +43,53 @@ def empty(name: str, shape, dtype) -> np.ndarray:
         # references: _KEPT, ``buf`` and getrefcount's argument; any array made from it adds one
         if buf is None or buf.nbytes < nbytes or sys.getrefcount(buf) > 3:
             # a little headroom: the next view's T is a little larger or smaller
-            buf = np.empty(nbytes + nbytes // 8, np.uint8)
+            buf = _allocate(nbytes + nbytes // 8)
             _KEPT[name] = buf
         return buf[:nbytes].view(dtype).reshape(shape)
+
+
+def _allocate(nbytes: int) -> np.ndarray:
+    """Fresh anonymous memory of ``nbytes``, advised for transparent huge pages where the
+    system offers them (``MADV_HUGEPAGE``) unless :func:`small_pages` says not: a 2 MiB page
+    faults once, where 4 KiB pages fault 512 times (touching a 1.7 GB T measured 2.7 s
+    against 7.6-9.6 s here, loaded), but one byte written makes all 2 MiB resident."""
+    if getattr(_PINNED, "small_pages", False):
+        return np.empty(nbytes, np.uint8)
+    try:
+        region = mmap.mmap(-1, nbytes)
+        region.madvise(mmap.MADV_HUGEPAGE)
+    except (AttributeError, OSError, ValueError):
+        return np.empty(nbytes, np.uint8)
+    return np.frombuffer(region, np.uint8)
+
+
+@contextmanager
+def reuse(name: str, array: np.ndarray):
+    """Within the block, :func:`empty` for ``name`` with ``array``'s shape and dtype returns
+    ``array`` itself, contents kept, in the calling thread only: a caller that fills one array
+    in several calls (lazy T, :mod:`methods.casting.lazy`)."""
+    arrays = _PINNED.__dict__.setdefault("arrays", {})
+    previous = arrays.get(name)
+    arrays[name] = array
+    try:
+        yield array
+    finally:
+        if previous is None:
+            arrays.pop(name, None)
+        else:
+            arrays[name] = previous
+
+
+@contextmanager
+def small_pages(on: bool = True):
+    """Within the block (in the calling thread), new kept buffers use ordinary pages: for a
+    caller that writes only a small part of one (lazy T for a small image)."""
+    before = getattr(_PINNED, "small_pages", False)
+    _PINNED.small_pages = bool(on)
+    try:
+        yield
+    finally:
+        _PINNED.small_pages = before
 
 
 def release() -> None:
