@@ -130,6 +130,10 @@ class ResamplerSpec(_DeclaresParams):
     :class:`methods.field.Field` (the resampling error's "vs scheme"; None: not measured).
     ``interpolant``: the name of the interpolant family it evaluates (default: its own name), so
     that a reference built from the same interpolant is flagged (bench.study.truth).
+    ``direct``: the spec makes no T but renders straight from S, ``function(volume, iso, view,
+    tracer, factor, solver, skip, material, gradient) -> methods.render.Render`` (its
+    ``resampled`` None: no resampling error); ``tracers``: the tracers it pairs with (empty:
+    every one).
     """
 
     name: str
@@ -140,10 +144,21 @@ class ResamplerSpec(_DeclaresParams):
     s_bound: object = None
     field: object = None
     interpolant: str | None = None
+    direct: bool = False
+    tracers: tuple[str, ...] = ()
 
     @property
     def interpolant_name(self) -> str:
         return self.interpolant or self.name
+
+    def pairs_with(self, tracer: str) -> bool:
+        return not self.tracers or tracer in self.tracers
+
+    def check_tracer(self, tracer: str) -> None:
+        """InputError unless this resampler pairs with the tracer named ``tracer``."""
+        if not self.pairs_with(tracer):
+            raise InputError(f"tracer {tracer!r}: {self.name!r} pairs only with "
+                             f"{', '.join(self.tracers)}")
 
 
 @dataclass(frozen=True)
@@ -332,6 +347,12 @@ def _register_builtins() -> None:
         "interpolating cubic B-spline (prefiltered coefficients, C2), 64-point stencil",
         "Unser, Aldroubi & Eden 1991", s_bound=f"{resamplers}.bspline:cell_bounds",
         field=f"{resamplers}.bspline:bspline_field"))
+    register_resampler(ResamplerSpec(
+        "direct", "isobench.methods.direct.render:render_direct",
+        "no rotation step: rays traced through S's cells at any direction (3-D DDA); per cell "
+        "the trilinear cubic or the tricubic degree-9 polynomial along the ray",
+        "LaMar, Hamann & Joy 1999, Sec. 8; Amanatides & Woo 1987; Parker et al. 1998; "
+        "Marmitt et al. 2004", direct=True, tracers=("trilinear", "tricubic")))
     register_tracer(TracerSpec(
         "trilinear", f"{tracers}.trilinear", "trilinear cells: a linear segment per cell",
         "LaMar, Hamann & Joy 1999, Secs. 1, 5", overshoot=1.0,

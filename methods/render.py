@@ -79,6 +79,8 @@ def resample(volume: Volume, view: View, method="catmull-rom",
     ``values`` are then undefined and ``plan`` records which are set.
     """
     spec = registry.get_resampler(method)
+    if spec.direct:
+        raise InputError(f"resampler {spec.name!r}: renders directly from S and makes no T")
     params = spec.check_params(params)
     dtype = _dtype(precision)
     grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize)
@@ -266,6 +268,12 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     """
     iso = check_iso(volume, iso)
     gradient = check_gradient(gradient)
+    spec = registry.get_resampler(resample_method)
+    spec.check_tracer(registry.get_tracer(trace).name)
+    if spec.direct:                     # no T: the spec renders (methods.registry.ResamplerSpec)
+        spec.check_params(params)
+        return registry.resolve(spec.function)(volume, iso, view, trace, factor, solver, skip,
+                                               material, gradient)
     tracer_module = importlib.import_module(registry.get_tracer(trace).module)
     sparse = sparse and skip and (gradient == "analytic" or sparse_holds_central(tracer_module))
     t0 = time.perf_counter()
