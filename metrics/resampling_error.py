@@ -246,9 +246,11 @@ def _pool_shift(items) -> dict | None:
 def pooled(frames: list[dict] | None, value_range: float) -> tuple[dict, dict]:
     """Pool :func:`measure` moments over frames: the metric values (keys of
     :data:`METRIC_KEYS`; None where n/a) and further statistics (keys of :data:`DETAIL_KEYS`).
-    ``frames`` None (a method without T, e.g. the mesh competitor) gives all None."""
+    ``frames`` None or all None (a method without T: the mesh competitor, the direct path)
+    gives all None."""
     metrics = dict.fromkeys(METRIC_KEYS)
     details = dict.fromkeys(DETAIL_KEYS)
+    frames = [f for f in frames or () if f is not None]     # None: a frame without T
     if not frames:
         return metrics, details
     rng = float(value_range) if value_range > 0 else float("nan")
@@ -282,6 +284,8 @@ def measure_render(render, volume, iso: float, resampler: str, tracer: str, trut
                    params: dict | None = None, **kwargs) -> dict:
     """:func:`measure` of a :class:`methods.render.Render` (call it before the next render:
     T's buffer is reused) against S's own interpolant of ``resampler`` (with its ``params``)
-    and ``truth``."""
+    and ``truth``; None for a render without T (the direct path: no resampling error)."""
+    if render.resampled is None:
+        return None
     refs = {"scheme": scheme_field(volume, resampler, params), "truth": truth}
     return measure(render.resampled, render.hits, volume, iso, tracer, refs, **kwargs)

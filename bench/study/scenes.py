@@ -300,6 +300,7 @@ def parse_method(text: str, default_factor: float = DEFAULT_FACTOR,
             raise InputError(f"{what} {text!r}: the mesh competitor is {MESH_LABEL!r}")
         registry.get_tracer(trace)
         try:
+            registry.get_resampler(resample).check_tracer(trace)
             params = registry.get_resampler(resample).check_params(params)
         except InputError as exc:
             raise InputError(f"{what} {text!r}: {exc}") from None
@@ -309,7 +310,8 @@ def parse_method(text: str, default_factor: float = DEFAULT_FACTOR,
 
 def _all_methods(default_factor) -> list[str]:
     registry.load_entry_points()
-    return [f"{r}/{t}" for r in registry.RESAMPLERS for t in registry.TRACERS] + ["mesh"]
+    return [f"{r}/{t}" for r, spec in registry.RESAMPLERS.items() for t in registry.TRACERS
+            if spec.pairs_with(t)] + ["mesh"]
 
 
 def param_sweeps() -> dict[str, str]:

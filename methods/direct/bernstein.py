@@ -65,9 +65,9 @@ def evaluate(b, n, t):
 
 
 @nb.njit(cache=True)
-def split_half(b, n, left, right):
-    """Bernstein coefficients of p on [0, 1/2] (``left``) and [1/2, 1] (``right``)."""
-    w = np.empty(n + 1)
+def split_half(b, n, left, right, w):
+    """Bernstein coefficients of p on [0, 1/2] (``left``) and [1/2, 1] (``right``); ``w``:
+    scratch of length n + 1."""
     for i in range(n + 1):
         w[i] = b[i]
     for r in range(n + 1):
@@ -122,24 +122,35 @@ def polish(b, n, lo, hi):
     return x
 
 
+#: rows of a :func:`first_root` workspace: the stack of pieces, then left, right and scratch
+WORK_ROWS = MAX_DEPTH + 5
+
+
 @nb.njit(cache=True)
-def first_root(b, n):
+def root_workspace():
+    """A workspace for :func:`first_root`: (coefficient rows, piece starts, piece depths)."""
+    return (np.empty((WORK_ROWS, MAX_DEGREE + 1)), np.empty(MAX_DEPTH + 2),
+            np.empty(MAX_DEPTH + 2, np.int64))
+
+
+@nb.njit(cache=True)
+def first_root(b, n, work, a_s, d_s):
     """The leftmost root in [0, 1] of the degree-n Bernstein polynomial ``b[:n+1]``, or -1.0
-    if there is none; an identically zero polynomial has no isolated root (-1.0). Module doc."""
-    cs = np.empty((MAX_DEPTH + 2, MAX_DEGREE + 1))
-    a_s = np.empty(MAX_DEPTH + 2)
-    d_s = np.empty(MAX_DEPTH + 2, np.int64)
-    left = np.empty(MAX_DEGREE + 1)
-    right = np.empty(MAX_DEGREE + 1)
+    if there is none; an identically zero polynomial has no isolated root (-1.0). Module doc.
+    ``work``, ``a_s``, ``d_s``: scratch (:func:`root_workspace`)."""
+    top = MAX_DEPTH + 2
+    left = work[top]
+    right = work[top + 1]
+    tmp = work[top + 2]
     for i in range(n + 1):
-        cs[0, i] = b[i]
+        work[0, i] = b[i]
     a_s[0] = 0.0
     d_s[0] = 0
     sp = 1
     pieces = 0
     while sp > 0:
         sp -= 1
-        c = cs[sp]
+        c = work[sp]
         a = a_s[sp]
         depth = d_s[sp]
         w = 0.5 ** depth
@@ -159,10 +170,10 @@ def first_root(b, n):
             return polish(b, n, a, a + w)
         if depth >= MAX_DEPTH or pieces >= MAX_PIECES:
             return a + 0.5 * w
-        split_half(c, n, left, right)
+        split_half(c, n, left, right, tmp)
         for i in range(n + 1):
-            cs[sp, i] = right[i]
-            cs[sp + 1, i] = left[i]
+            work[sp, i] = right[i]
+            work[sp + 1, i] = left[i]
         a_s[sp] = a + 0.5 * w
         a_s[sp + 1] = a
         d_s[sp] = depth + 1

@@ -30,7 +30,7 @@ import numba as nb
 import numpy as np
 
 from isobench.methods.casting.roots import robust_in
-from isobench.methods.direct.bernstein import first_root
+from isobench.methods.direct.bernstein import first_root, root_workspace
 from isobench.methods.direct.segments import (
     bernstein3_to_power,
     tricubic_segment,
@@ -39,6 +39,8 @@ from isobench.methods.direct.segments import (
 )
 
 BOX_EPS = 1e-6
+#: per-cell codes of the walk (:func:`trace_rows`)
+TEST, SKIP_CELL, SKIP_MACRO = 0, 1, 2
 
 
 @nb.njit(cache=True)
@@ -129,16 +131,17 @@ def _jump(o, d, t, dims, cell, tmax, step, ax, macro):
 
 
 @nb.njit(cache=True)
-def _root_in_cell(vals, cell, o, d, t0, t1, iso, cubic, u0, u1, b, roots):
+def _root_in_cell(vals, cell, o, d, t0, t1, iso, cubic, u0, u1, b, roots, work, stack, a_s,
+                  d_s):
     """The first root in [t0, t1] of the interpolant along the ray in ``cell``, or -1.0."""
     for a in range(3):
         u0[a] = o[a] + t0 * d[a] - cell[a]
         u1[a] = o[a] + t1 * d[a] - cell[a]
     if cubic:
-        tricubic_segment(vals, cell[0], cell[1], cell[2], u0, u1, iso, b)
-        tau = first_root(b, 9)
+        tricubic_segment(vals, cell[0], cell[1], cell[2], u0, u1, iso, b, work)
+        tau = first_root(b, 9, stack, a_s, d_s)
     else:
-        trilinear_segment(vals, cell[0], cell[1], cell[2], u0, u1, iso, b)
+        trilinear_segment(vals, cell[0], cell[1], cell[2], u0, u1, iso, b, work)
         c0, c1, c2, c3 = bernstein3_to_power(b)
         n = robust_in(c0, c1, c2, c3, 0.0, 1.0, roots)
         tau = roots[0] if n > 0 else -1.0
@@ -147,16 +150,13 @@ def _root_in_cell(vals, cell, o, d, t0, t1, iso, cubic, u0, u1, b, roots):
     return t0 + tau * (t1 - t0)
 
 
-@nb.njit(cache=True)
-def _excluded(lo, hi, z, y, x, iso):
-    return iso < lo[z, y, x] or iso > hi[z, y, x]
-
-
 @nb.njit(cache=True, nogil=True)
-def trace_rows(r0, r1, vals, lo, hi, mlo, mhi, macro, down, right, centre, radius, m, ws, iso,
-               cubic, skip, mask, depth, grad, tested, skipped):
+def trace_rows(r0, r1, vals, code, macro, down, right, centre, radius, m, ws, iso, cubic, mask,
+               depth, grad, tested, skipped):
     """Trace the image rows r0..r1-1 (module doc); ``grad`` gets the camera-frame gradient
-    (depth, down, right) of the interpolant at each hit (a cap: its face's axis)."""
+    (depth, down, right) of the interpolant at each hit (a cap: its face's axis). ``code`` per
+    S cell: :data:`TEST` (form and solve), :data:`SKIP_CELL` (its interval excludes iso),
+    :data:`SKIP_MACRO` (its macro cell's interval does; all zero: no skipping)."""
     dims = np.array([float(n) for n in vals.shape])
     d = np.empty(3)
     for a in range(3):
@@ -174,6 +174,8 @@ def trace_rows(r0, r1, vals, lo, hi, mlo, mhi, macro, down, right, centre, radiu
     b = np.empty(10)
     roots = np.empty(3)
     vg = np.empty(4)
+    work = np.empty((14, 10))
+    stack, a_s, d_s = root_workspace()
     for r in range(r0, r1):
         for c in range(right.shape[0]):
             for a in range(3):
@@ -185,7 +187,8 @@ def trace_rows(r0, r1, vals, lo, hi, mlo, mhi, macro, down, right, centre, radiu
             _start_cell(o, d, t_in, dims, cell, tmax)
             for a in range(3):
                 u0[a] = o[a] + t_in * d[a] - cell[a]
-            value_gradient(vals, cell[0], cell[1], cell[2], u0[0], u0[1], u0[2], cubic, vg)
+            value_gradient(vals, cell[0], cell[1], cell[2], u0[0], u0[1], u0[2], cubic, vg,
+                           work)
             if vg[0] > iso:                       # a cap: the solid is closed by S's box
                 mask[r, c] = True
                 depth[r, c] = t_in
@@ -199,8 +202,8 @@ def trace_rows(r0, r1, vals, lo, hi, mlo, mhi, macro, down, right, centre, radiu
             ntest = 0
             nskip = 0
             while True:
-                if skip and _excluded(mlo, mhi, cell[0] // macro, cell[1] // macro,
-                                      cell[2] // macro, iso):
+                kind = code[cell[0], cell[1], cell[2]]
+                if kind == SKIP_MACRO:
                     te, ax = _macro_exit(o, d, cell, macro, dims)
                     nskip += 1
                     if te >= t_out or not _jump(o, d, te, dims, cell, tmax, step, ax, macro):
@@ -208,17 +211,17 @@ def trace_rows(r0, r1, vals, lo, hi, mlo, mhi, macro, down, right, centre, radiu
                     t0 = max(t0, te)
                     continue
                 t1 = min(min(tmax[0], tmax[1]), min(tmax[2], t_out))
-                if t1 > t0 and not (skip and _excluded(lo, hi, cell[0], cell[1], cell[2], iso)):
+                if t1 > t0 and kind == TEST:
                     ntest += 1
                     t_hit = _root_in_cell(vals, cell, o, d, t0, t1, iso, cubic, u0, u1, b,
-                                          roots)
+                                          roots, work, stack, a_s, d_s)
                     if t_hit >= 0.0:
                         mask[r, c] = True
                         depth[r, c] = t_hit
                         for a in range(3):
                             u0[a] = o[a] + t_hit * d[a] - cell[a]
                         value_gradient(vals, cell[0], cell[1], cell[2], u0[0], u0[1], u0[2],
-                                       cubic, vg)
+                                       cubic, vg, work)
                         for k in range(3):      # world gradient, then camera = M^T world
                             grad[r, c, k] = (m[0, k] * vg[1] / ws[0] + m[1, k] * vg[2] / ws[1]
                                              + m[2, k] * vg[3] / ws[2])

@@ -17,7 +17,7 @@ import time
 import numpy as np
 
 from isobench.methods import registry
-from isobench.methods.direct.kernel import trace_rows
+from isobench.methods.direct.kernel import SKIP_CELL, SKIP_MACRO, TEST, trace_rows
 from isobench.methods.errors import InputError
 from isobench.methods.hits import HitBuffer
 from isobench.methods.parallel import run_rows
@@ -44,6 +44,17 @@ def macro_bounds(lo: np.ndarray, hi: np.ndarray, macro: int = MACRO):
     blocks = (shape[0], macro, shape[1], macro, shape[2], macro)
     return (np.ascontiguousarray(lo_p.reshape(blocks).min(axis=(1, 3, 5))),
             np.ascontiguousarray(hi_p.reshape(blocks).max(axis=(1, 3, 5))))
+
+
+def skip_codes(lo, hi, iso: float, macro: int = MACRO) -> np.ndarray:
+    """Per S cell the walk's code (:data:`methods.direct.kernel.TEST`, ``SKIP_CELL``,
+    ``SKIP_MACRO``) for ``iso`` from the cells' intervals and their macro cells'."""
+    mlo, mhi = macro_bounds(lo, hi, macro)
+    out_macro = (iso < mlo) | (iso > mhi)
+    z, y, x = (np.arange(n) // macro for n in lo.shape)
+    code = np.where((iso < lo) | (iso > hi), SKIP_CELL, TEST).astype(np.uint8)
+    code[out_macro[np.ix_(z, y, x)]] = SKIP_MACRO
+    return code
 
 
 def cell_intervals(volume: Volume, tracer: str):
@@ -85,10 +96,9 @@ def render_direct(volume: Volume, iso: float, view: View, trace="tricubic",
     grid = make_tgrid(volume, view, factor)
     plane = ImagePlane.of(volume, view)
     if skip:
-        lo, hi = cell_intervals(volume, name)
-        mlo, mhi = macro_bounds(lo, hi, macro)
+        code = skip_codes(*cell_intervals(volume, name), iso, macro)
     else:
-        lo = hi = mlo = mhi = np.zeros((1, 1, 1), np.float32)
+        code = np.full(tuple(n - 1 for n in volume.shape), TEST, np.uint8)
     t1 = time.perf_counter()
     down, right = plane.pixel_camera()
     h, w = view.height, view.width
@@ -97,11 +107,10 @@ def render_direct(volume: Volume, iso: float, view: View, trace="tricubic",
     grad = np.zeros((h, w, 3))
     tested = np.zeros((h, w), np.int32)
     skipped = np.zeros((h, w), np.int32)
-    run_rows(trace_rows, h, volume.values, lo, hi, mlo, mhi, int(macro), down, right,
+    run_rows(trace_rows, h, volume.values, code, int(macro), down, right,
              np.asarray(plane.center, np.float64), float(plane.radius),
              np.ascontiguousarray(plane.camera_to_world), np.asarray(volume.world_scale),
-             float(iso), TRACERS[name][1], bool(skip), mask, depth, grad, tested, skipped,
-             chunk=ROW_CHUNK)
+             float(iso), TRACERS[name][1], mask, depth, grad, tested, skipped, chunk=ROW_CHUNK)
     t2 = time.perf_counter()
     hits = HitBuffer(mask, depth, normals_from_t_gradient(grad, mask), tested, skipped)
     hits.stats = {"cells_tested": int(tested.sum()), "cells_skipped": int(skipped.sum()),

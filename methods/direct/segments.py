@@ -64,19 +64,21 @@ def _snap(b, n, iso, scale):
 
 
 @nb.njit(cache=True)
-def tricubic_segment(vals, cz, cy, cx, u0, u1, iso, b):
+def tricubic_segment(vals, cz, cy, cx, u0, u1, iso, b, work):
     """Bernstein coefficients ``b[:10]`` of ``f - iso`` along the segment from local ``u0`` to
     ``u1`` (3-vectors z, y, x) in cell (cz, cy, cx) of S ``vals``: the tensor Catmull-Rom
-    interpolant (clamped stencil), degree 9 (module doc)."""
+    interpolant (clamped stencil), degree 9 (module doc). ``work``: scratch (14, 10)."""
     nz, ny, nx = vals.shape
-    wz = np.empty((4, 4))
-    wy = np.empty((4, 4))
-    wx = np.empty((4, 4))
+    wz = work[0:4, 0:4]
+    wy = work[4:8, 0:4]
+    wx = work[8:12, 0:4]
+    hy = work[12]
+    acc = work[13]
+    for m in range(10):
+        acc[m] = 0.0
     _cr_weights_bernstein(u0[0], u1[0], CR_POWER, wz)
     _cr_weights_bernstein(u0[1], u1[1], CR_POWER, wy)
     _cr_weights_bernstein(u0[2], u1[2], CR_POWER, wx)
-    hy = np.zeros(7)
-    acc = np.zeros(10)
     scale = 0.0
     for p in range(4):
         zp = clampi(cz - 1 + p, nz)
@@ -110,11 +112,13 @@ def tricubic_segment(vals, cz, cy, cx, u0, u1, iso, b):
 
 
 @nb.njit(cache=True)
-def trilinear_segment(vals, cz, cy, cx, u0, u1, iso, b):
+def trilinear_segment(vals, cz, cy, cx, u0, u1, iso, b, work):
     """Bernstein coefficients ``b[:4]`` of ``f - iso`` along the segment (as
     :func:`tricubic_segment`) for the trilinear interpolant of the cell's 8 values: a cubic."""
-    hy = np.zeros(3)
-    acc = np.zeros(4)
+    hy = work[12]
+    acc = work[13]
+    for m in range(4):
+        acc[m] = 0.0
     scale = 0.0
     for p in range(2):
         wz0 = (1.0 - u0[0]) if p == 0 else u0[0]
@@ -151,14 +155,15 @@ def bernstein3_to_power(b):
 
 
 @nb.njit(cache=True)
-def value_gradient(vals, cz, cy, cx, uz, uy, ux, cubic, out):
+def value_gradient(vals, cz, cy, cx, uz, uy, ux, cubic, out, work):
     """S's interpolant at local (uz, uy, ux) of cell (cz, cy, cx): ``out = (f, df/dz, df/dy,
-    df/dx)`` per S index step; ``cubic``: tensor Catmull-Rom (clamped stencil), else trilinear."""
+    df/dx)`` per S index step; ``cubic``: tensor Catmull-Rom (clamped stencil), else trilinear.
+    ``work``: scratch (14, 10)."""
     nz, ny, nx = vals.shape
     n = 4 if cubic else 2
     lo = -1 if cubic else 0
-    w = np.empty((3, 4))
-    dw = np.empty((3, 4))
+    w = work[0:3, 0:4]
+    dw = work[4:7, 0:4]
     uu = (uz, uy, ux)
     for a in range(3):
         if cubic:
