@@ -18,7 +18,8 @@ Riesenfeld 1981 for subdivision root isolation):
 piece whose coefficients have one sign is dropped, a piece with one sign change holds exactly
 one root, which is polished on the whole polynomial (safeguarded Newton with bisection); a piece
 that still has sign changes at width 2**-MAX_DEPTH is a root (a tangency, or roots closer than
-rounding can separate), so no root the hull admits is missed.
+rounding can separate), so no root the hull admits is missed. Coefficients within
+:data:`ZERO_TOL` of zero count as zero, so a tangency that rounding lifts off zero is a root.
 """
 
 from __future__ import annotations
@@ -35,6 +36,10 @@ MAX_DEPTH = 44
 #: pieces examined per call at most; then the leftmost ambiguous piece counts as a root
 MAX_PIECES = 4096
 POLISH_STEPS = 80
+#: a coefficient within ZERO_TOL max|b| of zero counts as zero (the rounding of subdivision):
+#: a reported root is a root of a polynomial within that of the given one (backward error),
+#: and a tangency that rounding lifts off zero is still found
+ZERO_TOL = 64.0 * 2.0**-52
 
 
 def binomial_table(n: int = MAX_DEGREE) -> np.ndarray:
@@ -78,16 +83,20 @@ def split_half(b, n, left, right, w):
 
 
 @nb.njit(cache=True)
-def _sign_changes(b, n):
-    """Sign changes of b[0..n], zeros ignored; and whether every b_i is zero."""
+def _sign_changes(b, n, tol):
+    """Sign changes of b[0..n], values within ``tol`` of zero ignored; whether all are, and
+    whether any is (the hull touches the zero band)."""
     v = 0
     last = 0.0
+    touch = False
     for i in range(n + 1):
-        if b[i] != 0.0:
+        if abs(b[i]) > tol:
             if last != 0.0 and (b[i] > 0.0) != (last > 0.0):
                 v += 1
             last = b[i]
-    return v, last == 0.0
+        else:
+            touch = True
+    return v, last == 0.0, touch
 
 
 @nb.njit(cache=True)
@@ -142,8 +151,11 @@ def first_root(b, n, work, a_s, d_s):
     left = work[top]
     right = work[top + 1]
     tmp = work[top + 2]
+    scale = 0.0
     for i in range(n + 1):
         work[0, i] = b[i]
+        scale = max(scale, abs(b[i]))
+    tol = ZERO_TOL * scale
     a_s[0] = 0.0
     d_s[0] = 0
     sp = 1
@@ -155,18 +167,19 @@ def first_root(b, n, work, a_s, d_s):
         depth = d_s[sp]
         w = 0.5 ** depth
         pieces += 1
-        v, zero = _sign_changes(c, n)
+        v, zero, touch = _sign_changes(c, n, tol)
         if zero:
             if depth == 0:
                 return -1.0                  # identically zero: no isolated crossing
-            return a                         # rounding: a piece that is all zero
-        if c[0] == 0.0:
+            return a                         # a piece within rounding of zero
+        if abs(c[0]) <= tol:
             return a
         if v == 0:
-            if c[n] == 0.0:
+            if abs(c[n]) <= tol:
                 return a + w
-            continue
-        if v == 1 and c[n] != 0.0:
+            if not touch:
+                continue                     # one sign, clear of zero: no root
+        elif v == 1 and not touch:
             return polish(b, n, a, a + w)
         if depth >= MAX_DEPTH or pieces >= MAX_PIECES:
             return a + 0.5 * w

@@ -11,10 +11,12 @@ clipped to S's box [0, n-1]^3; where it enters the box with the interpolant abov
 is the surface (a cap, normal: the face's axis).
 
 *Traversal* (Amanatides & Woo 1987, "A fast voxel traversal algorithm for ray tracing"): the
-next cell boundary per axis, ``tmax``, advances by ``1 / |d_a|`` per step, so the segments
-[t0, t1] of the cells tile [t_in, t_out] without gaps. Per cell the interpolant along its segment
-is a Bernstein polynomial (:mod:`methods.direct.segments`): trilinear, a cubic solved by the
-project's robust cubic solver (:func:`methods.casting.roots.robust_in`); tricubic, degree 9, by
+walk steps to the neighbour across the nearest of the three next cell boundaries ``tmax``; a
+cell's segment [t0, t1] is computed from the cell itself (not accumulated), so the segments tile
+[t_in, t_out] without gaps and are the same whichever way the walk reached the cell. Per cell
+the interpolant along its segment is a Bernstein polynomial (:mod:`methods.direct.segments`):
+trilinear, a cubic solved by the project's robust cubic solver
+(:func:`methods.casting.roots.robust_in`); tricubic, degree 9, by
 :func:`methods.direct.bernstein.first_root`. The first root is the hit.
 
 *Empty-space skipping.* A cell whose interval (``lo``, ``hi``: the tracer's proven per-cell
@@ -87,6 +89,20 @@ def _set_tmax(o, d, cell, a, tmax):
         tmax[a] = (cell[a] - o[a]) / d[a]
     else:
         tmax[a] = np.inf
+
+
+@nb.njit(cache=True)
+def _entry(o, d, cell, t_in):
+    """Where the ray enters ``cell`` (not before t_in): a function of the cell alone, with the
+    same arithmetic as the previous cell's exit (:func:`_set_tmax`), so the cells' segments tile
+    the ray exactly and do not depend on the path taken to them (skipping changes no bit)."""
+    t = t_in
+    for a in range(3):
+        if d[a] > 0.0:
+            t = max(t, (cell[a] - o[a]) / d[a])
+        elif d[a] < 0.0:
+            t = max(t, (cell[a] + 1.0 - o[a]) / d[a])
+    return t
 
 
 @nb.njit(cache=True)
@@ -164,10 +180,8 @@ def trace_rows(r0, r1, vals, code, macro, down, right, centre, radius, m, ws, is
     o = np.empty(3)
     cell = np.empty(3, np.int64)
     tmax = np.empty(3)
-    tdelta = np.empty(3)
     step = np.empty(3, np.int64)
     for a in range(3):
-        tdelta[a] = 1.0 / abs(d[a]) if d[a] != 0.0 else np.inf
         step[a] = 1 if d[a] > 0.0 else -1
     u0 = np.empty(3)
     u1 = np.empty(3)
@@ -208,7 +222,7 @@ def trace_rows(r0, r1, vals, code, macro, down, right, centre, radius, m, ws, is
                     nskip += 1
                     if te >= t_out or not _jump(o, d, te, dims, cell, tmax, step, ax, macro):
                         break
-                    t0 = max(t0, te)
+                    t0 = _entry(o, d, cell, t_in)
                     continue
                 t1 = min(min(tmax[0], tmax[1]), min(tmax[2], t_out))
                 if t1 > t0 and kind == TEST:
@@ -232,10 +246,10 @@ def trace_rows(r0, r1, vals, code, macro, down, right, centre, radius, m, ws, is
                     break
                 a = 0 if tmax[0] <= tmax[1] and tmax[0] <= tmax[2] else (
                     1 if tmax[1] <= tmax[2] else 2)
-                t0 = max(t0, tmax[a])
                 cell[a] += step[a]
                 if cell[a] < 0 or cell[a] > dims[a] - 2.0:
                     break
-                tmax[a] += tdelta[a]
+                _set_tmax(o, d, cell, a, tmax)
+                t0 = _entry(o, d, cell, t_in)
             tested[r, c] = ntest
             skipped[r, c] = nskip
