@@ -34,6 +34,10 @@ heat map and the looping animations of the method and of its L* error (with colo
 Then the methods (descriptions and citations from ``results["catalog"]``), the metric
 definitions and the environment with the machine's load during the run (``run.load``).
 
+When the run has records of the direct path (resampler ``direct``), the page has a section
+"rotation step: resampled against direct" (:mod:`reports.rotation`): per scene and interpolant,
+the rotated path's accuracy and time at each T factor against the direct path's.
+
 When the output folder holds ``perf.json`` (``python -m isobench.bench.perf -o OUT/perf.json``, run
 before or after ``isobench run -o OUT``; after it, run again to refresh the page) the page
 also has a performance section (:mod:`reports.perf`): the benchmark's charts
@@ -57,6 +61,7 @@ from isobench.reports.figures import (
     trade_figure,
 )
 from isobench.reports.perf import perf_section
+from isobench.reports.rotation import rotation_section
 from isobench.reports.schema import (
     METRIC_FIELDS,
     METRIC_KEYS,
@@ -369,6 +374,8 @@ def render_report(results: dict, assets: dict, out_dir, history: dict | None = N
     run = results["run"]
     perf = perf_section(out_dir, env_)
     hist = _history_section(history, out_dir)
+    rotation = rotation_section([(sc["name"], by_scene.get(sc["name"], []))
+                                 for sc in results["scenes"]], out_dir)
     trade = trade_figure([by_scene.get(sc["name"], []) for sc in results["scenes"]],
                          out_dir / "figures" / "trade.svg")
     html = env.get_template("report.html").render(
@@ -377,7 +384,7 @@ def render_report(results: dict, assets: dict, out_dir, history: dict | None = N
         packages=sorted((env_.get("packages") or {}).items()),
         metric_defs=[(k, METRIC_LABELS.get(k, k), v) for k, v in METRIC_FIELDS.items()],
         timing_defs=list(TIMING_FIELDS.items()), run=run, fmt=fmt,
-        n_records=len(results["records"]), perf=perf, history=hist,
+        n_records=len(results["records"]), perf=perf, history=hist, rotation=rotation,
         verdict_defs=list(DEFINITIONS.items()),
         trade=Path(trade).relative_to(out_dir).as_posix() if trade else None)
     path = out_dir / "index.html"
