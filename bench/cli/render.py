@@ -247,6 +247,8 @@ def run_methods(args) -> int:
     print("resamplers:")
     for spec in registry.RESAMPLERS.values():
         sparse = "sparse T" if spec.s_bound is not None else "dense T only (no S-side bound)"
+        if spec.direct:
+            sparse = f"no T: renders from S; tracers {', '.join(spec.tracers)}"
         print(f"  {spec.name:<12} {spec.description} [{spec.citation}]; {sparse}")
         for p in spec.params:
             print(f"    --{p.name.replace('_', '-'):<10} {p.help}")
