@@ -70,7 +70,7 @@ def box_interval(o, d, dims):
 
 
 @nb.njit(cache=True)
-def _start_cell(o, d, t, dims, cell, tmax):
+def _start_cell(o, d, inv, t, dims, cell, tmax):
     """The cell the ray is in just after t (ties broken along the direction) and its tmax."""
     for a in range(3):
         x = o[a] + t * d[a]
@@ -78,44 +78,45 @@ def _start_cell(o, d, t, dims, cell, tmax):
         if d[a] < 0.0 and x == c:
             c -= 1
         cell[a] = min(max(c, 0), int(dims[a]) - 2)
-        _set_tmax(o, d, cell, a, tmax)
+        _set_tmax(o, d, inv, cell, a, tmax)
 
 
 @nb.njit(cache=True)
-def _set_tmax(o, d, cell, a, tmax):
+def _set_tmax(o, d, inv, cell, a, tmax):
+    """The ray's exit from ``cell`` through its far face on axis a (``inv``: 1 / d)."""
     if d[a] > 0.0:
-        tmax[a] = (cell[a] + 1.0 - o[a]) / d[a]
+        tmax[a] = (cell[a] + 1.0 - o[a]) * inv[a]
     elif d[a] < 0.0:
-        tmax[a] = (cell[a] - o[a]) / d[a]
+        tmax[a] = (cell[a] - o[a]) * inv[a]
     else:
         tmax[a] = np.inf
 
 
 @nb.njit(cache=True)
-def _entry(o, d, cell, t_in):
+def _entry(o, d, inv, cell, t_in):
     """Where the ray enters ``cell`` (not before t_in): a function of the cell alone, with the
     same arithmetic as the previous cell's exit (:func:`_set_tmax`), so the cells' segments tile
     the ray exactly and do not depend on the path taken to them (skipping changes no bit)."""
     t = t_in
     for a in range(3):
         if d[a] > 0.0:
-            t = max(t, (cell[a] - o[a]) / d[a])
+            t = max(t, (cell[a] - o[a]) * inv[a])
         elif d[a] < 0.0:
-            t = max(t, (cell[a] + 1.0 - o[a]) / d[a])
+            t = max(t, (cell[a] + 1.0 - o[a]) * inv[a])
     return t
 
 
 @nb.njit(cache=True)
-def _macro_exit(o, d, cell, macro, dims):
+def _macro_exit(o, d, inv, cell, macro, dims):
     """The ray's exit t from the macro cell holding ``cell`` and the axis it leaves through."""
     te = np.inf
     axis = 0
     for a in range(3):
         m0 = (cell[a] // macro) * macro
         if d[a] > 0.0:
-            t = (min(m0 + macro, dims[a] - 1.0) - o[a]) / d[a]
+            t = (min(m0 + macro, dims[a] - 1.0) - o[a]) * inv[a]
         elif d[a] < 0.0:
-            t = (m0 - o[a]) / d[a]
+            t = (m0 - o[a]) * inv[a]
         else:
             continue
         if t < te:
@@ -125,7 +126,7 @@ def _macro_exit(o, d, cell, macro, dims):
 
 
 @nb.njit(cache=True)
-def _jump(o, d, t, dims, cell, tmax, step, ax, macro):
+def _jump(o, d, inv, t, dims, cell, tmax, step, ax, macro):
     """Move the walk to t, the exit from the macro cell of ``cell`` through axis ``ax``: the
     cell there, never behind the old one along the direction, and past the macro cell on
     ``ax`` (so every jump makes progress whatever the rounding). False: past S's box."""
@@ -142,7 +143,17 @@ def _jump(o, d, t, dims, cell, tmax, step, ax, macro):
         if a == ax:
             c = max(c, nxt) if step[a] > 0 else min(c, nxt)
         cell[a] = min(max(c, 0), int(dims[a]) - 2)
-        _set_tmax(o, d, cell, a, tmax)
+        _set_tmax(o, d, inv, cell, a, tmax)
+    return True
+
+
+@nb.njit(cache=True)
+def _one_sign(b, n):
+    """True if every b_i > 0 or every b_i < 0 (then p has no root in [0, 1])."""
+    pos = b[0] > 0.0
+    for i in range(n + 1):
+        if b[i] == 0.0 or (b[i] > 0.0) != pos:
+            return False
     return True
 
 
@@ -158,6 +169,8 @@ def _root_in_cell(vals, cell, o, d, t0, t1, iso, cubic, u0, u1, b, roots, work, 
         tau = first_root(b, 9, stack, a_s, d_s)
     else:
         trilinear_segment(vals, cell[0], cell[1], cell[2], u0, u1, iso, b, work)
+        if _one_sign(b, 3):
+            return -1.0                 # the hull excludes zero: no root (convex hull)
         c0, c1, c2, c3 = bernstein3_to_power(b)
         n = robust_in(c0, c1, c2, c3, 0.0, 1.0, roots)
         tau = roots[0] if n > 0 else -1.0
@@ -175,8 +188,10 @@ def trace_rows(r0, r1, vals, code, macro, down, right, centre, radius, m, ws, is
     :data:`SKIP_MACRO` (its macro cell's interval does; all zero: no skipping)."""
     dims = np.array([float(n) for n in vals.shape])
     d = np.empty(3)
+    inv = np.empty(3)
     for a in range(3):
         d[a] = m[a, 0] / ws[a]
+        inv[a] = 1.0 / d[a] if d[a] != 0.0 else np.inf
     o = np.empty(3)
     cell = np.empty(3, np.int64)
     tmax = np.empty(3)
@@ -198,7 +213,7 @@ def trace_rows(r0, r1, vals, code, macro, down, right, centre, radius, m, ws, is
             t_in, t_out, face = box_interval(o, d, dims)
             if t_out < t_in:
                 continue
-            _start_cell(o, d, t_in, dims, cell, tmax)
+            _start_cell(o, d, inv, t_in, dims, cell, tmax)
             for a in range(3):
                 u0[a] = o[a] + t_in * d[a] - cell[a]
             value_gradient(vals, cell[0], cell[1], cell[2], u0[0], u0[1], u0[2], cubic, vg,
@@ -218,11 +233,12 @@ def trace_rows(r0, r1, vals, code, macro, down, right, centre, radius, m, ws, is
             while True:
                 kind = code[cell[0], cell[1], cell[2]]
                 if kind == SKIP_MACRO:
-                    te, ax = _macro_exit(o, d, cell, macro, dims)
+                    te, ax = _macro_exit(o, d, inv, cell, macro, dims)
                     nskip += 1
-                    if te >= t_out or not _jump(o, d, te, dims, cell, tmax, step, ax, macro):
+                    if te >= t_out or not _jump(o, d, inv, te, dims, cell, tmax, step, ax,
+                                                macro):
                         break
-                    t0 = _entry(o, d, cell, t_in)
+                    t0 = _entry(o, d, inv, cell, t_in)
                     continue
                 t1 = min(min(tmax[0], tmax[1]), min(tmax[2], t_out))
                 if t1 > t0 and kind == TEST:
@@ -246,10 +262,12 @@ def trace_rows(r0, r1, vals, code, macro, down, right, centre, radius, m, ws, is
                     break
                 a = 0 if tmax[0] <= tmax[1] and tmax[0] <= tmax[2] else (
                     1 if tmax[1] <= tmax[2] else 2)
+                # the next cell's entry, _entry(cell) bit for bit: the exit through axis a
+                # is the same expression, the other axes' entries are at most t0
+                t0 = max(t0, tmax[a])
                 cell[a] += step[a]
                 if cell[a] < 0 or cell[a] > dims[a] - 2.0:
                     break
-                _set_tmax(o, d, cell, a, tmax)
-                t0 = _entry(o, d, cell, t_in)
+                _set_tmax(o, d, inv, cell, a, tmax)
             tested[r, c] = ntest
             skipped[r, c] = nskip

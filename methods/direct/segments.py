@@ -74,6 +74,9 @@ def tricubic_segment(vals, cz, cy, cx, u0, u1, iso, b, work):
     wx = work[8:12, 0:4]
     hy = work[12]
     acc = work[13]
+    iz = (clampi(cz - 1, nz), cz, cz + 1, clampi(cz + 2, nz))
+    iy = (clampi(cy - 1, ny), cy, cy + 1, clampi(cy + 2, ny))
+    ix = (clampi(cx - 1, nx), cx, cx + 1, clampi(cx + 2, nx))
     for m in range(10):
         acc[m] = 0.0
     _cr_weights_bernstein(u0[0], u1[0], CR_POWER, wz)
@@ -81,17 +84,17 @@ def tricubic_segment(vals, cz, cy, cx, u0, u1, iso, b, work):
     _cr_weights_bernstein(u0[2], u1[2], CR_POWER, wx)
     scale = 0.0
     for p in range(4):
-        zp = clampi(cz - 1 + p, nz)
+        zp = iz[p]
         for j in range(7):
             hy[j] = 0.0
         for q in range(4):
-            yq = clampi(cy - 1 + q, ny)
+            yq = iy[q]
             h0 = 0.0
             h1 = 0.0
             h2 = 0.0
             h3 = 0.0
             for r in range(4):
-                v = float(vals[zp, yq, clampi(cx - 1 + r, nx)])
+                v = float(vals[zp, yq, ix[r]])
                 scale = max(scale, abs(v))
                 h0 += v * wx[r, 0]
                 h1 += v * wx[r, 1]
