@@ -265,6 +265,9 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     resampler's declared parameters; methods and the solver are names or specs. ``gradient`` picks
     the normals' estimator (:func:`cast`); ``central`` keeps T sparse only where the tracer's
     stencil holds its differences (:func:`methods.gradients.sparse_holds_central`).
+    A resampler whose spec is ``direct`` (:class:`methods.registry.ResamplerSpec`; the
+    ``direct`` path, :mod:`methods.direct`) makes no T: its function renders from S, and
+    ``sparse`` and ``precision`` (T's) do not apply.
     """
     iso = check_iso(volume, iso)
     gradient = check_gradient(gradient)

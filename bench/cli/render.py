@@ -197,8 +197,8 @@ def run_render(args) -> int:
         raise
     s = r.hits.stats
     t = r.timings
-    print(f"{vol.name} {vol.shape} -> T {r.grid.shape}, {args.resample}/{args.trace}, "
-          f"{w}x{h}")
+    grid = "no T (direct)" if r.resampled is None else f"T {r.grid.shape}"
+    print(f"{vol.name} {vol.shape} -> {grid}, {args.resample}/{args.trace}, {w}x{h}")
     print("stage     seconds")
     for key in ("resample_s", "bounds_s", "trace_s", "shade_s", "total_s"):
         print(f"{key[:-2]:<9} {t[key]:.4f}")
