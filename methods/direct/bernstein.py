@@ -42,18 +42,6 @@ POLISH_STEPS = 80
 ZERO_TOL = 64.0 * 2.0**-52
 
 
-def binomial_table(n: int = MAX_DEGREE) -> np.ndarray:
-    """``C[i, j]`` = binomial(i, j) for 0 <= j <= i <= n, as float64."""
-    c = np.zeros((n + 1, n + 1))
-    for i in range(n + 1):
-        for j in range(i + 1):
-            c[i, j] = math.comb(i, j)
-    return c
-
-
-BINOM = binomial_table()
-
-
 @nb.njit(cache=True)
 def evaluate(b, n, t):
     """p(t) and p'(t) of the degree-n Bernstein coefficients ``b[:n+1]`` by de Casteljau."""
