@@ -102,6 +102,8 @@ class _ResampleJob:
     @classmethod
     def of(cls, volume, view, method, factor, precision, background, sparse_for, params):
         spec = registry.get_resampler(method)
+        if spec.direct:
+            raise InputError(f"resampler {spec.name!r}: renders directly from S and makes no T")
         params = spec.check_params(params)
         dtype = _dtype(precision)
         grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize)
@@ -361,9 +363,18 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     stencil holds its differences (:func:`methods.gradients.sparse_holds_central`). With
     ``sparse`` and ``lazy_t`` (the default) T is computed front to back only as far as the rays
     reach (:func:`resample_and_cast`, :mod:`methods.casting.lazy`; the same image again).
+    A resampler whose spec is ``direct`` (:class:`methods.registry.ResamplerSpec`; the
+    ``direct`` path, :mod:`methods.direct`) makes no T: its function renders from S, and
+    ``sparse``, ``lazy_t`` and ``precision`` (T's) do not apply.
     """
     iso = check_iso(volume, iso)
     gradient = check_gradient(gradient)
+    spec = registry.get_resampler(resample_method)
+    spec.check_tracer(registry.get_tracer(trace).name)
+    if spec.direct:                     # no T: the spec renders (methods.registry.ResamplerSpec)
+        spec.check_params(params)
+        return registry.resolve(spec.function)(volume, iso, view, trace, factor, solver, skip,
+                                               material, gradient)
     tracer_module = importlib.import_module(registry.get_tracer(trace).module)
     sparse = sparse and skip and (gradient == "analytic" or sparse_holds_central(tracer_module))
     t0 = time.perf_counter()
