@@ -154,7 +154,10 @@ class TracerSpec:
     interpolant lies in ``[m - W h, m + W h]`` (a proven bound, e.g. the largest sum of absolute
     Bernstein weights of the patch; None: none is declared). ``points(T, idx) -> (values,
     gradients)``: its interpolant over T at fractional T indices (N, 3) (the resampling error;
-    None: not measured). ``interpolant``: as for :class:`ResamplerSpec`.
+    None: not measured). ``interpolant``: as for :class:`ResamplerSpec`. ``prefilter(T) ->
+    array``: what the caster traces instead of T's values (same shape and dtype, any axis order;
+    e.g. B-spline coefficients), applied once per cast to the whole of T, so T stays dense
+    (:func:`methods.casting.sparse.why_dense`); None: T's values themselves.
     """
 
     name: str
@@ -164,6 +167,7 @@ class TracerSpec:
     overshoot: float | None = None
     points: object = None
     interpolant: str | None = None
+    prefilter: object = None
 
     @property
     def interpolant_name(self) -> str:
@@ -265,7 +269,7 @@ def load_entry_points() -> None:
                 if _register(table, spec, f"plugin {dist} ({group})") is spec:
                     PLUGIN_MODULES.add(ep.module)
                     for ref in (getattr(spec, "function", None), getattr(spec, "module", None),
-                                getattr(spec, "s_bound", None)):
+                                getattr(spec, "s_bound", None), getattr(spec, "prefilter", None)):
                         module = ref_module(ref) if ref is not None else None
                         if module and not module.startswith("isobench."):
                             PLUGIN_MODULES.add(module)
@@ -340,6 +344,10 @@ def _register_builtins() -> None:
         "tricubic", f"{tracers}.tricubic", "tricubic Catmull-Rom cells: a cubic per cell",
         "LaMar, Hamann & Joy 1999, Secs. 3, 5", overshoot=(4.0 / 3.0) ** 3,
         points=f"{fields}:catmull_rom_points", interpolant="catmull-rom"))
+    register_tracer(TracerSpec(
+        "bspline3", f"{tracers}.bspline", "interpolating cubic B-spline cells: a cubic per cell",
+        "Unser, Aldroubi & Eden 1991", points=f"{tracers}.bspline:bspline_points",
+        prefilter=f"{tracers}.bspline:prefilter"))
     roots = "isobench.methods.casting.roots"
     for name, what in (("robust", "safeguarded cubic solver (default; Yuksel 2022)"),
                        ("cardano", "the paper's Cardan formula (Sec. 5, eqs. 5-6)"),

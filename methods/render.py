@@ -115,7 +115,8 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     counters and the seconds spent on bounds and tracing; ``tracer`` and ``solver`` are names or
     specs (:mod:`methods.registry`). ``gradient``: the normals' estimator, :mod:`methods.gradients`
     (``analytic``: the tracer's interpolant; ``central``: central differences of T at the hit; caps
-    keep their face's normal either way).
+    keep their face's normal either way). A tracer that declares a ``prefilter``
+    (:class:`~methods.registry.TracerSpec`) traces the prefiltered T; that time counts as bounds.
     """
     gradient = check_gradient(gradient)
     spec = registry.get_tracer(tracer)
@@ -125,8 +126,11 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     module = importlib.import_module(spec.module)
     kernel = kernel_for(spec.module, solver)
     grid = resampled.grid
-    t = ray_major(resampled.values)
+    values = ray_major(resampled.values)
     t0 = time.perf_counter()
+    # what the tracer's interpolant is built on: T's values, or its prefilter of them (the
+    # central differences read the values either way)
+    t = values if spec.prefilter is None else registry.resolve(spec.prefilter)(values)
     plan = resampled.plan
     bg = t.dtype.type(resampled.background)
     if plan is not None and spec.module != plan.tracer_module:
@@ -180,7 +184,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     t1 = time.perf_counter()
     trace(cell_lo, cell_hi, first, done, base, False)
     if gradient == "central":
-        central_gradient(t, jrow, icol, kpos, mask & ~caps, grad)
+        central_gradient(values, jrow, icol, kpos, mask & ~caps, grad)
     t2 = time.perf_counter()
     hits = HitBuffer(mask, grid.depth_of_k(kpos), normals_from_t_gradient(grad, mask),
                      tested, skipped)

@@ -267,6 +267,7 @@ PROFILE_SNAP = 64.0 * 2.0**-52
 
 _KERNELS: dict = {}
 _DEPENDENCIES = ("isobench.methods.resamplers.shared", "isobench.methods.catmull_rom",
+                 "isobench.methods.resamplers.bspline",      # the bspline3 tracer's weights
                  "isobench.methods.casting.bounds",
                  "isobench.methods.casting.roots")     # the float32 solvers call robust_in
 

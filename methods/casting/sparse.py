@@ -74,6 +74,8 @@ def why_dense(resampler: ResamplerSpec, tracer: TracerSpec) -> str | None:
     reason = None
     if resampler.s_bound is None:
         reason = f"resampler {resampler.name!r} declares no S-side bound"
+    elif tracer.prefilter is not None:
+        reason = f"tracer {tracer.name!r} prefilters all of T (each value depends on whole rows)"
     elif tracer.overshoot is None:
         reason = f"tracer {tracer.name!r} declares no overshoot factor"
     if reason is not None:
