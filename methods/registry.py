@@ -205,7 +205,7 @@ _GROUPS = (("isobench.resamplers", RESAMPLERS, ResamplerSpec),
 
 
 #: parameter names a method cannot declare: the scenes' and the record's own method keys
-RESERVED_PARAMS = ("factor", "solver", "precision", "skip")
+RESERVED_PARAMS = ("factor", "solver", "precision", "skip", "gradient")
 
 
 def _register(table: dict, spec, origin: str = "built-in"):

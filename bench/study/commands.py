@@ -6,7 +6,7 @@ mesh competitor, which ``score`` does not render.
 The flags are those of :mod:`bench.cli.score` (``--rotate``, ``--zoom``, ``--size WxH``,
 ``--frames``, ``--step``, ``--axis``, ``--resample``/``--trace`` or ``--external``, ``--factor``,
 one ``--NAME`` per resampler parameter, ``--ref-factor``, ``--reference``, ``--decimate``,
-``--prefilter``, ``--solver``, ``--precision``, ``--no-skip``, ``--repeats``).
+``--prefilter``, ``--solver``, ``--precision``, ``--no-skip``, ``--gradient``, ``--repeats``).
 """
 
 from __future__ import annotations
@@ -45,6 +45,8 @@ def score_command(scene: Scene, method: MethodSpec) -> str:
         argv += ["--solver", scene.solver, "--precision", scene.precision]
         if not scene.skip:
             argv.append("--no-skip")
+        if method.gradient != "analytic":
+            argv += ["--gradient", method.gradient]
     argv += ["--reference", scene.reference, "--ref-factor", str(scene.ref_factor)]
     if not scene.is_phantom:
         argv += ["--decimate", str(scene.decimate)]

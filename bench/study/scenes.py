@@ -38,6 +38,8 @@ key                 meaning (default)
                     truth, so the mesh is marching cubes of the full-resolution samples)
 ``solver``          a registered root solver ("robust"); ``precision``: "float32" | "float64";
                     ``skip``: interval skipping (true)
+``gradient``        the shading normals of the ray-cast methods that name none themselves:
+                    "analytic" | "central" (:mod:`methods.gradients`) ("analytic")
 ``repeats``         renders of every frame, for the timings' spread (3; bench.study.spread)
 ``[camera]``        ``rotate`` [yaw, pitch, roll] degrees and ``zoom`` (the volume's default
                     camera, :func:`bench.volumes.sources.default_camera`), ``frames`` (1 for
@@ -56,8 +58,9 @@ key                 meaning (default)
 ==================  ==============================================================================
 
 A *method string* is ``"RESAMPLE/TRACE"`` (registered names, see ``isobench methods``), with
-optional parameters ``"RESAMPLE/TRACE@factor=3,NAME=V"`` (the T factor and the resampler's
-declared parameters, ``isobench methods``); ``"marching-cubes/embree@factor=F"``
+optional parameters ``"RESAMPLE/TRACE@factor=3,NAME=V"`` (the T factor, ``gradient=central``
+for the normals and the resampler's declared parameters, ``isobench methods``);
+``"marching-cubes/embree@factor=F"``
 is the competitor a user would otherwise pick (marching cubes of S, or of S upsampled F times
 with Catmull-Rom, traced with Embree); ``"mesh"`` is that competitor at every factor of
 ``sweeps.mesh`` (1 and 2 by default); ``"all"`` is every registered resampler x tracer plus
@@ -78,7 +81,9 @@ from isobench.bench.study.animation import AXES, check_frames
 from isobench.bench.study.scoring import METRIC_KEYS
 from isobench.bench.study.spread import DEFAULT_REPEATS
 from isobench.methods import registry
+from isobench.methods.defaults import GRADIENTS
 from isobench.methods.errors import InputError
+from isobench.methods.gradients import check_gradient
 from isobench.methods.tgrid import DEFAULT_FACTOR
 from isobench.methods.view import MAX_IMAGE_SIDE, parse_size
 from isobench.metrics import REFERENCE_KINDS
@@ -98,7 +103,8 @@ DEFAULT_SWEEPS = {"factor": [1.0, 2.0, 3.0], "factor_method": "catmull-rom/tricu
                   "mesh": [1.0, 2.0]}
 SCENE_KEYS = ("name", "description", "volume", "shape", "spacing", "iso", "size", "factor",
               "methods", "metrics", "reference", "ref_factor", "solver", "precision", "skip",
-              "camera", "sweeps", "decimate", "prefilter", "repeats", "external", "crop")
+              "camera", "sweeps", "decimate", "prefilter", "repeats", "external", "crop",
+              "gradient")
 CAMERA_KEYS = ("rotate", "frames", "step", "axis", "zoom")
 SWEEP_KEYS = ("enabled", "factor", "factor_method", "mesh")
 REFERENCES = REFERENCE_KINDS
@@ -114,7 +120,8 @@ class MethodSpec:
     are :attr:`resampler` and :attr:`tracer`); ``factor`` is the T factor (ray casting) or the
     upsampling factor of S (mesh); ``params`` the resampler's declared parameters given in the
     scene, as sorted ``(name, value)`` pairs (the others take their defaults); ``series`` the
-    chart series it belongs to; ``default_factor`` the scene's factor (to name the label).
+    chart series it belongs to; ``default_factor`` the scene's factor (to name the label);
+    ``gradient`` the shading normals' estimator (:mod:`methods.gradients`; ray casting only).
     """
 
     resample: str
@@ -124,6 +131,7 @@ class MethodSpec:
     series: tuple[str, ...] = ("matrix",)
     default_factor: float = DEFAULT_FACTOR
     command: tuple[str, ...] = ()
+    gradient: str = GRADIENTS[0]
 
     @property
     def kind(self) -> str:
@@ -148,12 +156,15 @@ class MethodSpec:
         parts = []
         if self.kind == "mesh" or self.factor != self.default_factor:
             parts.append(f"factor={self.factor:g}")
+        if self.gradient != GRADIENTS[0]:
+            parts.append(f"gradient={self.gradient}")
         parts += [f"{k}={v:g}" for k, v in self.params]
         base = f"{self.resample}/{self.trace}"
         return f"{base}@{','.join(parts)}" if parts else base
 
     def identity(self) -> tuple:
-        return (self.resample, self.trace, float(self.factor), self.params, self.command)
+        return (self.resample, self.trace, float(self.factor), self.params, self.command,
+                self.gradient)
 
     def with_param(self, name: str, value: float) -> MethodSpec:
         params = dict(self.params)
@@ -274,10 +285,11 @@ def _method_options(text: str, opts: str, what: str) -> dict:
 
 
 def parse_method(text: str, default_factor: float = DEFAULT_FACTOR,
-                 what: str = "methods") -> MethodSpec:
-    """A :class:`MethodSpec` from ``"RESAMPLE/TRACE[@factor=F,NAME=V...]"`` (module docstring):
-    the resampler and tracer must be registered (or be the mesh competitor), each NAME a
-    parameter the resampler declares, checked by its spec."""
+                 what: str = "methods", default_gradient: str = GRADIENTS[0]) -> MethodSpec:
+    """A :class:`MethodSpec` from ``"RESAMPLE/TRACE[@factor=F,gradient=G,NAME=V...]"`` (module
+    docstring): the resampler and tracer must be registered (or be the mesh competitor), each
+    NAME a parameter the resampler declares, checked by its spec; G (default
+    ``default_gradient``) one of :data:`methods.defaults.GRADIENTS`."""
     if not isinstance(text, str) or "/" not in text:
         raise InputError(f"{what}: expected 'RESAMPLE/TRACE[@factor=F,NAME=V]', 'mesh' or "
                          f"'all', got {text!r}")
@@ -286,6 +298,8 @@ def parse_method(text: str, default_factor: float = DEFAULT_FACTOR,
     resample, trace = resample.strip(), trace.strip()
     params = _method_options(text, opts, what)
     factor = params.pop("factor", 1.0 if (resample, trace) == MESH else default_factor)
+    gradient = GRADIENTS[0] if (resample, trace) == MESH else params.pop("gradient",
+                                                                         default_gradient)
     if not (isinstance(factor, float) and math.isfinite(factor) and factor > 0):
         raise InputError(f"{what} {text!r}: factor must be a positive number, got {factor!r}")
     if factor > MAX_FACTOR:
@@ -300,11 +314,12 @@ def parse_method(text: str, default_factor: float = DEFAULT_FACTOR,
             raise InputError(f"{what} {text!r}: the mesh competitor is {MESH_LABEL!r}")
         registry.get_tracer(trace)
         try:
+            gradient = check_gradient(gradient)
             params = registry.get_resampler(resample).check_params(params)
         except InputError as exc:
             raise InputError(f"{what} {text!r}: {exc}") from None
     return MethodSpec(resample, trace, float(factor), tuple(sorted(params.items())),
-                      ("matrix",), float(default_factor))
+                      ("matrix",), float(default_factor), gradient=gradient)
 
 
 def _all_methods(default_factor) -> list[str]:
@@ -330,11 +345,12 @@ def default_sweeps() -> dict:
     return out
 
 
-def expand_methods(items, default_factor: float, sweeps: dict, what: str = "methods"
-                   ) -> tuple[MethodSpec, ...]:
+def expand_methods(items, default_factor: float, sweeps: dict, what: str = "methods",
+                   gradient: str = GRADIENTS[0]) -> tuple[MethodSpec, ...]:
     """The scene's methods: ``items`` ("all" or a list of method strings, "mesh", "all") and
     the sweep series of ``sweeps`` (empty to skip), deduplicated, in order. A method in
-    several series keeps one entry with all their names."""
+    several series keeps one entry with all their names. ``gradient``: the normals of the
+    ray-cast methods that name none."""
     if isinstance(items, str):
         items = [items]
     if not isinstance(items, (list, tuple)) or not items:
@@ -360,10 +376,11 @@ def expand_methods(items, default_factor: float, sweeps: dict, what: str = "meth
                 for f in mesh_factors:
                     add(parse_method(f"{MESH_LABEL}@factor={f:g}", default_factor, what), "mesh")
             else:
-                spec = parse_method(name, default_factor, what)
+                spec = parse_method(name, default_factor, what, gradient)
                 add(spec, "mesh" if spec.kind == "mesh" else "matrix")
     if sweeps:
-        base = parse_method(sweeps["factor_method"], default_factor, f"{what}: sweeps")
+        base = parse_method(sweeps["factor_method"], default_factor, f"{what}: sweeps",
+                            gradient)
         for f in sweeps.get("factor", []):
             add(replace(base, factor=float(f)), "factor")
         for name in _swept_params(sweeps):
@@ -570,7 +587,8 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
     sweeps = _parse_sweeps(d.get("sweeps"), src)
     crop = _crop(d.get("crop"), size, _where(src, "crop"))
     items = d.get("methods", "all")
-    methods = expand_methods(items, factor, sweeps, _where(src, "methods")) + \
+    gradient = _choice(d.get("gradient", GRADIENTS[0]), GRADIENTS, _where(src, "gradient"))
+    methods = expand_methods(items, factor, sweeps, _where(src, "methods"), gradient) + \
         external_methods(d.get("external"), _where(src, "external"))
     return Scene(name=sc_name.strip(), volume=volume, iso=iso, description=description,
                  shape=shape, spacing=spacing, size=size, factor=factor, methods=methods,

@@ -328,14 +328,16 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
         params = _method_params(scene, method)
         warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
         render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
-               scene.solver, scene.skip, scene.precision, material, **params)
+               scene.solver, scene.skip, scene.precision, material, gradient=method.gradient,
+               **params)
         tested = skipped = 0
         out["resampling"] = [] if repeat == 0 else None
         truth = scene_field(scene) if repeat == 0 else None
         for v in views:
             with _PeakMemory() as pm:
                 r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
-                           scene.solver, scene.skip, scene.precision, material, **params)
+                           scene.solver, scene.skip, scene.precision, material,
+                           gradient=method.gradient, **params)
             if repeat == 0:
                 out["resampling"].append(_resampling_error(r, vol, scene, method, truth))
             _add_frame(out, r.timings, pm.peak_mb, r.hits, r.rgb)
@@ -426,6 +428,7 @@ def _resolved_params(scene: Scene, method: MethodSpec, vol) -> dict:
     elif method.kind != "mesh":
         # every parameter the resampler declares, given or its default for this volume
         p.update(method.resampler.resolve_params(dict(method.params), vol.world_scale))
+        p["gradient"] = method.gradient
     else:
         p.update(solver=None, precision="float64", skip=None,
                  upsample="none" if method.factor == 1 else "catmull-rom",
