@@ -23,10 +23,15 @@ each cell is the uniform cubic B-spline segment of g_{k-1..k+2}, a cubic in t (:
 (the weights of :func:`isobench.methods.resamplers.bspline.bspline_weights`). Normals are the
 spline's gradient (the caster differentiates the same weights, :func:`dweights`).
 
-*Cell bound.* The weights are non-negative and sum to one, so the cell's patch is a convex
-combination of its 64 coefficients ``c[k-1..k+2, j-1..j+2, i-1..i+2]`` (clamped) and lies within
-their min and max (:func:`cell_bounds`; overshoot factor 1 *on the coefficients*; the spline
-itself overshoots T's values, so no bound over T's values is declared).
+*Cell bound.* The segment's Bernstein-Bezier coefficients on [0, 1] are
+``b = [(g0 + 4 g1 + g2)/6, (2 g1 + g2)/3, (g1 + 2 g2)/3, (g1 + 4 g2 + g3)/6]`` (:data:`BERNSTEIN`,
+from ``M_S`` as for Catmull-Rom in the paper's Section 3); the tensor product gives the patch's 64
+Bernstein coefficients, whose min and max contain the patch (convex hull property):
+:func:`cell_bounds`. Each is a convex combination of the 64 B-spline coefficients ``c[k-1..k+2,
+j-1..j+2, i-1..i+2]`` (clamped), so the interval lies within their hull too (overshoot factor 1 *on
+the coefficients*; the spline overshoots T's *values*, so no bound over them is declared). The
+averaging matters: the coefficients of sharp data alternate (up to (sqrt 3)^3 times the data's
+swing), and their plain hull would hold the isovalue in many empty cells.
 """
 
 from __future__ import annotations
@@ -47,6 +52,11 @@ N_TAPS = 4
 LO = -1
 MODE = "reflect"
 SIXTH = 1.0 / 6.0
+THIRD = 1.0 / 3.0
+#: BERNSTEIN[r, p]: the weight of coefficient c_{k-1+p} in the r-th Bernstein-Bezier coefficient
+#: of the segment on [k, k+1] (rows non-negative, each summing to 1; module docstring)
+BERNSTEIN = np.array([[1.0, 4.0, 1.0, 0.0], [0.0, 4.0, 2.0, 0.0], [0.0, 2.0, 4.0, 0.0],
+                      [0.0, 1.0, 4.0, 1.0]]) / 6.0
 
 
 def prefilter(values: np.ndarray) -> np.ndarray:
@@ -79,45 +89,79 @@ def segment(g):
             (-g0 + 3.0 * g1 - 3.0 * g2 + g3) * SIXTH)
 
 
+@nb.njit(cache=True)
+def _fold(e0, e1, e2, e3, lo, hi):
+    """Fold the Bernstein coefficients of the segment of e0..e3 (:data:`BERNSTEIN`) into
+    [lo, hi]."""
+    b0 = (e0 + 4.0 * e1 + e2) * SIXTH
+    b1 = (2.0 * e1 + e2) * THIRD
+    b2 = (e1 + 2.0 * e2) * THIRD
+    b3 = (e1 + 4.0 * e2 + e3) * SIXTH
+    return min(lo, min(min(b0, b1), min(b2, b3))), max(hi, max(max(b0, b1), max(b2, b3)))
+
+
 @nb.njit(cache=True, nogil=True)
 def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
-    # per row (a, b) of cells: the min / max over the 4 x 4 stencil rows at every vertex along
-    # c, then over the 4 vertices c-1 .. c+2 of each cell (indices clamped, module docstring)
+    # Axes are t's own (a, b, c), c fastest. Per row (a, b) of cells, e[4 p + q, x] holds at
+    # every vertex of the row's window [v0, v1) along c (local index x = c - v0) the (a, b)
+    # Bernstein coefficient (p, q) of the stencil's column; the c direction is converted per
+    # cell (as methods.tracers.tricubic does for Catmull-Rom). Indices are clamped; the
+    # window's ends are T's ends or hold the needed neighbours, so clamping to the window is
+    # clamping to T.
     na, nb_, nc = t.shape
-    mn = np.empty(nc)
-    mx = np.empty(nc)
     for a in range(a0, a1):
+        g = np.empty((4, 4, nc))
+        e = np.empty((16, nc))
+        mn = np.empty(nc)
+        mx = np.empty(nc)
         for b in range(nb_ - 1):
             c0 = start[a, b]
             c1 = stop[a, b]
             if c1 <= c0:
                 continue
-            v0 = max(c0 + LO, 0)
-            v1 = min(c1 - 1 + LO + N_TAPS, nc)
-            for x in range(v0, v1):
+            v0 = max(c0 - 1, 0)
+            n = min(c1 + 2, nc) - v0
+            for p in range(4):
+                ap = clampi(a - 1 + p, na)
+                r0 = t[ap, clampi(b - 1, nb_), v0:]
+                r1 = t[ap, b, v0:]
+                r2 = t[ap, b + 1, v0:]
+                r3 = t[ap, clampi(b + 2, nb_), v0:]
+                for x in range(n):
+                    g[p, 0, x] = (r0[x] + 4.0 * r1[x] + r2[x]) * SIXTH
+                    g[p, 1, x] = (2.0 * r1[x] + r2[x]) * THIRD
+                    g[p, 2, x] = (r1[x] + 2.0 * r2[x]) * THIRD
+                    g[p, 3, x] = (r1[x] + 4.0 * r2[x] + r3[x]) * SIXTH
+            for q in range(4):
+                for x in range(n):
+                    e[q, x] = (g[0, q, x] + 4.0 * g[1, q, x] + g[2, q, x]) * SIXTH
+                    e[4 + q, x] = (2.0 * g[1, q, x] + g[2, q, x]) * THIRD
+                    e[8 + q, x] = (g[1, q, x] + 2.0 * g[2, q, x]) * THIRD
+                    e[12 + q, x] = (g[1, q, x] + 4.0 * g[2, q, x] + g[3, q, x]) * SIXTH
+            x0 = c0 - v0
+            x1 = c1 - v0
+            for x in range(x0, x1):
                 mn[x] = np.inf
                 mx[x] = -np.inf
-            for p in range(N_TAPS):
-                row_a = clampi(a + LO + p, na)
-                for q in range(N_TAPS):
-                    row = t[row_a, clampi(b + LO + q, nb_)]
-                    for x in range(v0, v1):
-                        v = row[x]
-                        mn[x] = min(mn[x], v)
-                        mx[x] = max(mx[x], v)
-            for c in range(c0, c1):
-                s = np.inf
-                e = -np.inf
-                for r in range(N_TAPS):
-                    x = clampi(c + LO + r, nc)
-                    s = min(s, mn[x])
-                    e = max(e, mx[x])
-                lo[a, b, c - base[a, b]], hi[a, b, c - base[a, b]] = widen(s, e)
+            # interior cells unclamped (a loop LLVM vectorises), the window's end cells clamped
+            y0 = max(x0, 1)
+            y1 = min(x1, n - 2)
+            for m in range(16):
+                em = e[m]
+                for x in range(y0, y1):
+                    mn[x], mx[x] = _fold(em[x - 1], em[x], em[x + 1], em[x + 2], mn[x], mx[x])
+                for x in (x0, x1 - 1):
+                    if x < y0 or x >= y1:
+                        mn[x], mx[x] = _fold(em[max(x - 1, 0)], em[x], em[x + 1],
+                                             em[min(x + 2, n - 1)], mn[x], mx[x])
+            o = v0 - base[a, b]
+            for x in range(x0, x1):
+                lo[a, b, o + x], hi[a, b, o + x] = widen(mn[x], mx[x])
 
 
 def cell_bounds(t: np.ndarray, start=None, stop=None, lo=None, hi=None, base=None):
-    """Per T cell: float32 [lo, hi] of its 64 B-spline coefficients (``t`` holds coefficients,
-    any axis order), widened; the tracer protocol's ``cell_bounds``
+    """Per T cell: float32 [lo, hi] of the 64 Bernstein-Bezier coefficients of its patch (``t``
+    holds B-spline coefficients, any axis order), widened; the tracer protocol's ``cell_bounds``
     (:mod:`methods.casting.caster`, :func:`methods.casting.bounds.run_bounds`)."""
     return run_bounds(_bounds_kernel, t, start, stop, lo, hi, base)
 

@@ -159,14 +159,23 @@ def test_cell_bounds_contain_the_patch_sampled_densely(c):
     assert np.all(v.min(1) >= lo_c - tol) and np.all(v.max(1) <= hi_c + tol)
 
 
-def test_cell_bounds_are_the_hull_of_the_64_coefficients():
+def test_cell_bounds_are_the_patchs_bernstein_extremes_within_the_coefficient_hull():
+    # Bernstein coefficients of the patch, independently: scipy's patch at the 4^3 points
+    # {0, 1/3, 2/3, 1}^3 of the cell, solved in the tensor Bernstein basis
     c = np.random.default_rng(7).standard_normal((6, 5, 7))
     lo, hi = bspline.cell_bounds(c)
-    for k, j, i in [(0, 0, 0), (2, 1, 3), (4, 3, 5), (1, 2, 0)]:
+    s = np.array([0.0, 1 / 3, 2 / 3, 1.0])
+    basis_inv = np.linalg.inv(np.stack([(1 - s) ** 3, 3 * s * (1 - s) ** 2, 3 * s**2 * (1 - s),
+                                        s**3], 1))
+    local = np.stack(np.meshgrid(s, s, s, indexing="ij"), -1).reshape(-1, 3)
+    for k, j, i in [(0, 0, 0), (2, 1, 3), (4, 3, 5), (1, 2, 0), (4, 3, 0)]:
+        vals = _scipy(c, np.array([k, j, i]) + local, prefilter=False).reshape(4, 4, 4)
+        bern = np.einsum("ap,bq,cr,pqr->abc", basis_inv, basis_inv, basis_inv, vals)
+        assert lo[k, j, i] <= bern.min() and bern.min() - lo[k, j, i] < 1e-5
+        assert hi[k, j, i] >= bern.max() and hi[k, j, i] - bern.max() < 1e-5
         idx = [np.clip(np.arange(a - 1, a + 3), 0, m - 1) for a, m in zip((k, j, i), c.shape)]
         block = c[np.ix_(*idx)]
-        assert lo[k, j, i] <= block.min() and block.min() - lo[k, j, i] < 1e-5
-        assert hi[k, j, i] >= block.max() and hi[k, j, i] - block.max() < 1e-5
+        assert block.min() <= bern.min() and bern.max() <= block.max()
 
 
 # -- rendering ---------------------------------------------------------------------------------
