@@ -352,7 +352,8 @@ def resampling_figure(records: list[dict], path, title: str = "") -> str | None:
     recs = [r for r in records if r["kind"] == "raycast"]
     groups: dict[tuple, list] = {}
     for r in recs:
-        groups.setdefault((r["resample"], r["trace"], r["params"].get("r2")), []).append(r)
+        groups.setdefault((r["resample"], r["trace"], r["params"].get("r2"),
+                           r["params"].get("gradient")), []).append(r)
     if not any(_finite(r["metrics"].get(f"{RESAMPLING_PANELS[0][0]}_truth")) or
                _finite(r["metrics"].get(f"{RESAMPLING_PANELS[0][0]}_scheme")) for r in recs):
         return None
@@ -360,7 +361,7 @@ def resampling_figure(records: list[dict], path, title: str = "") -> str | None:
     axes = fig.subplots(1, len(RESAMPLING_PANELS), squeeze=False).ravel()
     for ax, (prefix, label) in zip(axes, RESAMPLING_PANELS):
         positive = []
-        for (rs, tr, _), g in groups.items():
+        for (rs, tr, _, _), g in groups.items():
             g = sorted(g, key=lambda r: r["params"]["factor"])
             for ref, (ls, _) in RESAMPLING_STYLE.items():
                 pts = [(r["params"]["factor"], r["metrics"].get(f"{prefix}_{ref}")) for r in g]

@@ -187,8 +187,10 @@ def _env_rows(env: dict) -> list[tuple[str, str]]:
 
 
 def _matrix(records: list[dict]):
-    """Resamplers x tracers of the main matrix, and the other records."""
-    main = [r for r in records if "matrix" in r["series"] and r["kind"] == "raycast"]
+    """Resamplers x tracers of the main matrix (analytic normals), and the other records (a
+    row shaded with another gradient estimator, ``params.gradient``, is one of them)."""
+    main = [r for r in records if "matrix" in r["series"] and r["kind"] == "raycast"
+            and r["params"].get("gradient", "analytic") == "analytic"]
     resamplers = list(dict.fromkeys(r["resample"] for r in main))
     tracers = list(dict.fromkeys(r["trace"] for r in main))
     cell = {(r["resample"], r["trace"]): r for r in main}

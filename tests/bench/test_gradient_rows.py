@@ -9,6 +9,7 @@ from isobench.bench.cli.main import main
 from isobench.bench.study.commands import score_command
 from isobench.bench.study.scenes import parse_method, scene_from_dict, scene_to_dict
 from isobench.methods.errors import InputError
+from isobench.reports.html import _matrix
 from isobench.reports.schema import validate
 
 
@@ -75,3 +76,7 @@ def test_run_reports_the_normal_error_of_both_estimators(tmp_path):
     assert a > 0 and c > 0 and abs(a - c) > 0.01
     html = (out / "index.html").read_text()
     assert "catmull-rom/tricubic@gradient=central" in html
+    # the report's resampler x tracer grid holds the analytic row; the central one is listed
+    # beside it, not written over it
+    tracers, rows, extras = _matrix(results["records"])
+    assert rows == [("catmull-rom", [analytic])] and extras == [central]
