@@ -1,5 +1,6 @@
 """Matrix rows per gradient estimator (issue 13, item 4): ``RESAMPLE/TRACE@gradient=central``
-and the scene key ``gradient``; a tiny real run shows the normal error of both estimators."""
+and the scene key ``gradient``; a tiny real run shows the normal error of both estimators, and
+the bspline3 tracer's row (item 3)."""
 
 import json
 
@@ -46,7 +47,7 @@ name = "tiny-torus"
 volume = "torus"
 shape = [24, 24, 24]
 size = [48, 48]
-methods = ["catmull-rom/tricubic", "catmull-rom/tricubic@gradient=central"]
+methods = ["catmull-rom/tricubic", "catmull-rom/tricubic@gradient=central", "bspline3/bspline3"]
 ref_factor = 2
 repeats = 1
 sweeps = false
@@ -79,4 +80,11 @@ def test_run_reports_the_normal_error_of_both_estimators(tmp_path):
     # the report's resampler x tracer grid holds the analytic row; the central one is listed
     # beside it, not written over it
     tracers, rows, extras = _matrix(results["records"])
-    assert rows == [("catmull-rom", [analytic])] and extras == [central]
+    spline = recs["bspline3/bspline3"]
+    assert rows == [("catmull-rom", [analytic, None]), ("bspline3", [None, spline])]
+    assert extras == [central]
+    # the B-spline pair in the matrix: its row, its pictures, every metric of a ray-cast row
+    assert spline["kind"] == "raycast" and not spline["judged_by_own_interpolant"]
+    for k in ("sobel_energy", "depth_err_mean", "normal_err_deg_mean", "resample_rms_vs_truth"):
+        assert spline["metrics"][k] is not None and spline["metrics"][k] >= 0, k
+    assert "bspline3/bspline3" in html
