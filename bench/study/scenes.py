@@ -384,7 +384,7 @@ def expand_methods(items, default_factor: float, sweeps: dict, what: str = "meth
         for f in sweeps.get("factor", []):
             add(replace(base, factor=float(f)), "factor")
         for name in _swept_params(sweeps):
-            _add_param_series(add, name, sweeps, default_factor, what)
+            _add_param_series(add, name, sweeps, default_factor, what, gradient)
     return tuple(specs)
 
 
@@ -408,10 +408,11 @@ def _swept_params(sweeps: dict) -> list[str]:
     return [k for k in sweeps if k not in SWEEP_KEYS and not k.endswith("_method")]
 
 
-def _add_param_series(add, name: str, sweeps: dict, default_factor: float, what: str) -> None:
+def _add_param_series(add, name: str, sweeps: dict, default_factor: float, what: str,
+                      gradient: str = GRADIENTS[0]) -> None:
     """The series of parameter ``name``: its method at the default and at each swept value."""
     key = f"{name}_method"
-    base = parse_method(sweeps.get(key, ""), default_factor, f"{what}: sweeps.{key}")
+    base = parse_method(sweeps.get(key, ""), default_factor, f"{what}: sweeps.{key}", gradient)
     spec = base.resampler
     if name not in {p.name for p in spec.params}:
         raise InputError(f"sweeps.{key}: expected a method whose resampler declares {name!r}, "
