@@ -158,7 +158,8 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     ``(start, stop)`` to walk, within the sparse plan's (lazy T, :mod:`methods.casting.lazy`);
     default the plan's, or with no plan every cell that can differ from the background.
     ``rays``: (rows (H,), columns (W,)) bool, the image rows and columns to cast (default
-    all); the other pixels are left without a hit.
+    all); the other pixels are left without a hit. A tracer that declares a ``prefilter``
+    (:class:`~methods.registry.TracerSpec`) traces the prefiltered T; that time counts as bounds.
     """
     gradient = check_gradient(gradient)
     spec = registry.get_tracer(tracer)
@@ -168,8 +169,11 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     module = importlib.import_module(spec.module)
     kernel = kernel_for(spec.module, solver)
     grid = resampled.grid
-    t = ray_major(resampled.values)
+    values = ray_major(resampled.values)
     t0 = time.perf_counter()
+    # what the tracer's interpolant is built on: T's values, or its prefilter of them (the
+    # central differences read the values either way)
+    t = values if spec.prefilter is None else registry.resolve(spec.prefilter)(values)
     plan = resampled.plan
     bg = t.dtype.type(resampled.background)
     if plan is not None and spec.module != plan.tracer_module:
@@ -228,7 +232,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     t1 = time.perf_counter()
     trace(cell_lo, cell_hi, first, done, base, False)
     if gradient == "central":
-        central_gradient(t, jrow, icol, kpos, mask & ~caps, grad)
+        central_gradient(values, jrow, icol, kpos, mask & ~caps, grad)
     t2 = time.perf_counter()
     hits = HitBuffer(mask, grid.depth_of_k(kpos), normals_from_t_gradient(grad, mask),
                      tested, skipped)
