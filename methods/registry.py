@@ -147,14 +147,15 @@ class ResamplerSpec(_DeclaresParams):
 
 
 @dataclass(frozen=True)
-class TracerSpec:
+class TracerSpec(_DeclaresParams):
     """A tracer: ``module`` holds its numba interpolant (:mod:`methods.casting.caster`).
 
     ``overshoot`` W: for T values in ``[m - h, m + h]`` over a cell's stencil, the cell's
     interpolant lies in ``[m - W h, m + W h]`` (a proven bound, e.g. the largest sum of absolute
     Bernstein weights of the patch; None: none is declared). ``points(T, idx) -> (values,
     gradients)``: its interpolant over T at fractional T indices (N, 3) (the resampling error;
-    None: not measured). ``interpolant``: as for :class:`ResamplerSpec`.
+    None: not measured). ``interpolant``: as for :class:`ResamplerSpec`. ``params``: its
+    parameters (as a resampler's), passed to the module's ``kernel_args`` (methods.render.cast).
     """
 
     name: str
@@ -164,6 +165,7 @@ class TracerSpec:
     overshoot: float | None = None
     points: object = None
     interpolant: str | None = None
+    params: tuple[Param, ...] = ()
 
     @property
     def interpolant_name(self) -> str:
@@ -340,6 +342,13 @@ def _register_builtins() -> None:
         "tricubic", f"{tracers}.tricubic", "tricubic Catmull-Rom cells: a cubic per cell",
         "LaMar, Hamann & Joy 1999, Secs. 3, 5", overshoot=(4.0 / 3.0) ** 3,
         points=f"{fields}:catmull_rom_points", interpolant="catmull-rom"))
+    from isobench.methods.casting.adaptive import DEFAULT_TOL, TOL_SWEEP, tolerance
+    register_tracer(TracerSpec(
+        "adaptive", f"{tracers}.adaptive", "trilinear bricks within TOL of tricubic, tricubic "
+        "elsewhere; watertight at degree faces", "LaMar, Hamann & Joy 1999, Sec. 8 (future work)",
+        overshoot=(4.0 / 3.0) ** 3, interpolant="catmull-rom",
+        params=(Param("tol", DEFAULT_TOL, tolerance, "adaptive degree: TOL relative to the data "
+                      "range, 0.01 or 1%", TOL_SWEEP),)))
     roots = "isobench.methods.casting.roots"
     for name, what in (("robust", "safeguarded cubic solver (default; Yuksel 2022)"),
                        ("cardano", "the paper's Cardan formula (Sec. 5, eqs. 5-6)"),

@@ -57,6 +57,8 @@ class Resampled:
     source_shape: tuple[int, int, int] | None = None
     #: why sparse T was asked for but not used (methods.casting.sparse.why_dense), else None
     sparse_note: str | None = None
+    #: S's data range (min, max): the unit of relative tracer parameters (adaptive TOL)
+    value_range: tuple[float, float] | None = None
 
     @property
     def t_to_s(self) -> np.ndarray:
@@ -96,7 +98,7 @@ def resample(volume: Volume, view: View, method="catmull-rom",
     values = registry.resolve(spec.function)(volume.values, grid.t_to_s, grid.shape, background,
                                              dtype, volume.world_scale, **params)
     return Resampled(values, grid, spec.name, time.perf_counter() - t0, background, sparse_plan,
-                     volume.shape, note)
+                     volume.shape, note, tuple(map(float, volume.value_range)))
 
 
 @dataclass
@@ -107,7 +109,7 @@ class CastResult:
 
 
 def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
-         skip: bool = True, gradient: str = "analytic") -> HitBuffer:
+         skip: bool = True, gradient: str = "analytic", **params) -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
@@ -115,10 +117,12 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     counters and the seconds spent on bounds and tracing; ``tracer`` and ``solver`` are names or
     specs (:mod:`methods.registry`). ``gradient``: the normals' estimator, :mod:`methods.gradients`
     (``analytic``: the tracer's interpolant; ``central``: central differences of T at the hit; caps
-    keep their face's normal either way).
+    keep their face's normal either way). ``params``: the tracer's declared parameters; a
+    tracer module with ``kernel_args`` passes extra arguments to its kernel (the adaptive one).
     """
     gradient = check_gradient(gradient)
     spec = registry.get_tracer(tracer)
+    params = spec.resolve_params(params)
     solver = registry.get_solver(solver)
     if not (isinstance(iso, (int, float, np.floating)) and math.isfinite(iso)):
         raise InputError(f"iso: expected a finite number, got {iso!r}")
@@ -141,6 +145,8 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
         cstart, cstop = active_ranges(t, bg, module.LO, module.N_TAPS)
     else:
         cstart, cstop = full_ranges(tuple(n - 1 for n in t.shape))
+    extra, extra_stats = (module.kernel_args(t, resampled, cstart, cstop, **params)
+                          if hasattr(module, "kernel_args") else ((), {}))
     t_ranges = time.perf_counter()
     jrow, icol = grid.pixel_t_coords()
     h, w = len(jrow), len(icol)
@@ -158,7 +164,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     def trace(cell_lo, cell_hi, first, done, base, caps_only):
         run_kernel(kernel, h, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol,
                    float(iso), PROFILE_SNAP, bool(skip), *geometry, mask, kpos, grad, tested,
-                   skipped, need, walkers, caps_only)
+                   skipped, need, walkers, caps_only, *extra)
 
     # first pass: the caps, and which columns other rays walk (methods.casting.caster, "Two passes")
     none = np.full(cstart.shape, -1, np.int64)
@@ -189,7 +195,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
                   "pixels_hit": int(mask.sum()),
                   "sparse": "on" if plan is not None else (resampled.sparse_note or "off"),
                   "bounds_s": (t_ranges - t0) + (t1 - t_caps),
-                  "trace_s": (t_caps - t_ranges) + (t2 - t1)}
+                  "trace_s": (t_caps - t_ranges) + (t2 - t1), **extra_stats}
     return hits
 
 
@@ -260,18 +266,21 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     ``sparse`` (the default) resamples only the part of T the isosurface can reach
     (:mod:`methods.casting.sparse`; the image is identical to dense resampling); it applies only
     with interval skipping on (``skip=False`` walks every cell of a dense T). ``params`` are the
-    resampler's declared parameters; methods and the solver are names or specs. ``gradient`` picks
+    resampler's and the tracer's declared parameters (e.g. the adaptive tracer's ``tol``);
+    methods and the solver are names or specs. ``gradient`` picks
     the normals' estimator (:func:`cast`); ``central`` keeps T sparse only where the tracer's
     stencil holds its differences (:func:`methods.gradients.sparse_holds_central`).
     """
     iso = check_iso(volume, iso)
     gradient = check_gradient(gradient)
-    tracer_module = importlib.import_module(registry.get_tracer(trace).module)
+    tracer_spec = registry.get_tracer(trace)
+    tracer_module = importlib.import_module(tracer_spec.module)
+    tracer_params = {p.name: params.pop(p.name) for p in tracer_spec.params if p.name in params}
     sparse = sparse and skip and (gradient == "analytic" or sparse_holds_central(tracer_module))
     t0 = time.perf_counter()
     res = resample(volume, view, resample_method, factor, precision,
                    sparse_for=(iso, trace) if sparse else None, **params)
-    hits = cast(res, iso, trace, solver, skip, gradient)
+    hits = cast(res, iso, trace, solver, skip, gradient, **tracer_params)
     t1 = time.perf_counter()
     rgb = shade(hits, material)
     t2 = time.perf_counter()

@@ -292,12 +292,15 @@ def _remove_stale(folder: Path, prefix: str) -> None:
 
 def kernel_for(tracer_module: str, solver="robust"):
     """The compiled caster kernel for a tracer module and a root solver (a name or a
-    :class:`~methods.registry.SolverSpec`, resolved in :mod:`methods.registry`; cached)."""
+    :class:`~methods.registry.SolverSpec`, resolved in :mod:`methods.registry`; cached).
+    A tracer module may bring its own ``KERNEL_TEMPLATE`` with the same placeholders
+    (cells of two interpolants: :mod:`methods.casting.adaptive`)."""
     solver = registry.get_solver(solver)
     key = (tracer_module, solver.function)
     if key in _KERNELS:
         return _KERNELS[key]
-    source = KERNEL_TEMPLATE.format(
+    template = getattr(importlib.import_module(tracer_module), "KERNEL_TEMPLATE", KERNEL_TEMPLATE)
+    source = template.format(
         module=tracer_module, solver=solver.name, solver_module=solver.module,
         solver_attr=solver.attribute,
         dependencies=_dependency_digest(tracer_module, solver.module))
