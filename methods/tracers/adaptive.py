@@ -85,12 +85,11 @@ def _column(t, j, i, v0, v1, ap, aq):
 
 
 @nb.njit(cache=True, nogil=True)
-def _brick_kernel(b0, b1, t, cstart, cstop, bound, count, cells):
+def _brick_kernel(b0, b1, t, cstart, cstop, bound, count, cells, keep):
     # Brick rows [b0, b1) along j: per cell of the walkable ranges, max |D| (module doc) into
-    # cells[j, i, k] (when cells has T's cell shape) and the brick maxima into bound; count holds
+    # cells[j, i, k] (with keep) and the brick maxima into bound; count holds
     # the walkable cells per brick. Jobs own whole brick rows, so no two write one brick.
     nj, ni, nk = t.shape
-    keep = cells.shape[0] > 1
     ap = np.empty((16, nk))
     aq = np.empty((16, nk))
     for bj in range(b0, b1):
@@ -141,7 +140,8 @@ def brick_bounds(t: np.ndarray, cstart=None, stop=None, keep_cells: bool = False
     bound = np.zeros(shape)
     count = np.zeros(shape, np.int64)
     cells = np.full(cell_shape if keep_cells else (1, 1, 1), np.nan)
-    run_rows(_brick_kernel, shape[0], t, cstart, stop, bound, count, cells, chunk=1)
+    run_rows(_brick_kernel, shape[0], t, cstart, stop, bound, count, cells, keep_cells,
+             chunk=1)
     return bound, count, cells
 
 
