@@ -84,12 +84,14 @@ DETAIL_KEYS = tuple(f"resample_{m}_vs_{ref}" for ref in REFERENCES
 def scheme_field(volume, resampler, params: dict | None = None):
     """S's own interpolant of ``resampler``'s scheme as a Field: the ``field`` its spec
     declares (:class:`methods.registry.ResamplerSpec`), made with the resampler's parameters;
-    None where the spec declares none (n/a)."""
+    None where the spec declares none (n/a). Parameters it does not declare (a tracer's, e.g.
+    the adaptive TOL) are not its and are left out."""
     spec = registry.get_resampler(resampler)
     if spec.field is None:
         return None
-    return registry.resolve(spec.field)(volume, **spec.resolve_params(params or {},
-                                                                      volume.world_scale))
+    names = {p.name for p in spec.params}
+    own = {k: v for k, v in (params or {}).items() if k in names}
+    return registry.resolve(spec.field)(volume, **spec.resolve_params(own, volume.world_scale))
 
 
 def tracer_points(tracer):

@@ -62,11 +62,20 @@ def add_param_arguments(p) -> None:
 
 def method_params(args, resampler) -> dict:
     """The parameters given as flags, checked against the resampler's spec: a flag for a
-    parameter the resampler does not declare is an error naming it."""
+    parameter the resampler does not declare is an error naming it. ``--adaptive TOL`` makes
+    the tracer ``adaptive`` (of ``--trace tricubic``, the default) with ``tol`` = TOL."""
     spec = registry.get_resampler(resampler)
     given = {k[len("param_"):]: v for k, v in vars(args).items()
              if k.startswith("param_") and v is not None}
-    return spec.check_params(given)
+    params = spec.check_params(given)
+    if getattr(args, "adaptive", None) is not None:
+        if registry.get_tracer(args.trace).name not in ("tricubic", "adaptive"):
+            raise InputError(f"--adaptive: mixes trilinear and tricubic cells; expected "
+                             f"--trace tricubic (the default), got {args.trace!r}")
+        args.trace = "adaptive"
+        params["tol"] = registry.get_tracer("adaptive").param("tol").check(args.adaptive,
+                                                                            "--adaptive")
+    return params
 
 
 def add_volume_arguments(p) -> None:
@@ -92,6 +101,9 @@ def add_method_arguments(p) -> None:
     p.add_argument("--precision", default="float32", choices=["float32", "float64"],
                    help="storage precision of T (default float32)")
     add_param_arguments(p)
+    p.add_argument("--adaptive", default=None, metavar="TOL",
+                   help="adaptive degree: trilinear bricks where within TOL of tricubic "
+                        "(TOL relative to the data range: 0.01 or 1%%), tricubic elsewhere")
     p.add_argument("--no-skip", action="store_true", help="disable interval skipping")
     p.add_argument("--dense", action="store_true",
                    help="resample all of T, not only the part the isosurface can reach")
@@ -182,8 +194,8 @@ def run_render(args) -> int:
     (yaw, pitch, roll), zoom = view_defaults(args)
     w, h = parse_size(args.size)
     resampler = registry.get_resampler(args.resample)
-    tracer = registry.get_tracer(args.trace)
     params = method_params(args, resampler)
+    tracer = registry.get_tracer(args.trace)
     vol = load(args)
     iso = volume_iso(args, vol)
     r = render(vol, iso, View(yaw, pitch, roll, w, h, zoom), resampler, tracer,

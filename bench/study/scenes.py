@@ -155,6 +155,12 @@ class MethodSpec:
     def identity(self) -> tuple:
         return (self.resample, self.trace, float(self.factor), self.params, self.command)
 
+    def split_params(self) -> tuple[dict, dict]:
+        """The given parameters as ``(the resampler's, the tracer's)``."""
+        own = {p.name for p in self.tracer.params}
+        return ({k: v for k, v in self.params if k not in own},
+                {k: v for k, v in self.params if k in own})
+
     def with_param(self, name: str, value: float) -> MethodSpec:
         params = dict(self.params)
         params[name] = float(value)
@@ -298,9 +304,12 @@ def parse_method(text: str, default_factor: float = DEFAULT_FACTOR,
     else:
         if resample == MESH[0] or trace == MESH[1]:
             raise InputError(f"{what} {text!r}: the mesh competitor is {MESH_LABEL!r}")
-        registry.get_tracer(trace)
+        own = {p.name for p in registry.get_tracer(trace).params}
         try:
-            params = registry.get_resampler(resample).check_params(params)
+            params = {**registry.get_resampler(resample).check_params(
+                {k: v for k, v in params.items() if k not in own}),
+                **registry.get_tracer(trace).check_params(
+                    {k: v for k, v in params.items() if k in own})}
         except InputError as exc:
             raise InputError(f"{what} {text!r}: {exc}") from None
     return MethodSpec(resample, trace, float(factor), tuple(sorted(params.items())),
@@ -313,19 +322,30 @@ def _all_methods(default_factor) -> list[str]:
 
 
 def param_sweeps() -> dict[str, str]:
-    """Parameter name -> its default series' method (``RESAMPLE/tricubic``), for every declared
-    parameter with sweep values (:attr:`methods.registry.Param.sweep`)."""
+    """Parameter name -> its default series' method (``RESAMPLE/tricubic`` for a resampler's,
+    ``catmull-rom/TRACE`` for a tracer's, e.g. the adaptive TOL), for every declared parameter
+    with sweep values (:attr:`methods.registry.Param.sweep`)."""
     registry.load_entry_points()
-    return {p.name: f"{spec.name}/tricubic" for spec in registry.RESAMPLERS.values()
-            for p in spec.params if p.sweep}
+    out = {p.name: f"{spec.name}/tricubic" for spec in registry.RESAMPLERS.values()
+           for p in spec.params if p.sweep}
+    out.update({p.name: f"catmull-rom/{spec.name}" for spec in registry.TRACERS.values()
+                for p in spec.params if p.sweep})
+    return out
+
+
+def _declared(method: MethodSpec, name: str):
+    """The :class:`~methods.registry.Param` ``name`` of the method's resampler or tracer."""
+    for spec in (method.resampler, method.tracer):
+        if name in {p.name for p in spec.params}:
+            return spec.param(name)
+    return None
 
 
 def default_sweeps() -> dict:
     """The sweeps of a scene that asks for them without values (module docstring)."""
     out = dict(DEFAULT_SWEEPS)
     for name, method in param_sweeps().items():
-        spec = registry.get_resampler(method.partition("/")[0])
-        out[name] = list(spec.param(name).sweep)
+        out[name] = list(_declared(parse_method(method), name).sweep)
         out[f"{name}_method"] = method
     return out
 
@@ -395,15 +415,15 @@ def _add_param_series(add, name: str, sweeps: dict, default_factor: float, what:
     """The series of parameter ``name``: its method at the default and at each swept value."""
     key = f"{name}_method"
     base = parse_method(sweeps.get(key, ""), default_factor, f"{what}: sweeps.{key}")
-    spec = base.resampler
-    if name not in {p.name for p in spec.params}:
-        raise InputError(f"sweeps.{key}: expected a method whose resampler declares {name!r}, "
-                         f"got {sweeps.get(key)!r}")
-    default = spec.param(name).default_for()
+    param = _declared(base, name)
+    if param is None:
+        raise InputError(f"sweeps.{key}: expected a method whose resampler or tracer declares "
+                         f"{name!r}, got {sweeps.get(key)!r}")
+    default = param.default_for()
     add(base, name)                           # the default value belongs to the series
     for v in sweeps.get(name, []):
         if not math.isclose(v, default):
-            add(base.with_param(name, spec.param(name).check(v, name)), name)
+            add(base.with_param(name, param.check(v, name)), name)
 
 
 def _parse_sweeps(d, src) -> dict:

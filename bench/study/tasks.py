@@ -341,6 +341,9 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
             _add_frame(out, r.timings, pm.peak_mb, r.hits, r.rgb)
             tested += r.hits.stats["cells_tested"]
             skipped += r.hits.stats["cells_skipped"]
+            for k in ("cells_trilinear", "cells_tricubic"):      # the adaptive tracer's
+                if k in r.hits.stats:
+                    out["stats"][k] = out["stats"].get(k, 0) + r.hits.stats[k]
             out["stats"].setdefault("t_shape", list(r.grid.shape))   # of the batch's first
         out["stats"].update(cells_tested=int(tested), cells_skipped=int(skipped))
     for k in ("mask", "depth", "normal", "rgb"):
@@ -424,8 +427,10 @@ def _resolved_params(scene: Scene, method: MethodSpec, vol) -> dict:
         import shlex
         p.update(solver=None, precision=None, skip=None, command=shlex.join(method.command))
     elif method.kind != "mesh":
-        # every parameter the resampler declares, given or its default for this volume
-        p.update(method.resampler.resolve_params(dict(method.params), vol.world_scale))
+        # every parameter the resampler and the tracer declare, given or the default
+        given, traced = method.split_params()
+        p.update(method.resampler.resolve_params(given, vol.world_scale))
+        p.update(method.tracer.resolve_params(traced, vol.world_scale))
     else:
         p.update(solver=None, precision="float64", skip=None,
                  upsample="none" if method.factor == 1 else "catmull-rom",
