@@ -7,8 +7,8 @@
   spread* (:func:`pareto_front`: no other method is at least as accurate and faster beyond the
   spread, nor equally fast and more accurate) are ringed and joined by a step line. Point
   labels are placed so that no two overlap (:func:`place_labels`). The sweeps are their own
-  series, joined in parameter order: the T factor (``factor``), Hardy's R^2 (``r2``) and the
-  marching-cubes competitor's factor (``mesh``).
+  series, joined in parameter order: the T factor (``factor``), Hardy's R^2 (``r2``), the
+  adaptive degree's TOL (``tol``) and the marching-cubes competitor's factor (``mesh``).
 * :func:`resampling_figure`: per scene, the resampling error (paper Sec. 8,
   ``resample_*`` metrics) against the T factor: relative RMS at T's vertices, relative RMS at
   the hit points and the mean depth shift, vs the truth (solid) and vs S's own interpolant of
@@ -62,7 +62,9 @@ EXTRA_COLOURS = ("#66a182", "#8d6a9f", "#2e4057", "#c97b84")
 TRACER_MARKERS = {"trilinear": "s", "tricubic": "o", "embree": "^"}
 EXTRA_MARKERS = ("D", "v", "P", "X")
 SERIES_STYLE = {"factor": ("--", "T factor"), "r2": (":", "Hardy R²"),
-                "mesh": ("-.", "mesh factor")}
+                "mesh": ("-.", "mesh factor"), "tol": ("-", "adaptive TOL")}
+#: how a sweep's end points are tagged (its parameter's value)
+SERIES_TAGS = {"r2": "R²={:.2g}", "tol": "TOL={:.3g}"}
 
 
 def _colour(name, cache={}):  # noqa: B006 - a deliberate per-process memo
@@ -127,7 +129,7 @@ def _plain_log_ticks(axis) -> None:
 
 def _series_key(rec, series):
     p = rec["params"]
-    return p.get("r2") if series == "r2" else p.get("factor")
+    return p.get(series) if series in SERIES_TAGS else p.get("factor")
 
 
 def hover_title(artist, text: str) -> None:
@@ -191,9 +193,9 @@ def _draw_series(ax, pts) -> None:
             g.sort(key=lambda t: (t[0] is None, t[0]))
             ax.plot([t[1] for t in g], [t[2] for t in g], ls, lw=1.0,
                     color=_colour(g[0][3]["resample"]), alpha=0.8, zorder=1)
-            ends = g if series != "r2" else [g[0], g[-1]]    # R^2 points crowd
+            ends = g if series not in SERIES_TAGS else [g[0], g[-1]]    # these points crowd
             for k, x, y, _ in ends:
-                tag = f"×{k:g}" if series != "r2" else f"R²={k:.2g}"
+                tag = SERIES_TAGS[series].format(k) if series in SERIES_TAGS else f"×{k:g}"
                 ax.annotate(tag, (x, y), xytext=LABEL_OFFSETS[0], textcoords="offset points",
                             fontsize=6.5, color="#555", gid="point-label")
 

@@ -34,6 +34,9 @@ heat map and the looping animations of the method and of its L* error (with colo
 Then the methods (descriptions and citations from ``results["catalog"]``), the metric
 definitions and the environment with the machine's load during the run (``run.load``).
 
+Where the run has records of the ``adaptive`` tracer, a section "adaptive degree" follows the
+scenes (:mod:`reports.adaptive`: the TOL sweep and the degree shares).
+
 When the output folder holds ``perf.json`` (``python -m isobench.bench.perf -o OUT/perf.json``, run
 before or after ``isobench run -o OUT``; after it, run again to refresh the page) the page
 also has a performance section (:mod:`reports.perf`): the benchmark's charts
@@ -47,6 +50,7 @@ import math
 import re
 from pathlib import Path
 
+from isobench.reports.adaptive import adaptive_section
 from isobench.reports.figures import (
     METRIC_LABELS,
     _atomic_write,
@@ -378,6 +382,7 @@ def render_report(results: dict, assets: dict, out_dir, history: dict | None = N
         metric_defs=[(k, METRIC_LABELS.get(k, k), v) for k, v in METRIC_FIELDS.items()],
         timing_defs=list(TIMING_FIELDS.items()), run=run, fmt=fmt,
         n_records=len(results["records"]), perf=perf, history=hist,
+        adaptive=adaptive_section(results),
         verdict_defs=list(DEFINITIONS.items()),
         trade=Path(trade).relative_to(out_dir).as_posix() if trade else None)
     path = out_dir / "index.html"

@@ -445,7 +445,9 @@ def _parse_sweeps(d, src) -> dict:
             if not isinstance(v, list):
                 raise InputError(f"{_where(src, 'sweeps.' + key)}: expected a list of numbers, "
                                  f"got {v!r}")
-            out[key] = [_number(x, _where(src, f"sweeps.{key}"), positive=True) for x in v]
+            # a parameter's values are checked by its own spec (the adaptive TOL may be 0)
+            out[key] = [_number(x, _where(src, f"sweeps.{key}"), positive=key not in params)
+                        for x in v]
     for key in ("factor_method", *(f"{k}_method" for k in params)):
         if key in d:
             if not isinstance(d[key], str):
