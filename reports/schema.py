@@ -244,7 +244,7 @@ LOAD_KEYS = tuple(LOAD_FIELDS)
 TOP_LEVEL_KEYS = ("schema", "schema_version", "generated", "isobench_version", "code_version",
                   "paper", "environment", "run", "scenes", "catalog", "records")
 KINDS = ("raycast", "mesh", "external")
-SERIES = ("matrix", "factor", "r2", "mesh", "external")
+SERIES = ("matrix", "factor", "r2", "tol", "mesh", "external")
 _TIME_RE = re.compile(r"^\d{4}-\d\d-\d\dT\d\d:\d\d:\d\d(\.\d+)?Z$")
 
 

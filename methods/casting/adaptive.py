@@ -100,12 +100,24 @@ from {solver_module} import {solver_attr} as _solve
 BOX_EPS = 1e-6
 
 
-@nb.njit(cache=True)
-def _plane(t, kk, jidx, iidx, wj, wi, n):
+@nb.njit(cache=True, inline="always")
+def _plane4(t, kk, jidx, iidx, wj, wi):
+    # the shared kernel's _plane for 4 and for 2 taps (constant loops, the same sums)
     acc = 0.0
-    for a in range(n):
+    for a in range(4):
         s = 0.0
-        for b in range(n):
+        for b in range(4):
+            s += wi[b] * t[jidx[a], iidx[b], kk]
+        acc += wj[a] * s
+    return acc
+
+
+@nb.njit(cache=True, inline="always")
+def _plane2(t, kk, jidx, iidx, wj, wi):
+    acc = 0.0
+    for a in range(2):
+        s = 0.0
+        for b in range(2):
             s += wi[b] * t[jidx[a], iidx[b], kk]
         acc += wj[a] * s
     return acc
@@ -135,11 +147,11 @@ def _box_interval(a, s_shape, jf, fi):
     return k_in, k_out, axis
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _value(t, kk, jidx, iidx, wj, wi, n, prof, have, stamp, iso, snap):
     # the ray profile at plane kk (cached per pixel), snapped to iso within rounding
     if have[kk] != stamp:
-        v = _plane(t, kk, jidx, iidx, wj, wi, n)
+        v = _plane4(t, kk, jidx, iidx, wj, wi) if n == 4 else _plane2(t, kk, jidx, iidx, wj, wi)
         if abs(v - iso) <= snap * max(abs(v), abs(iso)):
             v = iso
         prof[kk] = v
@@ -147,7 +159,7 @@ def _value(t, kk, jidx, iidx, wj, wi, n, prof, have, stamp, iso, snap):
     return prof[kk]
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _profile(t, k, lo, jidx, iidx, wj, wi, prof, have, stamp, iso, snap, g):
     # the profile at the stencil planes k + lo .. of cell k into g (n = len(g) taps)
     nk = t.shape[2]
@@ -157,7 +169,7 @@ def _profile(t, k, lo, jidx, iidx, wj, wi, prof, have, stamp, iso, snap, g):
                       iso, snap)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _cell(t, k, cubic, jc, ic, wjc, wic, pc, hc, gc, jl, il, wjl, wil, pl, hl, gl, stamp,
           iso, snap):
     # the power-basis segment of cell k in its degree
