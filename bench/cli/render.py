@@ -267,6 +267,8 @@ def run_methods(args) -> int:
         w = (f"overshoot {spec.overshoot:.6g}" if spec.overshoot is not None
              else "no overshoot factor: dense T only")
         print(f"  {spec.name:<12} {spec.description} [{spec.citation}]; {w}")
+        for p in spec.params:
+            print(f"    @{p.name}=V{'':<7} {p.help}")
     print("root solvers:")
     for spec in registry.SOLVERS.values():
         print(f"  {spec.name:<12} {spec.description}")
