@@ -186,7 +186,7 @@ def _cell(t, k, cubic, jc, ic, wjc, wic, pc, hc, gc, jl, il, wjl, wil, pl, hl, g
     return _segment_l(gl)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _gradient(t, k, lo, tt, jidx, iidx, wj, dwj, wi, dwi, wk, dwk, g, cubic):
     # the gradient (k, j, i) of the cell's interpolant at t = tt (the shared kernel's sums)
     nk = t.shape[2]
