@@ -162,7 +162,7 @@ class ResamplerSpec(_DeclaresParams):
 
 
 @dataclass(frozen=True)
-class TracerSpec:
+class TracerSpec(_DeclaresParams):
     """A tracer: ``module`` holds its numba interpolant (:mod:`methods.casting.caster`).
 
     ``overshoot`` W: for T values in ``[m - h, m + h]`` over a cell's stencil, the cell's
@@ -172,7 +172,8 @@ class TracerSpec:
     None: not measured). ``interpolant``: as for :class:`ResamplerSpec`. ``prefilter(T) ->
     array``: what the caster traces instead of T's values (same shape and dtype, any axis order;
     e.g. B-spline coefficients), applied once per cast to the whole of T, so T stays dense
-    (:func:`methods.casting.sparse.why_dense`); None: T's values themselves.
+    (:func:`methods.casting.sparse.why_dense`); None: T's values themselves. ``params``: its
+    parameters (as a resampler's), passed to the module's ``kernel_args`` (methods.render.cast).
     """
 
     name: str
@@ -183,6 +184,7 @@ class TracerSpec:
     points: object = None
     interpolant: str | None = None
     prefilter: object = None
+    params: tuple[Param, ...] = ()
 
     @property
     def interpolant_name(self) -> str:
@@ -369,6 +371,13 @@ def _register_builtins() -> None:
         "bspline3", f"{tracers}.bspline", "interpolating cubic B-spline cells: a cubic per cell",
         "Unser, Aldroubi & Eden 1991", points=f"{tracers}.bspline:bspline_points",
         prefilter=f"{tracers}.bspline:prefilter"))
+    from isobench.methods.casting.adaptive import DEFAULT_TOL, TOL_SWEEP, tolerance
+    register_tracer(TracerSpec(
+        "adaptive", f"{tracers}.adaptive", "trilinear bricks within TOL of tricubic, tricubic "
+        "elsewhere; watertight at degree faces", "LaMar, Hamann & Joy 1999, Sec. 8 (future work)",
+        overshoot=(4.0 / 3.0) ** 3, interpolant="catmull-rom",
+        params=(Param("tol", DEFAULT_TOL, tolerance, "adaptive degree: TOL relative to the data "
+                      "range, 0.01 or 1%", TOL_SWEEP),)))
     roots = "isobench.methods.casting.roots"
     for name, what in (("robust", "safeguarded cubic solver (default; Yuksel 2022)"),
                        ("cardano", "the paper's Cardan formula (Sec. 5, eqs. 5-6)"),

@@ -57,6 +57,8 @@ class Resampled:
     source_shape: tuple[int, int, int] | None = None
     #: why sparse T was asked for but not used (methods.casting.sparse.why_dense), else None
     sparse_note: str | None = None
+    #: S's data range (min, max): the unit of relative tracer parameters (adaptive TOL)
+    value_range: tuple[float, float] | None = None
 
     @property
     def t_to_s(self) -> np.ndarray:
@@ -83,7 +85,7 @@ def resample(volume: Volume, view: View, method="catmull-rom",
     plan = job.plan
     values = job.run(None if plan is None else (plan.vert_start, plan.vert_stop))
     return Resampled(values, job.grid, job.spec.name, time.perf_counter() - t0, job.background,
-                     plan, volume.shape, job.note)
+                     plan, volume.shape, job.note, job.value_range)
 
 
 @dataclass
@@ -98,6 +100,10 @@ class _ResampleJob:
     background: float
     plan: SparsePlan | None
     note: str | None
+
+    @property
+    def value_range(self) -> tuple[float, float]:
+        return tuple(map(float, self.volume.value_range))
 
     @classmethod
     def of(cls, volume, view, method, factor, precision, background, sparse_for, params):
@@ -146,7 +152,7 @@ class CastResult:
 
 def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
          skip: bool = True, gradient: str = "analytic", ranges=None,
-         rays=None) -> HitBuffer:
+         rays=None, **params) -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
@@ -160,9 +166,12 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     ``rays``: (rows (H,), columns (W,)) bool, the image rows and columns to cast (default
     all); the other pixels are left without a hit. A tracer that declares a ``prefilter``
     (:class:`~methods.registry.TracerSpec`) traces the prefiltered T; that time counts as bounds.
+    ``params``: the tracer's declared parameters; a tracer module with ``kernel_args`` passes
+    extra arguments to its kernel (the adaptive one), computed over the cells walked.
     """
     gradient = check_gradient(gradient)
     spec = registry.get_tracer(tracer)
+    params = spec.resolve_params(params)
     solver = registry.get_solver(solver)
     if not (isinstance(iso, (int, float, np.floating)) and math.isfinite(iso)):
         raise InputError(f"iso: expected a finite number, got {iso!r}")
@@ -190,6 +199,8 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
         cstart, cstop = active_ranges(t, bg, module.LO, module.N_TAPS)
     else:
         cstart, cstop = full_ranges(tuple(n - 1 for n in t.shape))
+    extra, extra_stats = (module.kernel_args(t, resampled, cstart, cstop, **params)
+                          if hasattr(module, "kernel_args") else ((), {}))
     t_ranges = time.perf_counter()
     jrow, icol = grid.pixel_t_coords()
     if rays is not None:
@@ -210,7 +221,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     def trace(cell_lo, cell_hi, first, done, base, caps_only):
         run_kernel(kernel, h, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol,
                    float(iso), PROFILE_SNAP, bool(skip), *geometry, mask, kpos, grad, tested,
-                   skipped, need, walkers, caps_only)
+                   skipped, need, walkers, caps_only, *extra)
 
     # first pass: the caps, and which columns other rays walk (methods.casting.caster, "Two passes")
     none = np.full(cstart.shape, -1, np.int64)
@@ -241,7 +252,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
                   "pixels_hit": int(mask.sum()),
                   "sparse": "on" if plan is not None else (resampled.sparse_note or "off"),
                   "bounds_s": (t_ranges - t0) + (t1 - t_caps),
-                  "trace_s": (t_caps - t_ranges) + (t2 - t1)}
+                  "trace_s": (t_caps - t_ranges) + (t2 - t1), **extra_stats}
     return hits
 
 
@@ -263,7 +274,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     plan, grid = job.plan, job.grid
     if plan is None:
         res = Resampled(job.run(), grid, job.spec.name, time.perf_counter() - t0,
-                        job.background, None, volume.shape, job.note)
+                        job.background, None, volume.shape, job.note, job.value_range)
         return res, cast(res, iso, tracer, solver, True, gradient)
     module = importlib.import_module(plan.tracer_module)
     nk, nj, ni = grid.shape
@@ -273,7 +284,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     seen[np.ix_(pj[pj >= 0], pi[pi >= 0])] = True
     windows = lazy.Windows(plan, module.LO, module.N_TAPS, nk, seen, initial_window)
     res = Resampled(None, grid, job.spec.name, time.perf_counter() - t0, job.background, plan,
-                    volume.shape, None)
+                    volume.shape, None, job.value_range)
 
     def resample_more(vfrom, vto):
         t = time.perf_counter()
@@ -362,7 +373,8 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     ``sparse`` (the default) resamples only the part of T the isosurface can reach
     (:mod:`methods.casting.sparse`; the image is identical to dense resampling); it applies only
     with interval skipping on (``skip=False`` walks every cell of a dense T). ``params`` are the
-    resampler's declared parameters; methods and the solver are names or specs. ``gradient`` picks
+    resampler's and the tracer's declared parameters (e.g. the adaptive tracer's ``tol``);
+    methods and the solver are names or specs. ``gradient`` picks
     the normals' estimator (:func:`cast`); ``central`` keeps T sparse only where the tracer's
     stencil holds its differences (:func:`methods.gradients.sparse_holds_central`). With
     ``sparse`` and ``lazy_t`` (the default) T is computed front to back only as far as the rays
@@ -374,13 +386,18 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     iso = check_iso(volume, iso)
     gradient = check_gradient(gradient)
     spec = registry.get_resampler(resample_method)
-    spec.check_tracer(registry.get_tracer(trace).name)
+    tracer_spec = registry.get_tracer(trace)
+    spec.check_tracer(tracer_spec.name)
+    tracer_params = {p.name: params.pop(p.name) for p in tracer_spec.params if p.name in params}
     if spec.direct:                     # no T: the spec renders (methods.registry.ResamplerSpec)
         spec.check_params(params)
         return registry.resolve(spec.function)(volume, iso, view, trace, factor, solver, skip,
                                                material, gradient)
-    tracer_module = importlib.import_module(registry.get_tracer(trace).module)
+    tracer_module = importlib.import_module(tracer_spec.module)
     sparse = sparse and skip and (gradient == "analytic" or sparse_holds_central(tracer_module))
+    # a kernel's extra arguments are computed over the cells one cast walks (the adaptive
+    # tracer's brick degrees): lazy T's windows would change them, so such a tracer casts once
+    lazy_t = lazy_t and not hasattr(tracer_module, "kernel_args")
     t0 = time.perf_counter()
     if sparse and lazy_t:
         res, hits = resample_and_cast(volume, view, iso, resample_method, trace, factor,
@@ -388,7 +405,7 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     else:
         res = resample(volume, view, resample_method, factor, precision,
                        sparse_for=(iso, trace) if sparse else None, **params)
-        hits = cast(res, iso, trace, solver, skip, gradient)
+        hits = cast(res, iso, trace, solver, skip, gradient, **tracer_params)
     t1 = time.perf_counter()
     rgb = shade(hits, material)
     t2 = time.perf_counter()

@@ -39,6 +39,9 @@ When the run has records of the direct path (resampler ``direct``), the page has
 "rotation step: resampled against direct" (:mod:`reports.rotation`): per scene and interpolant,
 the rotated path's accuracy and time at each T factor against the direct path's.
 
+Where the run has records of the ``adaptive`` tracer, a section "adaptive degree" follows the
+scenes (:mod:`reports.adaptive`: the TOL sweep and the degree shares).
+
 When the output folder holds ``perf.json`` (``python -m isobench.bench.perf -o OUT/perf.json``, run
 before or after ``isobench run -o OUT``; after it, run again to refresh the page) the page
 also has a performance section (:mod:`reports.perf`): the benchmark's charts
@@ -52,6 +55,7 @@ import math
 import re
 from pathlib import Path
 
+from isobench.reports.adaptive import adaptive_section
 from isobench.reports.figures import (
     METRIC_LABELS,
     ON_FRONT,
@@ -404,6 +408,7 @@ def render_report(results: dict, assets: dict, out_dir, history: dict | None = N
         metric_defs=[(k, METRIC_LABELS.get(k, k), v) for k, v in METRIC_FIELDS.items()],
         timing_defs=list(TIMING_FIELDS.items()), run=run, fmt=fmt,
         n_records=len(results["records"]), perf=perf, history=hist, rotation=rotation,
+        adaptive=adaptive_section(results),
         verdict_defs=list(DEFINITIONS.items()),
         trade=Path(trade).relative_to(out_dir).as_posix() if trade else None)
     path = out_dir / "index.html"

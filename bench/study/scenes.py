@@ -49,8 +49,10 @@ key                 meaning (default)
 ``[sweeps]``        optional extra series for the speed / accuracy charts:
                     ``factor`` = [1, 2, 3] T factors of ``factor_method``
                     ("catmull-rom/tricubic"), ``mesh`` = [1, 2] factors of the marching-cubes
-                    competitor; ``NAME`` = [...] values of a resampler parameter that declares
-                    sweep values (Hardy's ``r2``) for ``NAME_method`` (``RESAMPLE/tricubic``);
+                    competitor; ``NAME`` = [...] values of a resampler or tracer parameter
+                    that declares sweep values (Hardy's ``r2``, the adaptive ``tol``;
+                    ``isobench methods`` lists the suggested values) for ``NAME_method``
+                    (``RESAMPLE/tricubic``, ``catmull-rom/TRACE``), only where named;
                     ``enabled`` = false switches them off
 ``[external]``      ``NAME = "COMMAND TEMPLATE"``: external renderers judged like the methods,
                     as ``external:NAME`` (:mod:`bench.study.external`: placeholders ``{volume}``,
@@ -97,8 +99,8 @@ MESH = ("marching-cubes", "embree")
 #: the resample name of an external method (its trace is the program's name; bench.study.external)
 EXTERNAL = "external"
 MESH_LABEL = "marching-cubes/embree"
-#: the sweeps of every scene; each declared parameter with sweep values adds its own
-#: (:func:`default_sweeps`)
+#: the sweeps of every scene with a ``[sweeps]`` table; a declared parameter's series (Hardy's
+#: ``r2``, the adaptive ``tol``) runs where the scene names it (:func:`default_sweeps`)
 DEFAULT_SWEEPS = {"factor": [1.0, 2.0, 3.0], "factor_method": "catmull-rom/tricubic",
                   "mesh": [1.0, 2.0]}
 SCENE_KEYS = ("name", "description", "volume", "shape", "spacing", "iso", "size", "factor",
@@ -165,6 +167,12 @@ class MethodSpec:
     def identity(self) -> tuple:
         return (self.resample, self.trace, float(self.factor), self.params, self.command,
                 self.gradient)
+
+    def split_params(self) -> tuple[dict, dict]:
+        """The given parameters as ``(the resampler's, the tracer's)``."""
+        own = {p.name for p in self.tracer.params}
+        return ({k: v for k, v in self.params if k not in own},
+                {k: v for k, v in self.params if k in own})
 
     def with_param(self, name: str, value: float) -> MethodSpec:
         params = dict(self.params)
@@ -312,11 +320,14 @@ def parse_method(text: str, default_factor: float = DEFAULT_FACTOR,
     else:
         if resample == MESH[0] or trace == MESH[1]:
             raise InputError(f"{what} {text!r}: the mesh competitor is {MESH_LABEL!r}")
-        registry.get_tracer(trace)
+        own = {p.name for p in registry.get_tracer(trace).params}
         try:
             registry.get_resampler(resample).check_tracer(trace)
             gradient = check_gradient(gradient)
-            params = registry.get_resampler(resample).check_params(params)
+            params = {**registry.get_resampler(resample).check_params(
+                {k: v for k, v in params.items() if k not in own}),
+                **registry.get_tracer(trace).check_params(
+                    {k: v for k, v in params.items() if k in own})}
         except InputError as exc:
             raise InputError(f"{what} {text!r}: {exc}") from None
     return MethodSpec(resample, trace, float(factor), tuple(sorted(params.items())),
@@ -330,19 +341,32 @@ def _all_methods(default_factor) -> list[str]:
 
 
 def param_sweeps() -> dict[str, str]:
-    """Parameter name -> its default series' method (``RESAMPLE/tricubic``), for every declared
-    parameter with sweep values (:attr:`methods.registry.Param.sweep`)."""
+    """Parameter name -> its default series' method (``RESAMPLE/tricubic`` for a resampler's,
+    ``catmull-rom/TRACE`` for a tracer's, e.g. the adaptive TOL), for every declared parameter
+    with sweep values (:attr:`methods.registry.Param.sweep`)."""
     registry.load_entry_points()
-    return {p.name: f"{spec.name}/tricubic" for spec in registry.RESAMPLERS.values()
-            for p in spec.params if p.sweep}
+    out = {p.name: f"{spec.name}/tricubic" for spec in registry.RESAMPLERS.values()
+           for p in spec.params if p.sweep}
+    out.update({p.name: f"catmull-rom/{spec.name}" for spec in registry.TRACERS.values()
+                for p in spec.params if p.sweep})
+    return out
+
+
+def _declared(method: MethodSpec, name: str):
+    """The :class:`~methods.registry.Param` ``name`` of the method's resampler or tracer."""
+    for spec in (method.resampler, method.tracer):
+        if name in {p.name for p in spec.params}:
+            return spec.param(name)
+    return None
 
 
 def default_sweeps() -> dict:
     """The sweeps of a scene that asks for them without values (module docstring)."""
     out = dict(DEFAULT_SWEEPS)
     for name, method in param_sweeps().items():
-        spec = registry.get_resampler(method.partition("/")[0])
-        out[name] = list(spec.param(name).sweep)
+        # a parameter's series runs where the scene names it (NAME = [...]): a plugin's
+        # declared sweep adds no rows to scenes that did not ask for it
+        out[name] = []
         out[f"{name}_method"] = method
     return out
 
@@ -415,15 +439,15 @@ def _add_param_series(add, name: str, sweeps: dict, default_factor: float, what:
     """The series of parameter ``name``: its method at the default and at each swept value."""
     key = f"{name}_method"
     base = parse_method(sweeps.get(key, ""), default_factor, f"{what}: sweeps.{key}", gradient)
-    spec = base.resampler
-    if name not in {p.name for p in spec.params}:
-        raise InputError(f"sweeps.{key}: expected a method whose resampler declares {name!r}, "
-                         f"got {sweeps.get(key)!r}")
-    default = spec.param(name).default_for()
+    param = _declared(base, name)
+    if param is None:
+        raise InputError(f"sweeps.{key}: expected a method whose resampler or tracer declares "
+                         f"{name!r}, got {sweeps.get(key)!r}")
+    default = param.default_for()
     add(base, name)                           # the default value belongs to the series
     for v in sweeps.get(name, []):
         if not math.isclose(v, default):
-            add(base.with_param(name, spec.param(name).check(v, name)), name)
+            add(base.with_param(name, param.check(v, name)), name)
 
 
 def _parse_sweeps(d, src) -> dict:
@@ -445,7 +469,9 @@ def _parse_sweeps(d, src) -> dict:
             if not isinstance(v, list):
                 raise InputError(f"{_where(src, 'sweeps.' + key)}: expected a list of numbers, "
                                  f"got {v!r}")
-            out[key] = [_number(x, _where(src, f"sweeps.{key}"), positive=True) for x in v]
+            # a parameter's values are checked by its own spec (the adaptive TOL may be 0)
+            out[key] = [_number(x, _where(src, f"sweeps.{key}"), positive=key not in params)
+                        for x in v]
     for key in ("factor_method", *(f"{k}_method" for k in params)):
         if key in d:
             if not isinstance(d[key], str):
