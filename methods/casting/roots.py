@@ -460,6 +460,7 @@ def robust_in(c0, c1, c2, c3, lo, hi, out):
             while k + 1 < nx and vs[k + 1] == 0.0:
                 k += 1
             r = xs[j] if k == j else 0.5 * xs[j] + 0.5 * xs[k]
+            r = min(max(r, xs[j]), xs[k])      # halving a subnormal end can round below it
             if n < 3 and (n == 0 or r > out[n - 1]):
                 out[n] = r
                 n += 1

@@ -369,6 +369,14 @@ def test_robust_properties(c):
         assert np.any((got >= xa - h) & (got <= xb + h)), (c, got, xa, xb)
 
 
+def test_a_root_cluster_on_a_subnormal_interval_stays_inside_it():
+    """-t^3 on [5e-324, 5e-324] (found by hypothesis): both ends evaluate to zero, a cluster
+    reported at its midpoint, and 0.5 * 5e-324 + 0.5 * 5e-324 rounds to 0, below the interval."""
+    got = solve_cubic(-0.0, -0.0, -0.0, -1.0, 5e-324, 5e-324)
+    check_contract(got, 5e-324, 5e-324)
+    assert got.tolist() == [5e-324]
+
+
 @PROP_SETTINGS
 @given(coefficients, st.floats(-10.0, 10.0), st.floats(0.0, 10.0))
 def test_robust_properties_any_interval(c, lo, width):
