@@ -55,6 +55,7 @@ def first_measurable(rows: list[dict], key: str):
 
 
 def _scene_rows(records: list[dict]) -> list[dict]:
+    records = [r for r in records if r["params"].get("gradient", "analytic") == "analytic"]
     ada = [r for r in records if r["trace"] == TRACER and r["kind"] == "raycast"
            and _num(r["params"].get("tol")) is not None]
     base = next((r for r in records if (r["resample"], r["trace"]) == BASELINE

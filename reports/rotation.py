@@ -33,10 +33,13 @@ CHART_METRIC = "sobel_energy"
 
 
 def _plain(records: list[dict], resample: str, trace: str) -> list[dict]:
-    """Ray-cast records of ``resample/trace`` with no method parameter but the factor."""
+    """Ray-cast records of ``resample/trace`` with no method parameter but the factor, and
+    the normals of the analytic gradient (the direct path's)."""
     return [r for r in records if r["kind"] == "raycast" and r["resample"] == resample
-            and r["trace"] == trace and set(r.get("params") or {}) <= {"factor", "solver",
-                                                                         "precision", "skip"}]
+            and r["trace"] == trace
+            and set(r.get("params") or {}) <= {"factor", "solver", "precision", "skip",
+                                                "gradient"}
+            and (r.get("params") or {}).get("gradient", "analytic") == "analytic"]
 
 
 def _ms(rec: dict) -> float | None:

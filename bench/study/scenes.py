@@ -436,7 +436,10 @@ def _swept_params(sweeps: dict) -> list[str]:
 
 def _add_param_series(add, name: str, sweeps: dict, default_factor: float, what: str,
                       gradient: str = GRADIENTS[0]) -> None:
-    """The series of parameter ``name``: its method at the default and at each swept value."""
+    """The series of parameter ``name``: its method at the default and at each swept value;
+    none for an empty list of values (as ``factor = []``)."""
+    if not sweeps.get(name):
+        return
     key = f"{name}_method"
     base = parse_method(sweeps.get(key, ""), default_factor, f"{what}: sweeps.{key}", gradient)
     param = _declared(base, name)
