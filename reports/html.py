@@ -348,11 +348,16 @@ def _history_section(series: dict | None, out_dir: Path) -> dict | None:
             "steps": history_steps(series)}
 
 
-def render_report(results: dict, assets: dict, out_dir, history: dict | None = None) -> Path:
+def render_report(results: dict, assets: dict, out_dir, history: dict | None = None,
+                  on_stage=None) -> Path:
     """Write ``out_dir/index.html`` (and ``out_dir/figures/``) for ``results`` and the
     pictures in ``assets`` (module docstring); returns the page's path. ``history``: the
-    results history's series (:mod:`reports.history`), shown in a section of their own."""
+    results history's series (:mod:`reports.history`), shown in a section of their own.
+    ``on_stage(text)`` is told each stage in words before it runs (the command line's
+    progress: the charts take seconds)."""
     import jinja2
+
+    say = on_stage or (lambda text: None)
 
     validate(results)
     out_dir = Path(out_dir)
@@ -362,13 +367,19 @@ def render_report(results: dict, assets: dict, out_dir, history: dict | None = N
                              trim_blocks=True, lstrip_blocks=True,
                              undefined=jinja2.StrictUndefined)
     by_scene = records_by_scene(results)
-    scenes = [_scene_context(sc, by_scene.get(sc["name"], []), assets, out_dir)
-              for sc in results["scenes"]]
+    scenes = []
+    for k, sc in enumerate(results["scenes"]):
+        say(f"the charts and tables of {sc['name']} (scene {k + 1}/{len(results['scenes'])}: "
+            f"speed-error fronts, figures)")
+        scenes.append(_scene_context(sc, by_scene.get(sc["name"], []), assets, out_dir))
     cat = results["catalog"]
     env_ = results["environment"]
     run = results["run"]
     perf = perf_section(out_dir, env_)
+    if history:
+        say("the history chart")
     hist = _history_section(history, out_dir)
+    say("the trade chart across scenes and the page index.html")
     trade = trade_figure([by_scene.get(sc["name"], []) for sc in results["scenes"]],
                          out_dir / "figures" / "trade.svg")
     html = env.get_template("report.html").render(

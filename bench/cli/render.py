@@ -13,7 +13,7 @@ import warnings
 from pathlib import Path
 
 from isobench.methods import registry
-from isobench.methods.defaults import DEFAULT_FACTOR, GRADIENTS
+from isobench.methods.defaults import DEFAULT_FACTOR, DEFAULT_SIZE, GRADIENTS
 from isobench.methods.errors import InputError
 
 
@@ -69,10 +69,18 @@ def method_params(args, resampler) -> dict:
     return spec.check_params(given)
 
 
+#: ``--invert``'s help: the solid's side of the isovalue (README, "Command line").
+INVERT_HELP = ("the solid is {f < iso} instead of {f > iso} (the volume and the isovalue are "
+               "negated): for distance fields, which are negative inside")
+SPACING_HELP = "override the volume's spacing: DZ,DY,DX (a .npy has none: 1,1,1)"
+
+
 def add_volume_arguments(p) -> None:
+    """The volume (a file, phantom or known name), ``--spacing`` and ``--invert``."""
     p.add_argument("volume", help="a volume file (.npy .nrrd .nii .nii.gz .mhd .mha) or a "
                    "built-in phantom or data name (see 'isobench phantoms')")
-    p.add_argument("--spacing", help="override the spacing: DZ,DY,DX")
+    p.add_argument("--spacing", help=SPACING_HELP)
+    p.add_argument("--invert", action="store_true", help=INVERT_HELP)
 
 
 def add_view_arguments(p) -> None:
@@ -81,6 +89,33 @@ def add_view_arguments(p) -> None:
                         "own camera, see 'isobench phantoms'; 30,20,0 for a file)")
     p.add_argument("--factor", type=positive_float, default=DEFAULT_FACTOR,
                    help="T resolution relative to S (default 2, the paper's Nyquist factor)")
+
+
+def add_image_arguments(p, scene: bool = False) -> None:
+    """``--zoom`` and ``--size``, one definition for ``render``, ``score``, ``animate`` and
+    ``run`` (``scene``: not given means the scene's own, whose default is the same)."""
+    first = "the scene's camera, else " if scene else ""
+    p.add_argument("--zoom", type=positive_float, default=None,
+                   help=f"magnification (default: {first}the volume's camera, see 'isobench "
+                        f"phantoms'; 1 for a file: S's bounding sphere fills the image)")
+    p.add_argument("--size", default=None if scene else str(DEFAULT_SIZE),
+                   help=f"image size W or WxH (default {DEFAULT_SIZE}, the same in render, "
+                        f"score, animate and run" + ("; a scene file may set its own)" if scene
+                                                    else ")"))
+
+
+def add_path_arguments(p, frames: int | None) -> None:
+    """``--frames``, ``--step`` and ``--axis`` of the turntable path (``score``, ``animate``,
+    ``run``); ``frames`` None: the scene's (``run``)."""
+    from isobench.bench.study.animation import AXES
+    p.add_argument("--frames", type=int, default=frames,
+                   help="frames of the turntable path (default " +
+                        (f"{frames})" if frames is not None else
+                         "the scene's; 1 for a phantom, 6 for data)"))
+    p.add_argument("--step", type=finite_float, default=None if frames is None else 1.0,
+                   help="degrees between frames (default 1)")
+    p.add_argument("--axis", choices=AXES, default=None if frames is None else "yaw",
+                   help="the angle the path turns (default yaw: a turntable)")
 
 
 def add_method_arguments(p) -> None:
@@ -111,29 +146,44 @@ def view_defaults(args) -> tuple[tuple[float, float, float], float]:
 
 
 def volume_iso(args, vol) -> float:
-    """``--iso``, else the phantom's or known volume's default isovalue, else InputError."""
+    """``--iso``, else the phantom's or known volume's default isovalue, else InputError;
+    negated with ``--invert`` (``vol`` is then the negated volume, :func:`load`)."""
     from isobench.bench.volumes.sources import default_iso
     from isobench.methods.render import check_iso
     iso = args.iso if args.iso is not None else default_iso(args.volume)
     if iso is None:
         raise InputError(f"--iso: required for the volume {args.volume} (only phantoms and "
                          f"known volumes have a default isovalue)")
+    if getattr(args, "invert", False):
+        return check_iso(vol, -float(iso))
     return check_iso(vol, iso)
 
 
-def load(args):
-    from isobench.bench.volumes.sources import load_volume
+def parse_spacing(args):
+    """``--spacing DZ,DY,DX`` as three positive floats, None where not given."""
     from isobench.methods.view import parse_triplet
-    spacing = None
-    if getattr(args, "spacing", None) is not None:
-        try:
-            spacing = parse_triplet(args.spacing, "--spacing")
-        except InputError:
-            spacing = ()
-        if len(spacing) != 3 or not all(s > 0 for s in spacing):
-            raise InputError(f"--spacing: expected three positive numbers DZ,DY,DX, got "
-                             f"{args.spacing!r}")
-    return load_volume(args.volume, spacing=spacing)
+    if getattr(args, "spacing", None) is None:
+        return None
+    try:
+        spacing = parse_triplet(args.spacing, "--spacing")
+    except InputError:
+        spacing = ()
+    if len(spacing) != 3 or not all(s > 0 for s in spacing):
+        raise InputError(f"--spacing: expected three positive numbers DZ,DY,DX, got "
+                         f"{args.spacing!r}")
+    return spacing
+
+
+def load(args):
+    """The command's volume (:func:`bench.volumes.sources.load_volume`) with ``--spacing``;
+    with ``--invert`` its values negated (the solid {f < iso} becomes {-f > -iso})."""
+    from dataclasses import replace
+
+    from isobench.bench.volumes.sources import load_volume
+    vol = load_volume(args.volume, spacing=parse_spacing(args))
+    if getattr(args, "invert", False):
+        vol = replace(vol, values=-vol.values, meta={**vol.meta, "inverted": True})
+    return vol
 
 
 def output_path(text: str, suffixes: tuple[str, ...], what: str = "-o") -> Path:
@@ -165,9 +215,7 @@ def _render_args(p):
                    help="isovalue (default: the phantom's or known volume's; required for files)")
     add_method_arguments(p)
     add_view_arguments(p)
-    p.add_argument("--zoom", type=positive_float, default=None,
-                   help="magnification (default: the volume's camera; 1 for a file)")
-    p.add_argument("--size", default="512", help="image size W or WxH (default 512)")
+    add_image_arguments(p)
     p.add_argument("-o", "--output", required=True, help="output .png (an .exr is written beside)")
     p.add_argument("--gradient", choices=GRADIENTS, default=GRADIENTS[0],
                    help="shading normals: the tracer's interpolant (default) or central "

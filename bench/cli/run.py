@@ -18,7 +18,15 @@ from isobench.bench.cli.history import (
     record,
     trend_rows,
 )
-from isobench.bench.cli.render import add_view_arguments, finite_float, positive_float
+from isobench.bench.cli.render import (
+    SPACING_HELP,
+    add_image_arguments,
+    add_path_arguments,
+    add_view_arguments,
+    finite_float,
+    parse_spacing,
+    positive_float,
+)
 from isobench.bench.cli.score import add_external_arguments
 from isobench.bench.study.animation import check_frames
 from isobench.methods import registry
@@ -37,11 +45,9 @@ def _positive_int(text: str) -> int:
 
 def _matrix_arguments(p) -> None:
     p.add_argument("--iso", type=finite_float, help="isovalue (overrides every scene's)")
-    p.add_argument("--frames", type=_positive_int, help="frames of the animation")
-    p.add_argument("--step", type=finite_float, help="degrees between frames")
-    p.add_argument("--size", help="image size W or WxH (default per scene: 160)")
-    p.add_argument("--zoom", type=positive_float, help="camera zoom")
     add_view_arguments(p)                      # --rotate, --factor
+    add_image_arguments(p, scene=True)         # --zoom, --size
+    add_path_arguments(p, None)                # --frames, --step, --axis
     p.set_defaults(rotate=None, factor=None)  # "not given" must not override a scene
     p.add_argument("--methods", nargs="+", metavar="METHOD",
                    help="'all', 'mesh' or RESAMPLE/TRACE[@factor=F,NAME=V] ... (default: the "
@@ -59,6 +65,9 @@ def _matrix_arguments(p) -> None:
                         "data, 1 = off; phantoms keep their analytic truth)")
     p.add_argument("--prefilter", metavar="gaussian:SIGMA",
                    help="volumes on the command line: antialiasing Gaussian before decimating")
+    p.add_argument("--spacing", metavar="DZ,DY,DX",
+                   help=f"volumes on the command line: {SPACING_HELP} (a scene file: its "
+                        f"'spacing' key)")
     p.add_argument("--cache-dir", help="cache folder (default: DIR/.cache)")
     p.add_argument("--no-cache", action="store_true", help="neither read nor fill the cache")
     p.add_argument("--executor", choices=["in-process", "process", "dask"],
@@ -122,7 +131,7 @@ def overrides(args) -> dict:
     sweeps = args.sweeps
     if args.methods and sweeps is None:
         sweeps = False
-    return {"iso": args.iso, "frames": args.frames, "step": args.step,
+    return {"iso": args.iso, "frames": args.frames, "step": args.step, "axis": args.axis,
             "size": list(size) if size else None, "zoom": args.zoom,
             "rotate": list(parse_triplet(args.rotate)) if args.rotate else None,
             "factor": args.factor, "methods": args.methods, "sweeps": sweeps,
@@ -184,9 +193,11 @@ def run_run(args) -> int:
     from isobench.bench.study.scene_files import resolve
     t0 = time.perf_counter()
     out = _output_dir(args.output)
+    spacing = parse_spacing(args)
     scenes = resolve(args.scenes, overrides(args),
                      {"decimate": getattr(args, "decimate", None),
-                      "prefilter": getattr(args, "prefilter", None)})
+                      "prefilter": getattr(args, "prefilter", None),
+                      "spacing": None if spacing is None else list(spacing)})
     hist = history_path(args, None if args.no_cache else (args.cache_dir or out / ".cache"))
     with _executor(args) as ex:
         results = run_matrix(scenes, out, ex, cache_dir=args.cache_dir,

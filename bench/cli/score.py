@@ -48,18 +48,20 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from isobench.bench.cli.render import (
+    add_image_arguments,
     add_method_arguments,
+    add_path_arguments,
     add_view_arguments,
     add_volume_arguments,
     finite_float,
     load,
     method_params,
     output_dir,
-    positive_float,
+    parse_spacing,
     view_defaults,
     volume_iso,
 )
-from isobench.bench.study.animation import AXES, check_frames
+from isobench.bench.study.animation import check_frames
 from isobench.bench.study.spread import DEFAULT_REPEATS
 from isobench.methods import registry
 from isobench.methods.defaults import GRADIENTS
@@ -73,22 +75,14 @@ MAX_REF_FACTOR = 16
 FRAME_MS = 80
 
 
-def _args(p, frames: int, size: str) -> None:
+def _args(p, frames: int) -> None:
     add_volume_arguments(p)
     p.add_argument("--iso", type=finite_float, default=None,
                    help="isovalue (default: the phantom's default isovalue; required for files)")
     add_method_arguments(p)
     add_view_arguments(p)
-    p.add_argument("--size", default=size, help=f"image size W or WxH (default {size})")
-    p.add_argument("--zoom", type=positive_float, default=None,
-                   help="magnification of the view (default: the volume's camera; 1 for a file: "
-                        "S's bounding sphere fills it)")
-    p.add_argument("--frames", type=int, default=frames,
-                   help=f"frames of the turntable path (default {frames})")
-    p.add_argument("--step", type=finite_float, default=1.0,
-                   help="degrees between frames (default 1)")
-    p.add_argument("--axis", choices=AXES, default="yaw",
-                   help="the angle the path turns (default yaw: a turntable)")
+    add_image_arguments(p)
+    add_path_arguments(p, frames)
     p.add_argument("--ref-factor", type=int, default=None,
                    help=f"reference mesh resolution relative to S (default {DEFAULT_REF_FACTOR}; "
                         f"--decimate D for decimated truth: the full-resolution samples)")
@@ -96,6 +90,14 @@ def _args(p, frames: int, size: str) -> None:
     p.add_argument("--gradient", choices=GRADIENTS, default=GRADIENTS[0],
                    help="shading normals: the tracer's interpolant (default) or central "
                         "differences of T")
+    p.add_argument("--cache-dir", default=None, metavar="DIR",
+                   help="reuse (or fill) the reference cache here: run's DIR/.cache shares "
+                        "its references (default: 'score' in the user's cache, "
+                        "~/.cache/isobench)")
+    p.add_argument("--no-cache", action="store_true",
+                   help="build the reference anew and do not keep it")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress lines on stderr")
 
 
 def add_truth_arguments(p) -> None:
@@ -151,7 +153,7 @@ def external_program(args):
 
 
 def _score_args(p) -> None:
-    _args(p, 1, "256")
+    _args(p, 1)
     add_external_arguments(p)
     p.add_argument("--repeats", type=_repeats, default=DEFAULT_REPEATS,
                    help=f"render every frame this many times; timings are the median with "
@@ -160,7 +162,7 @@ def _score_args(p) -> None:
 
 
 def _animate_args(p) -> None:
-    _args(p, 24, "256")
+    _args(p, 24)
     p.add_argument("-o", "--output", required=True, help="output folder (new or empty)")
 
 
@@ -194,12 +196,11 @@ def truth(args, vol):
     return vol, None, kind, 1
 
 
-def _setup(args):
-    """Validate the arguments (cheap checks first), load the volume, decimate it and build the
-    reference: ``(S, fld, iso, view, reference mesh, reference entry)``."""
+def _setup(args, prog):
+    """Validate the arguments (cheap checks first), load the volume, decimate it and get the
+    reference (:func:`_reference`): ``(S, fld, iso, view, reference mesh, reference entry)``."""
     from isobench.bench.study.truth import reference_words
     from isobench.methods.view import View, parse_size
-    from isobench.metrics.reference import reference_for
 
     (yaw, pitch, roll), zoom = view_defaults(args)
     w, h = parse_size(args.size)
@@ -208,6 +209,8 @@ def _setup(args):
     if args.ref_factor is not None and not 1 <= args.ref_factor <= MAX_REF_FACTOR:
         raise InputError(f"--ref-factor: expected an integer in 1..{MAX_REF_FACTOR}, "
                          f"got {args.ref_factor}")
+    if args.cache_dir is not None and args.no_cache:
+        raise InputError("--cache-dir, --no-cache: give one or the other")
     args.resample = registry.get_resampler(args.resample).name
     args.trace = registry.get_tracer(args.trace).name
     args.params = method_params(args, args.resample)
@@ -217,14 +220,91 @@ def _setup(args):
     if kind == "analytic":
         from isobench.bench.volumes.phantoms import get_phantom
         fld = get_phantom(vol.meta["phantom"]).field(vol.shape)
+        if args.invert:
+            fld = NegatedField(fld)
     ref_factor = args.ref_factor or (d if kind == "decimated" else DEFAULT_REF_FACTOR)
-    mesh = reference_for(vol, iso, fld, ref_factor, kind=kind,
-                         full=None if full is None else full.values, decimate=d)
+    mesh = _reference(args, prog, vol, iso, kind, ref_factor, fld, full, d)
     built, interp = reference_words(kind, vol.shape, None if full is None else full.shape,
                                     vol.meta.get("source_shape"), d, args.prefilter)
     entry = {"kind": kind, "built_from": built, "interpolant": interp,
              "shape": list(full.shape if full is not None else vol.shape)}
     return vol, fld, iso, view, mesh, entry
+
+
+class NegatedField:
+    """``-f`` of a field ``f`` (value and gradient negated): a phantom's truth with
+    ``--invert``."""
+
+    def __init__(self, fld):
+        self.fld = fld
+
+    def value(self, points):
+        return -self.fld.value(points)
+
+    def gradient(self, points):
+        return -self.fld.gradient(points)
+
+
+def _reference(args, prog, vol, iso, kind, ref_factor, fld, full, d):
+    """The reference mesh: from the cache (``--cache-dir``, default the user's; the key of
+    :func:`bench.study.cache.reference_key`, shared with ``run``) or built, saying which and,
+    for a build, about how long it takes (:func:`reference_estimate`)."""
+    import time
+
+    from isobench.bench.study.cache import Cache, reference_key, volume_identity_of
+    from isobench.bench.study.tasks import reference_mesh
+    from isobench.metrics.reference import reference_field
+    path = None
+    if not args.no_cache:
+        from isobench.methods.defaults import user_cache_dir
+        root = Path(args.cache_dir) if args.cache_dir else user_cache_dir() / "score"
+        ident = volume_identity_of(args.volume, vol.shape, parse_spacing(args), d,
+                                   args.prefilter, args.invert)
+        path = Cache(root).reference_path(reference_key(ident, iso, kind, ref_factor))
+    full_values = None if full is None else full.values
+    name = Path(args.volume).name
+    fine = int(vol.values.size) * ref_factor ** 3
+    if path is not None and path.exists():
+        text = f"reading the cached reference of {name} ({path})"
+    else:
+        est, source = reference_estimate(fine)
+        text = (f"building the reference of {name} ({kind}, {ref_factor}x finer grid of "
+                f"{fine / 1e6:.1f} M voxels: ~{est:.0f} s, {source})")
+    t0 = time.perf_counter()
+    with prog.step(text):
+        mesh, cached = reference_mesh(path, vol, iso, kind, ref_factor,
+                                      lambda: reference_field(kind, vol, fld, full_values, d),
+                                      full_values, d)
+    if cached:
+        prog.say(f"reused the cached reference of {name}: loaded in "
+                 f"{time.perf_counter() - t0:.1f} s (built in {mesh.build_s:.1f} s)")
+    else:
+        remember_reference_rate(mesh.build_s / fine)
+        prog.say(f"built the reference of {name} in {mesh.build_s:.1f} s" +
+                 (f"; cached in {path.parent}" if path is not None else ""))
+    return mesh
+
+
+#: The reference build's rate (seconds per voxel of its fine grid) remembered in the task
+#: costs (:func:`bench.study.progress.costs_path`).
+REFERENCE_RATE_KEY = "reference|rate"
+
+
+def reference_estimate(fine_voxels: int) -> tuple[float, str]:
+    """``(seconds, whence)``: the expected build time of a reference over ``fine_voxels``,
+    from the rate of the last build on this machine, else the prior rate
+    (:data:`bench.study.progress.REFERENCE_S_PER_VOXEL`) stated as such."""
+    from isobench.bench.study.progress import REFERENCE_S_PER_VOXEL, costs_path, read_costs
+    rate = read_costs(costs_path()).get(REFERENCE_RATE_KEY)
+    if rate is not None and rate > 0:
+        return rate * fine_voxels, "at the rate of the last build on this machine"
+    return (REFERENCE_S_PER_VOXEL * fine_voxels,
+            f"estimated at {REFERENCE_S_PER_VOXEL * 1e6:g} us per voxel")
+
+
+def remember_reference_rate(rate: float) -> None:
+    from isobench.bench.study.progress import costs_path, write_costs
+    write_costs(costs_path(), {REFERENCE_RATE_KEY: float(rate)})
 
 
 def _run_external(args, program, vol, iso, view, mesh, entry):
@@ -244,20 +324,31 @@ def _run_external(args, program, vol, iso, view, mesh, entry):
     return s
 
 
-def _run(args, keep_frames: bool):
+def _run(args, keep_frames: bool, command: str = "isobench score"):
+    from isobench.bench.study.progress import Progress
     from isobench.bench.study.scoring import score
 
-    vol, fld, iso, view, mesh, entry = _setup(args)
-    program = external_program(args) if hasattr(args, "external") else None
-    if program is not None:
-        return _run_external(args, program, vol, iso, view, mesh, entry)
-    s = score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
-              axis=args.axis, factor=args.factor, solver=args.solver,
-              precision=args.precision, skip=not args.no_skip, ref_factor=mesh.ref_factor,
-              reference=mesh, keep_frames=keep_frames, repeats=getattr(args, "repeats", 1),
-              gradient=args.gradient, **args.params)
+    prog = Progress([], enabled=not args.quiet, prefix=command)
+    try:
+        vol, fld, iso, view, mesh, entry = _setup(args, prog)
+        program = external_program(args) if hasattr(args, "external") else None
+        if program is not None:
+            with prog.step(f"running {program.label} on {args.frames} frame(s)"):
+                return _run_external(args, program, vol, iso, view, mesh, entry)
+        repeats = getattr(args, "repeats", 1)
+        with prog.step(f"rendering {args.resample}/{args.trace} and the reference: "
+                       f"{args.frames} frame(s) x {repeats} pass(es), then scoring"):
+            s = score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
+                      axis=args.axis, factor=args.factor, solver=args.solver,
+                      precision=args.precision, skip=not args.no_skip,
+                      ref_factor=mesh.ref_factor, reference=mesh, keep_frames=keep_frames,
+                      repeats=repeats, gradient=args.gradient, **args.params)
+    finally:
+        prog.close()
     s.timings["reference_build_s"] = mesh.build_s
     s.params["reference"] = f"{entry['kind']}: {entry['built_from']}"
+    if args.invert:
+        s.params["invert"] = True
     s.reference = entry
     return s
 
@@ -376,7 +467,7 @@ def run_animate(args) -> int:
         write_srgb8_png,
     )
     out = output_dir(args.output)
-    s = _run(args, keep_frames=True)
+    s = _run(args, keep_frames=True, command="isobench animate")
     with atomic_dir(out) as tmp:
         seqs = {"method": [], "reference": [], "error": [], "sobel": []}
         for t, f in enumerate(s.frames):

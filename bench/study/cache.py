@@ -1,8 +1,9 @@
 """The study's cache: content-addressed entries keyed by the code, the volume and the scene.
 
 Everything is cached by content under ``cache_dir`` (default ``OUT/.cache``): the reference
-mesh under a hash of (code version, volume identity with its decimation and prefilter, iso,
-reference kind, ref_factor); the
+mesh under a hash of (code version, volume identity with its spacing, decimation and
+prefilter, iso, reference kind, ref_factor: :func:`reference_key`, which ``isobench score``
+shares, so a ``score --cache-dir OUT/.cache`` reuses the run's reference); the
 reference frames under that plus the camera path and image size; a finished record (and its
 pictures) under that plus the method and its parameters and the metrics. The *code version* is
 a hash of the source of ``methods/``, ``metrics/`` and the parts of ``bench/`` that shape
@@ -101,23 +102,39 @@ def _file_sha(path: str, mtime: float, size: int) -> str:
 def volume_identity(scene: Scene) -> str:
     """The phantom's name and shape, or the SHA-256 of the volume file (and spacing, and the
     decimation and prefilter that make S of it)."""
+    return volume_identity_of(scene.volume, scene.shape, scene.spacing, scene.decimate,
+                              scene.prefilter)
+
+
+def volume_identity_of(volume: str, shape=None, spacing=None, decimate: int = 1,
+                       prefilter: str = "none", invert: bool = False) -> str:
+    """:func:`volume_identity` of a volume source (a phantom or known name, or a file path)
+    read with ``shape`` (phantoms), ``spacing`` (None: the file's), ``decimate``,
+    ``prefilter`` and ``invert`` (the volume negated; not a scene key)."""
     from isobench.bench.volumes.phantoms import PHANTOMS
     from isobench.bench.volumes.sources import KNOWN_VOLUMES, data_root
-    if scene.volume in PHANTOMS:
-        shape = scene.shape or PHANTOMS[scene.volume].default_shape
-        return f"phantom:{scene.volume}:{list(shape)}"
-    if scene.volume in KNOWN_VOLUMES:
-        path = data_root() / KNOWN_VOLUMES[scene.volume].path
+    tail = ":invert" if invert else ""
+    if volume in PHANTOMS:
+        shape = shape or PHANTOMS[volume].default_shape
+        return f"phantom:{volume}:{[int(n) for n in shape]}{tail}"
+    if volume in KNOWN_VOLUMES:
+        path = data_root() / KNOWN_VOLUMES[volume].path
     else:
-        path = Path(scene.volume)
+        path = Path(volume)
     st = path.stat()
-    return (f"file:{_file_sha(str(path), st.st_mtime, st.st_size)}:{scene.spacing}"
-            f":decimate={scene.decimate}:prefilter={scene.prefilter}")
+    spacing = None if spacing is None else tuple(float(x) for x in spacing)
+    return (f"file:{_file_sha(str(path), st.st_mtime, st.st_size)}:{spacing}"
+            f":decimate={int(decimate)}:prefilter={prefilter}{tail}")
+
+
+def reference_key(identity: str, iso: float, kind: str, ref_factor: int) -> str:
+    """The reference mesh's cache key: the code, the volume's identity
+    (:func:`volume_identity_of`), the isovalue, the reference kind and its refinement."""
+    return _digest("mesh", code_version(), identity, float(iso), kind, int(ref_factor))
 
 
 def mesh_key(scene: Scene) -> str:
-    return _digest("mesh", code_version(), volume_identity(scene), scene.iso, scene.reference,
-                   scene.ref_factor)
+    return reference_key(volume_identity(scene), scene.iso, scene.reference, scene.ref_factor)
 
 
 def refframes_key(scene: Scene) -> str:
@@ -142,7 +159,11 @@ class Cache:
         return self.root / kind / key
 
     def mesh_path(self, scene) -> Path:
-        return self.root / "reference" / f"{mesh_key(scene)}.npz"
+        return self.reference_path(mesh_key(scene))
+
+    def reference_path(self, key: str) -> Path:
+        """The reference mesh entry of :func:`reference_key` ``key``."""
+        return self.root / "reference" / f"{key}.npz"
 
     def refframes_dir(self, scene) -> Path:
         return self.dir("refframes", refframes_key(scene))

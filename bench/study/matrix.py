@@ -16,7 +16,6 @@ import json
 import os
 import re
 import shutil
-import sys
 import time
 from pathlib import Path
 
@@ -165,25 +164,38 @@ def _batches(n: int, size: int | None) -> list[tuple[int, ...]]:
     return [tuple(range(a, min(n, a + size))) for a in range(0, n, size)]
 
 
-class _Progress:
-    def __init__(self, total: int, enabled: bool):
-        self.bar = None
-        if enabled and total:
-            from tqdm import tqdm
-            self.bar = tqdm(total=total, unit="task", file=sys.stderr, dynamic_ncols=True,
-                            desc="isobench run")
+def task_infos(need_ref: dict, frame_tasks: list, todo: list) -> list:
+    """The :class:`bench.study.progress.TaskInfo` of every task of a run, in the order they
+    are submitted: the references, the renders (passes interleaved), the scoring."""
+    from isobench.bench.study.progress import TaskInfo, prior_seconds
 
-    def stage(self, name: str):
-        if self.bar is not None:
-            self.bar.set_postfix_str(name)
+    def where(sc):
+        w, h = sc.size
+        vol = scene_volume(sc)
+        return f"{sc.name}@{w}x{h}", int(vol.values.size), w * h
 
-    def tick(self, *_):
-        if self.bar is not None:
-            self.bar.update(1)
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
+    out = []
+    for sc in need_ref.values():
+        key, vox, px = where(sc)
+        out.append(TaskInfo("reference", key, "", False, 1,
+                            prior_seconds("reference", vox, px, sc.frames,
+                                          ref_factor=sc.ref_factor),
+                            f"building the reference of {sc.name}"))
+    for sc, m, batch, rep in frame_tasks:
+        key, vox, px = where(sc)
+        part = "" if len(batch) == sc.frames else f", frames {batch[0]}-{batch[-1]}"
+        out.append(TaskInfo("frames", key, m.label, rep > 0, len(batch),
+                            prior_seconds("frames", vox, px, len(batch), resample=m.resample,
+                                          factor=m.factor, mesh=m.kind == "mesh",
+                                          later_pass=rep > 0),
+                            f"rendering {m.label} on {sc.name} (pass {rep + 1}/{sc.repeats}"
+                            f"{part})"))
+    for sc, m, _, _ in todo:
+        key, vox, px = where(sc)
+        out.append(TaskInfo("finish", key, m.label, False, sc.frames,
+                            prior_seconds("finish", vox, px, sc.frames),
+                            f"scoring {m.label} on {sc.name} and drawing its pictures"))
+    return out
 
 
 def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
@@ -237,7 +249,6 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
                 report, command, t_start, load, history) -> dict:
     import tempfile
 
-    from isobench.reports.schema import validate
     tmp_cache = None
     if not use_cache:
         tmp_cache = tempfile.mkdtemp(prefix=".isobench-", dir=out_dir)
@@ -264,85 +275,122 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
                        for sc, m, _, _ in todo if rep < sc.repeats
                        for b in _batches(sc.frames, frame_batch)]
         n_tasks = len(need_ref) + len(frame_tasks) + len(todo)
-        prog = _Progress(n_tasks, progress)
+        from isobench.bench.study.progress import Progress, costs_path
+        prog = Progress(task_infos(need_ref, frame_tasks, todo), progress,
+                        remember=costs_path() if use_cache else None)
         try:
-            prog.stage("reference")
+            if todo:
+                prog.say(f"{len(jobs) - len(todo)} of {len(jobs)} records cached; {n_tasks} "
+                         f"tasks to run ({len(need_ref)} references, {len(frame_tasks)} "
+                         f"renders in {passes} passes, {len(todo)} scorings)")
+            else:
+                prog.say(f"all {len(jobs)} records cached ({cache_root}); copying their "
+                         f"pictures and writing the report")
             refs = dict(zip(need_ref, executor.map(
-                task_reference, [(sc, cache_root) for sc in need_ref.values()], prog.tick)))
+                task_reference, [(sc, cache_root) for sc in need_ref.values()],
+                prog.callback(0))))
             for sc in scenes:
                 if sc.name not in refs:
                     refs[sc.name] = task_reference(sc, cache_root)     # cached: instant
-            prog.stage("render")
             batch_results = executor.map(
                 task_frames, [(sc, m, b, refs[sc.name]["path"], rep)
                               for sc, m, b, rep in frame_tasks],
-                prog.tick)
+                prog.callback(len(need_ref)))
             grouped: dict[tuple, list] = {}
             for (sc, m, _, _), res in zip(frame_tasks, batch_results):
                 grouped.setdefault((sc.name, m.label), []).append(res)
-            prog.stage("score")
             finished = executor.map(
                 task_finish, [(sc, m, grouped[(sc.name, m.label)], refs[sc.name]["path"],
-                               str(d)) for sc, m, d, _ in todo], prog.tick)
+                               str(d)) for sc, m, d, _ in todo],
+                prog.callback(len(need_ref) + len(frame_tasks)))
+        except BaseException:
+            prog.close()
+            raise
+        prog.end_tasks()
+        try:
+            return _write_outputs(scenes, jobs, todo, finished, refs, out_dir, prog, report,
+                                  history, {"t_start": t_start, "n_tasks": n_tasks,
+                                            "executor": executor, "command": command,
+                                            "cache": cache_root if use_cache else None,
+                                            "load": load})
         finally:
             prog.close()
+    finally:
+        if tmp_cache is not None:
+            shutil.rmtree(tmp_cache, ignore_errors=True)
+
+
+def _write_outputs(scenes, jobs, todo, finished, refs, out_dir: Path, prog, report, history,
+                   run: dict) -> dict:
+    """The records into the cache, the pictures and difference maps into ``out_dir/images``,
+    results.json and .csv, the history and the report, each stage said by ``prog``."""
+    from isobench.reports.schema import json_safe, validate
+    with prog.step(f"writing {len(todo)} records into the cache and copying the pictures of "
+                   f"{len(jobs)} methods"):
         computed = {}
         for (sc, m, d, _), rec in zip(todo, finished):
             rec["key"] = record_key(sc, m)
-            from isobench.reports.schema import json_safe
             computed[str(d)] = json_safe(rec)
             write_json_entry(d / "record.json", computed[str(d)])
         records = [rec if rec is not None else computed[str(d)] for _, _, d, rec in jobs]
-        # pictures into out_dir/images
-        assets = {"scenes": {}}
-        views = {}
-        for sc in scenes:
-            img_dir = out_dir / "images" / slug(sc.name)
-            img_dir.mkdir(parents=True, exist_ok=True)
-            ref_dir = Path(refs[sc.name]["path"])
-            entry = {"reference": {}, "methods": {},
-                     "scales": dict(refs[sc.name]["stats"]["scales"])}
-            for name in REFERENCE_ASSETS:
-                entry["reference"][name.split(".")[0]] = _copy(ref_dir / name, img_dir / name,
-                                                               out_dir)
-            for s2, m, d, _ in jobs:
-                if s2 is not sc:
-                    continue
-                sub = img_dir / slug(m.label)
-                sub.mkdir(exist_ok=True)
-                entry["methods"][m.label] = {n.split(".")[0]: _copy(d / n, sub / n, out_dir)
-                                             for n in RECORD_ASSETS}
+        entries = {sc.name: _copy_pictures(sc, jobs, refs, out_dir) for sc in scenes}
+    assets = {"scenes": {}}
+    views = {}
+    for sc in scenes:
+        entry = entries[sc.name]
+        img_dir = out_dir / "images" / slug(sc.name)
+        with prog.step(f"redrawing the difference maps of {sc.name} on one scale over its "
+                       f"methods, choosing its zoom window"):
             scene_scaled_maps(entry, [(d, img_dir / slug(m.label)) for s2, m, d, _ in jobs
-                                       if s2 is sc])
-            assets["scenes"][sc.name] = entry
+                                      if s2 is sc])
             views[sc.name] = scene_views_info(sc, entry, out_dir)
+        assets["scenes"][sc.name] = entry
+    with prog.step("writing results.json and results.csv (with the machine's environment)"):
         results = {
             "schema": "isobench.results", "schema_version": _schema_version(),
             "generated": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
             "isobench_version": _version(), "code_version": code_version(), "paper": PAPER,
             "environment": environment(),
-            "run": {"wall_s": time.perf_counter() - t_start, "tasks": n_tasks,
+            "run": {"wall_s": time.perf_counter() - run["t_start"], "tasks": run["n_tasks"],
                     "cached_records": len(jobs) - len(todo), "computed_records": len(todo),
-                    "executor": executor.describe(), "command": command,
-                    "cache": cache_root if use_cache else None, "load": load.result()},
+                    "executor": run["executor"].describe(), "command": run["command"],
+                    "cache": run["cache"], "load": run["load"].result()},
             "scenes": [{**scene_info(sc, refs[sc.name]["stats"]), **views[sc.name]}
                        for sc in scenes],
             "catalog": catalog(), "records": records}
-        from isobench.reports.schema import json_safe
         results = json_safe(results)
         validate(results)
         write_results(out_dir, results)
-        series = None
-        if history is not None:
+    series = None
+    if history is not None:
+        with prog.step(f"appending the run to the history {history}"):
             from isobench.bench.study.history import record_and_series
             series = record_and_series(results, Path(history))
-        if report:
-            from isobench.reports.html import render_report
-            render_report(results, assets, out_dir, history=series)
-        return results
-    finally:
-        if tmp_cache is not None:
-            shutil.rmtree(tmp_cache, ignore_errors=True)
+    if report:
+        from isobench.reports.html import render_report
+        render_report(results, assets, out_dir, history=series,
+                      on_stage=lambda text: prog.say(f"writing the report: {text}",
+                                                     stage=True))
+    return results
+
+
+def _copy_pictures(sc: Scene, jobs, refs, out_dir: Path) -> dict:
+    """Copy a scene's reference and method pictures from the cache into
+    ``out_dir/images/SCENE``; returns the scene's assets entry (paths relative to out_dir)."""
+    img_dir = out_dir / "images" / slug(sc.name)
+    img_dir.mkdir(parents=True, exist_ok=True)
+    ref_dir = Path(refs[sc.name]["path"])
+    entry = {"reference": {}, "methods": {}, "scales": dict(refs[sc.name]["stats"]["scales"])}
+    for name in REFERENCE_ASSETS:
+        entry["reference"][name.split(".")[0]] = _copy(ref_dir / name, img_dir / name, out_dir)
+    for s2, m, d, _ in jobs:
+        if s2 is not sc:
+            continue
+        sub = img_dir / slug(m.label)
+        sub.mkdir(exist_ok=True)
+        entry["methods"][m.label] = {n.split(".")[0]: _copy(d / n, sub / n, out_dir)
+                                     for n in RECORD_ASSETS}
+    return entry
 
 
 def _copy(src: Path, dst: Path, root: Path) -> str:

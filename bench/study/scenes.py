@@ -16,7 +16,8 @@ key                 meaning (default)
 ``spacing``         files and known volumes: override [dz, dy, dx] (the file's)
 ``iso``             the isovalue (a phantom's or known volume's default isovalue; required
                     for files)
-``size``            image size: W, [W, H] or "WxH" (160)
+``size``            image size: W, [W, H] or "WxH" (256: :data:`methods.defaults.DEFAULT_SIZE`,
+                    the default of every command)
 ``factor``          T factor of the ray-cast methods (2, the paper's Nyquist factor)
 ``methods``         "all" or a list of method strings (below) ("all")
 ``metrics``         "all" or a list of metric keys of :data:`reports.schema.METRIC_KEYS`;
@@ -78,6 +79,7 @@ from isobench.bench.study.animation import AXES, check_frames
 from isobench.bench.study.scoring import METRIC_KEYS
 from isobench.bench.study.spread import DEFAULT_REPEATS
 from isobench.methods import registry
+from isobench.methods.defaults import DEFAULT_SIZE as DEFAULT_IMAGE_SIDE
 from isobench.methods.errors import InputError
 from isobench.methods.tgrid import DEFAULT_FACTOR
 from isobench.methods.view import MAX_IMAGE_SIDE, parse_size
@@ -87,7 +89,7 @@ from isobench.metrics.reference import DEFAULT_REF_FACTOR
 DEFAULT_SCENES = ("marschner-lobb", "skull", "cthead")
 DATA_FRAMES = 6
 DEFAULT_DECIMATE = 2
-DEFAULT_SIZE = (160, 160)
+DEFAULT_SIZE = (DEFAULT_IMAGE_SIDE, DEFAULT_IMAGE_SIDE)
 MESH = ("marching-cubes", "embree")
 #: the resample name of an external method (its trace is the program's name; bench.study.external)
 EXTERNAL = "external"

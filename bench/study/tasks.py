@@ -154,26 +154,33 @@ def check_scene(scene: Scene) -> None:
 
 def _reference_mesh(scene: Scene, cache: Cache):
     """The scene's ReferenceMesh, from the cache or built (and cached)."""
+    full = scene_full_volume(scene)
+    return reference_mesh(cache.mesh_path(scene), scene_volume(scene), scene.iso,
+                          scene.reference, scene.ref_factor, lambda: scene_field(scene),
+                          None if full is None else full.values, scene.decimate)
+
+
+def reference_mesh(path, vol, iso: float, kind: str, ref_factor: int, field, full=None,
+                   decimate: int = 1):
+    """``(mesh, cached)``: the reference mesh of S ``vol`` at ``iso`` from the verified cache
+    entry ``path`` (:func:`bench.study.cache.read_npz_entry`), else built with
+    :func:`metrics.reference.reference_for` (``kind``, ``ref_factor``, the full-resolution
+    values ``full`` of a decimated S) and written there (``path`` None: built, not cached).
+    ``field()`` returns the reference's field (:func:`metrics.reference.reference_field`)."""
     from isobench.metrics.reference import DEFAULT_NEWTON_STEPS, ReferenceMesh, reference_for
-    vol = scene_volume(scene)
-    path = cache.mesh_path(scene)
-    z = read_npz_entry(path)           # verified: a bad entry is None (and rebuilt)
+    z = read_npz_entry(path) if path is not None else None   # a bad entry is None: rebuilt
     if z is not None:
-        fld = scene_field(scene)
         stats = json.loads(str(z["stats"]))
         mesh = ReferenceMesh.from_arrays(z["vertices"], z["triangles"], z["normals"], vol,
-                                         scene.iso, scene.ref_factor, fld,
-                                         DEFAULT_NEWTON_STEPS, z["cap"],
-                                         float(stats["build_s"]), stats)
+                                         iso, ref_factor, field(), DEFAULT_NEWTON_STEPS,
+                                         z["cap"], float(stats["build_s"]), stats)
         return mesh, True
-    full = scene_full_volume(scene)
-    fld = scene_field(scene) if scene.reference == "analytic" else None
-    mesh = reference_for(vol, scene.iso, fld,
-                         scene.ref_factor, kind=scene.reference,
-                         full=None if full is None else full.values, decimate=scene.decimate)
+    mesh = reference_for(vol, iso, field() if kind == "analytic" else None, ref_factor,
+                         kind=kind, full=full, decimate=decimate)
     stats = {k: (list(v) if isinstance(v, tuple) else v) for k, v in mesh.stats.items()}
-    _save_npz(path, vertices=mesh.vertices, triangles=mesh.triangles, normals=mesh.normals,
-              cap=mesh.cap, stats=json.dumps(stats))
+    if path is not None:
+        _save_npz(path, vertices=mesh.vertices, triangles=mesh.triangles,
+                  normals=mesh.normals, cap=mesh.cap, stats=json.dumps(stats))
     return mesh, False
 
 

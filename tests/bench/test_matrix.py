@@ -218,7 +218,7 @@ def test_default_scenes_and_all_methods(monkeypatch, capsys, tmp_path):
         cr = s.method("catmull-rom/tricubic")
         assert set(cr.series) == {"matrix", "factor"}
         assert len(set(labels)) == len(labels)
-        assert s.frames >= 6 and s.size == (160, 160)
+        assert s.frames >= 6 and s.size == (256, 256)          # methods.defaults.DEFAULT_SIZE
 
 
 def test_parse_method_strings():
