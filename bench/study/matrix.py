@@ -167,7 +167,7 @@ def _batches(n: int, size: int | None) -> list[tuple[int, ...]]:
 def task_infos(need_ref: dict, frame_tasks: list, todo: list) -> list:
     """The :class:`bench.study.progress.TaskInfo` of every task of a run, in the order they
     are submitted: the references, the renders (passes interleaved), the scoring."""
-    from isobench.bench.study.progress import TaskInfo, prior_seconds
+    from isobench.bench.study.progress import FIRST_PASS, TaskInfo, prior_seconds
 
     def where(sc):
         w, h = sc.size
@@ -189,7 +189,7 @@ def task_infos(need_ref: dict, frame_tasks: list, todo: list) -> list:
                                           factor=m.factor, mesh=m.kind == "mesh",
                                           later_pass=rep > 0),
                             f"rendering {m.label} on {sc.name} (pass {rep + 1}/{sc.repeats}"
-                            f"{part})"))
+                            f"{part})", FIRST_PASS if m.kind == "raycast" else 1.0))
     for sc, m, _, _ in todo:
         key, vox, px = where(sc)
         out.append(TaskInfo("finish", key, m.label, False, sc.frames,

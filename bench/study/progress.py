@@ -6,8 +6,10 @@ and no silence of more than a few seconds (issue 16, item 7; issue 14, item 4).
 1. this run's completed tasks of the same *group* (kind, scene at its image size, method, first
    pass or a later one): their mean seconds per frame times the task's frames;
 2. a later pass whose group has none done yet: this run's first pass of that method times the
-   median ratio later pass / first pass over the methods that have both (1 before any: the
-   first pass also measures the resampling error and loads the kernels, so it is the dearer);
+   median ratio later pass / first pass over the methods that have both, before any the
+   task's prior ratio ``1 / first_pass`` (a ray-cast method's first pass also measures the
+   resampling error and loads the kernels: :data:`FIRST_PASS` times a later one, measured;
+   the mesh is built anew in every pass: 1);
 3. the last run on this machine: the seconds per frame of the group remembered in
    :func:`costs_path` (``task_costs.json`` in the user's cache), times this run's median ratio
    measured / remembered over the groups done so far (the machine's load today);
@@ -49,12 +51,14 @@ COSTS_FILE = "task_costs.json"
 #: machine under its usual load (a starting point only: the run replaces them by what it
 #: measures). Per frame of a ray-cast method: FRAME_S_FIXED + the resampler's seconds per
 #: voxel of T (sparse T touches part of it) + TRACE_S_PER_PIXEL per pixel; the first pass
-#: costs FIRST_PASS times a later one (it also measures the resampling error).
+#: costs FIRST_PASS times a later one (it also measures the resampling error and loads the
+#: kernels: the median over the methods of a default run of marschner-lobb and skull was
+#: about 4, from 1.6 for catmull-rom/tricubic at factor 1 to 10 for Hardy).
 RESAMPLE_S_PER_VOXEL = {"trilinear": 50e-9, "catmull-rom": 60e-9, "hardy": 250e-9}
 RESAMPLE_S_DEFAULT = 100e-9
 TRACE_S_PER_PIXEL = 1.5e-6
 FRAME_S_FIXED = 0.1
-FIRST_PASS = 2.0
+FIRST_PASS = 4.0
 #: The mesh competitor's build (marching cubes, normals, Embree) per voxel of the meshed grid;
 #: the reference's (with its Newton polish and cap) per voxel of its fine grid.
 MESH_S_PER_VOXEL = 5e-6
@@ -69,7 +73,8 @@ class TaskInfo:
     """One task of a run as the progress sees it: ``kind`` (reference, frames, finish), the
     ``scene`` (its name at its image size), the ``method`` label ("" for a reference), whether
     it is a ``later_pass``, its ``frames`` (the unit its cost is remembered per: 1 for a
-    reference, whose cost is its mesh), the ``prior`` seconds and the ``label`` in words."""
+    reference, whose cost is its mesh), the ``prior`` seconds, the ``label`` in words and
+    the prior ratio of the ``first_pass``'s cost to a later pass's."""
 
     kind: str
     scene: str
@@ -78,6 +83,7 @@ class TaskInfo:
     frames: int
     prior: float
     label: str
+    first_pass: float = 1.0
 
     @property
     def group(self) -> str:
@@ -184,7 +190,7 @@ class CostModel:
                 out.append(per[t.group] * t.frames)
             elif t.later_pass and t.group.replace("|later", "|first") in per:
                 out.append(per[t.group.replace("|later", "|first")] * t.frames *
-                           (later if later is not None else 1.0))
+                           (later if later is not None else 1.0 / t.first_pass))
             elif t.group in self.remembered:
                 out.append(self.remembered[t.group] * t.frames * (hist or 1.0))
             else:
