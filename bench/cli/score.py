@@ -14,6 +14,14 @@ neutral quintic B-spline of the volume; ``--reference catmull-rom`` (the catmull
 tricubic methods' own interpolant) only when asked for. The camera defaults to the volume's own
 (``isobench phantoms``; 30, 20, 0 for a file), the isovalue to a phantom's or known volume's.
 
+*The reference cache*: the mesh is kept under ``--cache-dir`` (default ``score/`` in the
+user's cache, :func:`methods.defaults.user_cache_dir`) with the key ``run`` uses
+(:func:`bench.study.cache.reference_key`), so a second ``score`` of the same volume, isovalue
+and reference reads it instead of building it; both say which on stderr (a build with its
+expected time, :func:`reference_estimate`), and a heartbeat line names a stage that runs
+long (:mod:`bench.study.progress`; ``-q``: none). ``--invert`` negates the volume, the
+isovalue and a phantom's analytic field (:class:`NegatedField`).
+
 ``score --json`` prints one JSON object: ``params`` (the scene and method), ``reference``
 (``kind``, ``built_from`` in words and ``shape``: the shape of the data the reference was built
 from), ``metrics`` (exactly :data:`bench.study.scoring.METRIC_KEYS`), ``details`` (further

@@ -15,7 +15,8 @@ and no silence of more than a few seconds (issue 16, item 7; issue 14, item 4).
    measured / remembered over the groups done so far (the machine's load today);
 4. the prior model :func:`prior_seconds` (volume, T and image sizes, a per-resampler rate),
    times this run's median ratio measured / prior over the tasks of the same kind done so far
-   (else over all tasks done so far).
+   (none done yet: the prior itself; a ratio over other kinds misleads, since the first
+   passes cost several times the later ones).
 
 The ETA is the sum of the remaining tasks' expected costs less the time already spent since the
 last task finished (never below zero). A task's measured cost is the time between its end and
@@ -54,7 +55,7 @@ COSTS_FILE = "task_costs.json"
 #: costs FIRST_PASS times a later one (it also measures the resampling error and loads the
 #: kernels: the median over the methods of a default run of marschner-lobb and skull was
 #: about 4, from 1.6 for catmull-rom/tricubic at factor 1 to 10 for Hardy).
-RESAMPLE_S_PER_VOXEL = {"trilinear": 50e-9, "catmull-rom": 60e-9, "hardy": 250e-9}
+RESAMPLE_S_PER_VOXEL = {"trilinear": 50e-9, "catmull-rom": 60e-9, "hardy": 1.5e-6}
 RESAMPLE_S_DEFAULT = 100e-9
 TRACE_S_PER_PIXEL = 1.5e-6
 FRAME_S_FIXED = 0.1
@@ -178,9 +179,8 @@ class CostModel:
                               for g in per if g.endswith("|later")
                               and g.replace("|later", "|first") in per)
         hist = _median_ratio((per[g], self.remembered[g]) for g in per if g in self.remembered)
-        prior_all = _median_ratio((s, self.tasks[i].prior) for i, s in self.measured.items())
         prior = {k: _median_ratio((s, self.tasks[i].prior) for i, s in self.measured.items()
-                                  if self.tasks[i].kind == k) or prior_all
+                                  if self.tasks[i].kind == k)
                  for k in ("reference", "frames", "finish")}
         out = []
         for i, t in enumerate(self.tasks):
