@@ -214,6 +214,8 @@ def _setup(args, prog):
     w, h = parse_size(args.size)
     view = View(yaw, pitch, roll, w, h, zoom)
     check_frames(args.frames)
+    from isobench.bench.study.scoring import check_frames_memory
+    check_frames_memory(w, h, args.frames)
     if args.ref_factor is not None and not 1 <= args.ref_factor <= MAX_REF_FACTOR:
         raise InputError(f"--ref-factor: expected an integer in 1..{MAX_REF_FACTOR}, "
                          f"got {args.ref_factor}")
@@ -224,6 +226,8 @@ def _setup(args, prog):
     args.params = method_params(args, args.resample)
     vol, full, kind, d = truth(args, load(args))
     iso = volume_iso(args, vol)
+    if getattr(args, "external", None) is None:
+        _warm_up(args, vol, iso, view)
     fld = None
     if kind == "analytic":
         from isobench.bench.volumes.phantoms import get_phantom
@@ -237,6 +241,19 @@ def _setup(args, prog):
     entry = {"kind": kind, "built_from": built, "interpolant": interp,
              "shape": list(full.shape if full is not None else vol.shape)}
     return vol, fld, iso, view, mesh, entry
+
+
+def _warm_up(args, vol, iso, view) -> None:
+    """Check T's size for ``view`` and render an 8 x 8 image with the method before the
+    reference is built: a method that cannot render (its parameters, its T) fails at once,
+    and the kernels are loaded before any timed render (as ``run``'s tasks do)."""
+    from isobench.methods.render import render
+    from isobench.methods.tgrid import make_tgrid
+    from isobench.methods.view import View
+    make_tgrid(vol, view, args.factor, 4 if args.precision == "float32" else 8)
+    render(vol, iso, View(view.yaw, view.pitch, view.roll, 8, 8, view.zoom), args.resample,
+           args.trace, args.factor, args.solver, not args.no_skip, args.precision,
+           gradient=args.gradient, **args.params)
 
 
 class NegatedField:
