@@ -41,8 +41,16 @@ def test_expected_cost_by_group_then_later_ratio_then_history_then_prior():
     assert e[4] == pytest.approx(4.0 * 2 * 0.25)
     # this run / remembered over groups in both: a's 2 s/frame vs 1: x2
     assert e[5] == pytest.approx(0.5 * 3 * 2.0)
-    # no finish task done: the median ratio measured/prior over all tasks (4, 1, 8): 4
-    assert e[6] == pytest.approx(3.0 * 4.0)
+    # no finish task done: its prior as it is (other kinds' ratios do not carry over)
+    assert e[6] == pytest.approx(3.0)
+
+
+def test_a_later_pass_before_any_is_measured_is_the_first_over_its_prior_ratio():
+    first = _task(method="a", frames=1)
+    later = TaskInfo("frames", first.scene, "a", True, 1, 1.0, "x", first_pass=4.0)
+    m = CostModel([first, later])
+    m.done(0, 8.0)
+    assert m.expected()[1] == pytest.approx(2.0)
 
 
 def test_prior_is_per_kind_once_a_task_of_that_kind_is_done():
