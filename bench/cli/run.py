@@ -89,7 +89,7 @@ def _matrix_arguments(p) -> None:
                         "median and min-max (default: the scene's; 3)")
     p.add_argument("--frame-batch", type=_positive_int,
                    help="frames per render task (default: all frames of a method)")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
 
 
 def _run_args(p) -> None:
@@ -227,7 +227,7 @@ def _check_args(p) -> None:
     p.add_argument("-o", "--output", metavar="DIR",
                    help="keep the run's results and report here (default: a temporary folder)")
     p.add_argument("--all", action="store_true", help="list every comparison, not only moves")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress lines on stderr")
     add_history_arguments(p, "default: history.sqlite in --cache-dir, else in the user's "
                              "cache; given explicitly, each metric is also checked against "
                              "its recorded spread there")

@@ -325,8 +325,8 @@ def _write_outputs(scenes, jobs, todo, finished, refs, out_dir: Path, prog, repo
     """The records into the cache, the pictures and difference maps into ``out_dir/images``,
     results.json and .csv, the history and the report, each stage said by ``prog``."""
     from isobench.reports.schema import json_safe, validate
-    with prog.step(f"writing {len(todo)} records into the cache and copying the pictures of "
-                   f"{len(jobs)} methods"):
+    new = f"writing {len(todo)} records into the cache and c" if todo else "c"
+    with prog.step(f"{new}opying the pictures of {len(jobs)} methods"):
         computed = {}
         for (sc, m, d, _), rec in zip(todo, finished):
             rec["key"] = record_key(sc, m)
