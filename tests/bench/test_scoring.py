@@ -200,8 +200,9 @@ def test_cli_animate_failure_leaves_no_partial_output(tmp_path, monkeypatch, cap
     monkeypatch.setattr(cli_score, "write_animation", broken)
     out = tmp_path / "anim"
     rc = main(["animate", "sphere", "--size", "32", "--frames", "2", "--ref-factor", "2",
-               "-o", str(out)])
-    err = capsys.readouterr().err         # an OS error on the output: one line, exit 2
+               "-q", "-o", str(out)])
+    err = capsys.readouterr().err         # an OS error on the output: one line, exit 2 (-q: no
+    #                                       progress lines before it)
     assert rc == 2 and "disk full" in err and str(out) in err and err.count("\n") == 1
     assert list(tmp_path.iterdir()) == []
 
