@@ -58,7 +58,7 @@ def cached_reference(args, prog, vol, iso, kind, ref_factor, fld, full, d):
     if path is not None and path.exists():
         text = f"reading the cached reference of {name} ({path})"
     else:
-        est, source = reference_estimate(fine)
+        est, source = reference_estimate(fine, f"{name}|{kind}")
         text = (f"building the reference of {name} ({kind}, {ref_factor}x finer grid of "
                 f"{fine / 1e6:.1f} M voxels: ~{est:.0f} s, {source})")
     t0 = time.perf_counter()
@@ -70,29 +70,30 @@ def cached_reference(args, prog, vol, iso, kind, ref_factor, fld, full, d):
         prog.say(f"reused the cached reference of {name}: loaded in "
                  f"{time.perf_counter() - t0:.1f} s (built in {mesh.build_s:.1f} s)")
     else:
-        remember_reference_rate(mesh.build_s / fine)
+        remember_reference_rate(mesh.build_s / fine, f"{name}|{kind}")
         prog.say(f"built the reference of {name} in {mesh.build_s:.1f} s" +
                  (f"; cached in {path.parent}" if path is not None else ""))
     return mesh
 
 
 #: The reference build's rate (seconds per voxel of its fine grid) remembered in the task
-#: costs (:func:`bench.study.progress.costs_path`).
+#: costs (:func:`bench.study.progress.costs_path`), per volume and reference kind (the rate
+#: grows with the surface's area, so another volume's would mislead): ``PREFIX|NAME|KIND``.
 REFERENCE_RATE_KEY = "reference|rate"
 
 
-def reference_estimate(fine_voxels: int) -> tuple[float, str]:
-    """``(seconds, whence)``: the expected build time of a reference over ``fine_voxels``,
-    from the rate of the last build on this machine, else the prior rate
-    (:data:`bench.study.progress.REFERENCE_S_PER_VOXEL`) stated as such."""
+def reference_estimate(fine_voxels: int, volume: str) -> tuple[float, str]:
+    """``(seconds, whence)``: the expected build time of the reference of ``volume``
+    (``NAME|KIND``) over ``fine_voxels``, from the rate of its last build on this machine,
+    else the prior rate (:data:`bench.study.progress.REFERENCE_S_PER_VOXEL`) stated as such."""
     from isobench.bench.study.progress import REFERENCE_S_PER_VOXEL, costs_path, read_costs
-    rate = read_costs(costs_path()).get(REFERENCE_RATE_KEY)
+    rate = read_costs(costs_path()).get(f"{REFERENCE_RATE_KEY}|{volume}")
     if rate is not None and rate > 0:
-        return rate * fine_voxels, "at the rate of the last build on this machine"
+        return rate * fine_voxels, "at the rate of its last build on this machine"
     return (REFERENCE_S_PER_VOXEL * fine_voxels,
             f"estimated at {REFERENCE_S_PER_VOXEL * 1e6:g} us per voxel")
 
 
-def remember_reference_rate(rate: float) -> None:
+def remember_reference_rate(rate: float, volume: str) -> None:
     from isobench.bench.study.progress import costs_path, write_costs
-    write_costs(costs_path(), {REFERENCE_RATE_KEY: float(rate)})
+    write_costs(costs_path(), {f"{REFERENCE_RATE_KEY}|{volume}": float(rate)})

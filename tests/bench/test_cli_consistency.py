@@ -54,6 +54,7 @@ def test_score_builds_then_reuses_the_reference(tmp_path):
     first = _isobench(*argv, env=_env(tmp_path))
     assert "isobench score: building the reference of sphere (analytic" in first.stderr
     assert "~" in first.stderr.split("building the reference")[1].splitlines()[0]
+    assert "estimated at 1 us per voxel" in first.stderr        # nothing remembered yet
     assert list((tmp_path / "cache" / "reference").glob("*.npz"))
     second = _isobench(*argv, env=_env(tmp_path))
     assert "building the reference" not in second.stderr
@@ -62,7 +63,9 @@ def test_score_builds_then_reuses_the_reference(tmp_path):
     assert a["metrics"] == b["metrics"]
     # the estimate of the next build is this build's rate (remembered per machine)
     costs = json.loads((tmp_path / "user-cache" / "task_costs.json").read_text())
-    assert costs["reference|rate"] > 0
+    assert costs["reference|rate|sphere|analytic"] > 0
+    again = _isobench(*argv[:-3], "--no-cache", "--json", env=_env(tmp_path))
+    assert "at the rate of its last build on this machine" in again.stderr
     quiet = _isobench(*argv, "-q", env=_env(tmp_path))
     assert quiet.stderr == ""
 
