@@ -14,6 +14,14 @@ neutral quintic B-spline of the volume; ``--reference catmull-rom`` (the catmull
 tricubic methods' own interpolant) only when asked for. The camera defaults to the volume's own
 (``isobench phantoms``; 30, 20, 0 for a file), the isovalue to a phantom's or known volume's.
 
+*The reference cache*: the mesh is kept under ``--cache-dir`` (default ``score/`` in the
+user's cache, :func:`methods.defaults.user_cache_dir`) with the key ``run`` uses
+(:func:`bench.study.cache.reference_key`), so a second ``score`` of the same volume, isovalue
+and reference reads it instead of building it; both say which on stderr (a build with its
+expected time, :func:`bench.cli.reference.reference_estimate`), and a heartbeat line names a
+stage that runs long (:mod:`bench.study.progress`; ``-q``: none). ``--invert`` negates the
+volume, the isovalue and a phantom's analytic field (:class:`bench.cli.reference.NegatedField`).
+
 ``score --json`` prints one JSON object: ``params`` (the scene and method), ``reference``
 (``kind``, ``built_from`` in words and ``shape``: the shape of the data the reference was built
 from), ``metrics`` (exactly :data:`bench.study.scoring.METRIC_KEYS`), ``details`` (further
@@ -47,19 +55,21 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from isobench.bench.cli.reference import NegatedField, cached_reference, warm_up
 from isobench.bench.cli.render import (
+    add_image_arguments,
     add_method_arguments,
+    add_path_arguments,
     add_view_arguments,
     add_volume_arguments,
     finite_float,
     load,
     method_params,
     output_dir,
-    positive_float,
     view_defaults,
     volume_iso,
 )
-from isobench.bench.study.animation import AXES, check_frames
+from isobench.bench.study.animation import check_frames
 from isobench.bench.study.spread import DEFAULT_REPEATS
 from isobench.methods import registry
 from isobench.methods.defaults import GRADIENTS
@@ -73,22 +83,14 @@ MAX_REF_FACTOR = 16
 FRAME_MS = 80
 
 
-def _args(p, frames: int, size: str) -> None:
+def _args(p, frames: int) -> None:
     add_volume_arguments(p)
     p.add_argument("--iso", type=finite_float, default=None,
                    help="isovalue (default: the phantom's default isovalue; required for files)")
     add_method_arguments(p)
     add_view_arguments(p)
-    p.add_argument("--size", default=size, help=f"image size W or WxH (default {size})")
-    p.add_argument("--zoom", type=positive_float, default=None,
-                   help="magnification of the view (default: the volume's camera; 1 for a file: "
-                        "S's bounding sphere fills it)")
-    p.add_argument("--frames", type=int, default=frames,
-                   help=f"frames of the turntable path (default {frames})")
-    p.add_argument("--step", type=finite_float, default=1.0,
-                   help="degrees between frames (default 1)")
-    p.add_argument("--axis", choices=AXES, default="yaw",
-                   help="the angle the path turns (default yaw: a turntable)")
+    add_image_arguments(p)
+    add_path_arguments(p, frames)
     p.add_argument("--ref-factor", type=int, default=None,
                    help=f"reference mesh resolution relative to S (default {DEFAULT_REF_FACTOR}; "
                         f"--decimate D for decimated truth: the full-resolution samples)")
@@ -96,6 +98,14 @@ def _args(p, frames: int, size: str) -> None:
     p.add_argument("--gradient", choices=GRADIENTS, default=GRADIENTS[0],
                    help="shading normals: the tracer's interpolant (default) or central "
                         "differences of T")
+    p.add_argument("--cache-dir", default=None, metavar="DIR",
+                   help="reuse (or fill) the reference cache here: run's DIR/.cache shares "
+                        "its references (default: 'score' in the user's cache, "
+                        "~/.cache/isobench)")
+    p.add_argument("--no-cache", action="store_true",
+                   help="build the reference anew and do not keep it")
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress lines on stderr")
 
 
 def add_truth_arguments(p) -> None:
@@ -151,7 +161,7 @@ def external_program(args):
 
 
 def _score_args(p) -> None:
-    _args(p, 1, "256")
+    _args(p, 1)
     add_external_arguments(p)
     p.add_argument("--repeats", type=_repeats, default=DEFAULT_REPEATS,
                    help=f"render every frame this many times; timings are the median with "
@@ -160,7 +170,7 @@ def _score_args(p) -> None:
 
 
 def _animate_args(p) -> None:
-    _args(p, 24, "256")
+    _args(p, 24)
     p.add_argument("-o", "--output", required=True, help="output folder (new or empty)")
 
 
@@ -194,32 +204,38 @@ def truth(args, vol):
     return vol, None, kind, 1
 
 
-def _setup(args):
-    """Validate the arguments (cheap checks first), load the volume, decimate it and build the
-    reference: ``(S, fld, iso, view, reference mesh, reference entry)``."""
+def _setup(args, prog):
+    """Validate the arguments (cheap checks first), load the volume, decimate it and get the
+    reference (:func:`_reference`): ``(S, fld, iso, view, reference mesh, reference entry)``."""
     from isobench.bench.study.truth import reference_words
     from isobench.methods.view import View, parse_size
-    from isobench.metrics.reference import reference_for
 
     (yaw, pitch, roll), zoom = view_defaults(args)
     w, h = parse_size(args.size)
     view = View(yaw, pitch, roll, w, h, zoom)
     check_frames(args.frames)
+    from isobench.bench.study.scoring import check_frames_memory
+    check_frames_memory(w, h, args.frames)
     if args.ref_factor is not None and not 1 <= args.ref_factor <= MAX_REF_FACTOR:
         raise InputError(f"--ref-factor: expected an integer in 1..{MAX_REF_FACTOR}, "
                          f"got {args.ref_factor}")
+    if args.cache_dir is not None and args.no_cache:
+        raise InputError("--cache-dir, --no-cache: give one or the other")
     args.resample = registry.get_resampler(args.resample).name
     args.trace = registry.get_tracer(args.trace).name
     args.params = method_params(args, args.resample)
     vol, full, kind, d = truth(args, load(args))
     iso = volume_iso(args, vol)
+    if getattr(args, "external", None) is None:
+        warm_up(args, vol, iso, view)
     fld = None
     if kind == "analytic":
         from isobench.bench.volumes.phantoms import get_phantom
         fld = get_phantom(vol.meta["phantom"]).field(vol.shape)
+        if args.invert:
+            fld = NegatedField(fld)
     ref_factor = args.ref_factor or (d if kind == "decimated" else DEFAULT_REF_FACTOR)
-    mesh = reference_for(vol, iso, fld, ref_factor, kind=kind,
-                         full=None if full is None else full.values, decimate=d)
+    mesh = cached_reference(args, prog, vol, iso, kind, ref_factor, fld, full, d)
     built, interp = reference_words(kind, vol.shape, None if full is None else full.shape,
                                     vol.meta.get("source_shape"), d, args.prefilter)
     entry = {"kind": kind, "built_from": built, "interpolant": interp,
@@ -244,20 +260,31 @@ def _run_external(args, program, vol, iso, view, mesh, entry):
     return s
 
 
-def _run(args, keep_frames: bool):
+def _run(args, keep_frames: bool, command: str = "isobench score"):
+    from isobench.bench.study.progress import Progress
     from isobench.bench.study.scoring import score
 
-    vol, fld, iso, view, mesh, entry = _setup(args)
-    program = external_program(args) if hasattr(args, "external") else None
-    if program is not None:
-        return _run_external(args, program, vol, iso, view, mesh, entry)
-    s = score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
-              axis=args.axis, factor=args.factor, solver=args.solver,
-              precision=args.precision, skip=not args.no_skip, ref_factor=mesh.ref_factor,
-              reference=mesh, keep_frames=keep_frames, repeats=getattr(args, "repeats", 1),
-              gradient=args.gradient, **args.params)
+    prog = Progress([], enabled=not args.quiet, prefix=command)
+    try:
+        vol, fld, iso, view, mesh, entry = _setup(args, prog)
+        program = external_program(args) if hasattr(args, "external") else None
+        if program is not None:
+            with prog.step(f"running {program.label} on {args.frames} frame(s)"):
+                return _run_external(args, program, vol, iso, view, mesh, entry)
+        repeats = getattr(args, "repeats", 1)
+        with prog.step(f"rendering {args.resample}/{args.trace} and the reference: "
+                       f"{args.frames} frame(s) x {repeats} pass(es), then scoring"):
+            s = score(vol, fld, iso, args.resample, args.trace, view, args.frames, args.step,
+                      axis=args.axis, factor=args.factor, solver=args.solver,
+                      precision=args.precision, skip=not args.no_skip,
+                      ref_factor=mesh.ref_factor, reference=mesh, keep_frames=keep_frames,
+                      repeats=repeats, gradient=args.gradient, **args.params)
+    finally:
+        prog.close()
     s.timings["reference_build_s"] = mesh.build_s
     s.params["reference"] = f"{entry['kind']}: {entry['built_from']}"
+    if args.invert:
+        s.params["invert"] = True
     s.reference = entry
     return s
 
@@ -376,7 +403,7 @@ def run_animate(args) -> int:
         write_srgb8_png,
     )
     out = output_dir(args.output)
-    s = _run(args, keep_frames=True)
+    s = _run(args, keep_frames=True, command="isobench animate")
     with atomic_dir(out) as tmp:
         seqs = {"method": [], "reference": [], "error": [], "sobel": []}
         for t, f in enumerate(s.frames):
