@@ -284,7 +284,9 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
     params = [("volume", f"{scene['volume_name']} ({scene['volume']})"),
               ("S shape (z, y, x)", " × ".join(map(str, scene["shape"]))),
               ("spacing (dz, dy, dx)", ", ".join(fmt(x) for x in scene["spacing"])),
-              ("isovalue", fmt(scene["iso"])),
+              ("isovalue", fmt(scene["iso"]) if not scene.get("invert") else
+               f"{fmt(-scene['iso'])}, inverted: the solid is {{f < {fmt(-scene['iso'])}}} "
+               f"(S and the isovalue negated: {fmt(scene['iso'])})"),
               ("image", f"{scene['size'][0]} × {scene['size'][1]} px"),
               ("camera", f"rotate {', '.join(fmt(x) for x in cam['rotate'])}°, "
                          f"{cam['frames']} frames of {fmt(cam['step'])}° about {cam['axis']}, "

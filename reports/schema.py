@@ -198,6 +198,8 @@ SCENE_OPTIONAL: dict[str, str] = {
     "crop": "the report's zoom window [row, col, side] in image pixels: the scene's 'crop', "
             "else the window where the methods' L* disagree most",
     "commands": "{label: the shell command that reproduces the method on the scene}",
+    "invert": "true where the solid is {f < iso} of the volume's values: S and the isovalue "
+              "are negated (the scene's iso is the negated one)",
 }
 
 #: The fields of a scene's ``reference`` object.
@@ -403,6 +405,8 @@ def validate_scene(scene, where: str = ".scenes[?]") -> None:
             isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in crop)
             and crop[2] > 0):
         _fail(f"{where}.crop", f"expected [row, col, side] (integers >= 0), got {crop!r}")
+    if "invert" in scene and not isinstance(scene["invert"], bool):
+        _fail(f"{where}.invert", f"expected true or false, got {scene['invert']!r}")
     cmds = scene.get("commands")
     if cmds is not None and not (isinstance(cmds, dict) and all(
             isinstance(k, str) and isinstance(v, str) for k, v in cmds.items())):

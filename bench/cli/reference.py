@@ -22,20 +22,6 @@ def warm_up(args, vol, iso, view) -> None:
            gradient=args.gradient, **args.params)
 
 
-class NegatedField:
-    """``-f`` of a field ``f`` (value and gradient negated): a phantom's truth with
-    ``--invert``."""
-
-    def __init__(self, fld):
-        self.fld = fld
-
-    def value(self, points):
-        return -self.fld.value(points)
-
-    def gradient(self, points):
-        return -self.fld.gradient(points)
-
-
 def cached_reference(args, prog, vol, iso, kind, ref_factor, fld, full, d):
     """The reference mesh: from the cache (``--cache-dir``, default the user's; the key of
     :func:`bench.study.cache.reference_key`, shared with ``run``) or built, saying which and,

@@ -189,13 +189,9 @@ def parse_spacing(args):
 def load(args):
     """The command's volume (:func:`bench.volumes.sources.load_volume`) with ``--spacing``;
     with ``--invert`` its values negated (the solid {f < iso} becomes {-f > -iso})."""
-    from dataclasses import replace
-
-    from isobench.bench.volumes.sources import load_volume
+    from isobench.bench.volumes.sources import load_volume, negated
     vol = load_volume(args.volume, spacing=parse_spacing(args))
-    if getattr(args, "invert", False):
-        vol = replace(vol, values=-vol.values, meta={**vol.meta, "inverted": True})
-    return vol
+    return negated(vol) if getattr(args, "invert", False) else vol
 
 
 def output_path(text: str, suffixes: tuple[str, ...], what: str = "-o") -> Path:

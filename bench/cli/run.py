@@ -19,6 +19,7 @@ from isobench.bench.cli.history import (
     trend_rows,
 )
 from isobench.bench.cli.render import (
+    INVERT_HELP,
     SPACING_HELP,
     add_image_arguments,
     add_path_arguments,
@@ -68,6 +69,8 @@ def _matrix_arguments(p) -> None:
     p.add_argument("--spacing", metavar="DZ,DY,DX",
                    help=f"volumes on the command line: {SPACING_HELP} (a scene file: its "
                         f"'spacing' key)")
+    p.add_argument("--invert", action="store_true", default=None,
+                   help=f"{INVERT_HELP} (every scene; a scene file: its 'invert' key)")
     p.add_argument("--cache-dir", help="cache folder (default: DIR/.cache)")
     p.add_argument("--no-cache", action="store_true", help="neither read nor fill the cache")
     p.add_argument("--executor", choices=["in-process", "process", "dask"],
@@ -136,8 +139,8 @@ def overrides(args) -> dict:
             "rotate": list(parse_triplet(args.rotate)) if args.rotate else None,
             "factor": args.factor, "methods": args.methods, "sweeps": sweeps,
             "solver": args.solver, "precision": args.precision, "ref_factor": args.ref_factor,
-            "repeats": args.repeats, "external": getattr(args, "external", None) and
-            external_table(args)}
+            "repeats": args.repeats, "invert": args.invert,
+            "external": getattr(args, "external", None) and external_table(args)}
 
 
 def _executor(args):

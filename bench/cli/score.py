@@ -20,7 +20,7 @@ user's cache, :func:`methods.defaults.user_cache_dir`) with the key ``run`` uses
 and reference reads it instead of building it; both say which on stderr (a build with its
 expected time, :func:`bench.cli.reference.reference_estimate`), and a heartbeat line names a
 stage that runs long (:mod:`bench.study.progress`; ``-q``: none). ``--invert`` negates the
-volume, the isovalue and a phantom's analytic field (:class:`bench.cli.reference.NegatedField`).
+volume, the isovalue and a phantom's analytic field (:class:`bench.volumes.phantoms.NegatedField`).
 
 ``score --json`` prints one JSON object: ``params`` (the scene and method), ``reference``
 (``kind``, ``built_from`` in words and ``shape``: the shape of the data the reference was built
@@ -55,7 +55,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from isobench.bench.cli.reference import NegatedField, cached_reference, warm_up
+from isobench.bench.cli.reference import cached_reference, warm_up
 from isobench.bench.cli.render import (
     add_image_arguments,
     add_method_arguments,
@@ -233,6 +233,7 @@ def _setup(args, prog):
         from isobench.bench.volumes.phantoms import get_phantom
         fld = get_phantom(vol.meta["phantom"]).field(vol.shape)
         if args.invert:
+            from isobench.bench.volumes.phantoms import NegatedField
             fld = NegatedField(fld)
     ref_factor = args.ref_factor or (d if kind == "decimated" else DEFAULT_REF_FACTOR)
     mesh = cached_reference(args, prog, vol, iso, kind, ref_factor, fld, full, d)

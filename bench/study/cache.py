@@ -103,14 +103,14 @@ def volume_identity(scene: Scene) -> str:
     """The phantom's name and shape, or the SHA-256 of the volume file (and spacing, and the
     decimation and prefilter that make S of it)."""
     return volume_identity_of(scene.volume, scene.shape, scene.spacing, scene.decimate,
-                              scene.prefilter)
+                              scene.prefilter, scene.invert)
 
 
 def volume_identity_of(volume: str, shape=None, spacing=None, decimate: int = 1,
                        prefilter: str = "none", invert: bool = False) -> str:
     """:func:`volume_identity` of a volume source (a phantom or known name, or a file path)
     read with ``shape`` (phantoms), ``spacing`` (None: the file's), ``decimate``,
-    ``prefilter`` and ``invert`` (the volume negated; not a scene key)."""
+    ``prefilter`` and ``invert`` (the volume negated: ``--invert``, the scene key ``invert``)."""
     from isobench.bench.volumes.phantoms import PHANTOMS
     from isobench.bench.volumes.sources import KNOWN_VOLUMES, data_root
     tail = ":invert" if invert else ""

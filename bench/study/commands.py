@@ -27,8 +27,10 @@ def score_command(scene: Scene, method: MethodSpec) -> str:
                            f"{scene.size[0]}x{scene.size[1]}", "--frames", str(scene.frames),
                            "-o", "out-run"]) + f"  # row {method.label}"
     argv = ["isobench", "score", scene.volume]
-    if scene.iso is not None:
-        argv += ["--iso", _num(scene.iso)]
+    if scene.iso is not None:     # in the volume's own units: --invert negates it again
+        argv += ["--iso", _num(-scene.iso if scene.invert else scene.iso)]
+    if scene.invert:
+        argv.append("--invert")
     if scene.spacing is not None:
         argv += ["--spacing", ",".join(_num(x) for x in scene.spacing)]
     argv += ["--rotate", ",".join(_num(x) for x in scene.rotate), "--zoom", _num(scene.zoom),

@@ -150,7 +150,7 @@ def scene_info(scene: Scene, ref_stats: dict | None) -> dict:
             "reference_stats": {"triangles": (ref_stats or {}).get("triangles"),
                                 "build_s": (ref_stats or {}).get("build_s")},
             "methods": [m.label for m in scene.methods], "metrics": list(scene.metrics),
-            "sweeps": sweeps}
+            "sweeps": sweeps, **({"invert": True} if scene.invert else {})}
 
 
 def _reference_info(scene: Scene, vol) -> dict:

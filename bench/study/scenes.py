@@ -28,6 +28,10 @@ key                 meaning (default)
                     (2 for data; phantoms keep their analytic truth and take ``shape``)
 ``prefilter``       "none" or "gaussian:SIGMA" (SIGMA in full-resolution voxels): an
                     antialiasing filter applied before decimating ("none")
+``invert``          true: the solid is {f < iso} instead of {f > iso} (a distance field's
+                    inside): S, the isovalue and a phantom's field are negated, so ``iso`` is
+                    given in the volume's own units and the scene's stored ``iso`` is -iso
+                    (false)
 ``reference``       "analytic" (the phantom's field), "decimated" (the full-resolution data),
                     "neutral" (the quintic B-spline of S, :mod:`metrics.fields`) or
                     "catmull-rom" (S's Catmull-Rom interpolant: explicit opt-in only; it is
@@ -107,7 +111,7 @@ DEFAULT_SWEEPS = {"factor": [1.0, 2.0, 3.0], "factor_method": "catmull-rom/tricu
                   "mesh": [1.0, 2.0]}
 SCENE_KEYS = ("name", "description", "volume", "shape", "spacing", "iso", "size", "factor",
               "methods", "metrics", "reference", "ref_factor", "solver", "precision", "skip",
-              "camera", "sweeps", "decimate", "prefilter", "repeats", "external", "crop",
+              "camera", "sweeps", "decimate", "prefilter", "repeats", "external", "crop", "invert",
               "gradient")
 CAMERA_KEYS = ("rotate", "frames", "step", "axis", "zoom")
 SWEEP_KEYS = ("enabled", "factor", "factor_method", "mesh")
@@ -211,6 +215,8 @@ class Scene:
     decimate: int = 1
     prefilter: str = "none"
     method_strings: tuple[str, ...] = ("all",)
+    #: S and the isovalue negated (the solid {f < iso} of the volume's own values)
+    invert: bool = False
     crop: tuple[int, int, int] | None = field(default=None, compare=False)
 
     @property
@@ -569,6 +575,11 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
             raise InputError(f"{_where(src, 'iso')}: volume {volume!r} needs an isovalue "
                              f"(iso = ... in the scene, or --iso)")
     iso = _number(iso, _where(src, "iso"))
+    invert = d.get("invert", False)
+    if not isinstance(invert, bool):
+        raise InputError(f"{_where(src, 'invert')}: expected true or false, got {invert!r}")
+    if invert:
+        iso = -iso
     factor = _number(d.get("factor", DEFAULT_FACTOR), _where(src, "factor"), positive=True)
     if factor > MAX_FACTOR:
         raise InputError(f"{_where(src, 'factor')}: expected at most {MAX_FACTOR:g}, got "
@@ -629,7 +640,7 @@ def scene_from_dict(d: dict, name: str | None = None, base_dir: Path | None = No
                  metrics=tuple(metrics), reference=reference, ref_factor=ref_factor,
                  solver=solver, precision=precision, skip=skip, repeats=repeats,
                  rotate=rotate, frames=frames, step=step, axis=axis, zoom=zoom, sweeps=sweeps,
-                 decimate=decimate, prefilter=prefilter, crop=crop,
+                 decimate=decimate, prefilter=prefilter, crop=crop, invert=invert,
                  method_strings=tuple([items] if isinstance(items, str) else items))
 
 
@@ -650,7 +661,8 @@ def scene_to_dict(scene: Scene) -> dict:
     """A plain dict that :func:`scene_from_dict` turns back into ``scene`` (its methods listed
     by label, the sweeps already expanded into them): what a baseline stores."""
     d = {"name": scene.name, "description": scene.description, "volume": scene.volume,
-         "iso": scene.iso, "size": list(scene.size), "factor": scene.factor,
+         "iso": -scene.iso if scene.invert else scene.iso, "size": list(scene.size),
+         "factor": scene.factor,
          "methods": [m.label for m in scene.methods if m.kind != "external"],
          "metrics": list(scene.metrics),
          "reference": scene.reference, "ref_factor": scene.ref_factor, "solver": scene.solver,
@@ -664,6 +676,8 @@ def scene_to_dict(scene: Scene) -> dict:
         d["spacing"] = list(scene.spacing)
     if scene.crop is not None:
         d["crop"] = list(scene.crop)
+    if scene.invert:
+        d["invert"] = True
     ext = {m.trace: shlex.join(m.command) for m in scene.methods if m.kind == "external"}
     if ext:
         d["external"] = ext

@@ -71,18 +71,19 @@ WARMUP_SIZE = 8
 # -- volumes and fields --------------------------------------------------------------------
 
 @functools.lru_cache(maxsize=8)
-def _load(volume: str, shape, spacing, stamp=None):
+def _load(volume: str, shape, spacing, stamp=None, invert: bool = False):
     from isobench.bench.volumes.phantoms import PHANTOMS
-    from isobench.bench.volumes.sources import load_volume
-    if volume in PHANTOMS:
-        return PHANTOMS[volume].volume(shape)
-    return load_volume(volume, spacing=spacing)
+    from isobench.bench.volumes.sources import load_volume, negated
+    vol = PHANTOMS[volume].volume(shape) if volume in PHANTOMS else \
+        load_volume(volume, spacing=spacing)
+    return negated(vol) if invert else vol
 
 
 @functools.lru_cache(maxsize=4)
-def _decimated(volume: str, shape, spacing, stamp, decimate: int, prefilter: str):
+def _decimated(volume: str, shape, spacing, stamp, decimate: int, prefilter: str,
+               invert: bool = False):
     from isobench.bench.volumes.sources import decimate_volume
-    return decimate_volume(_load(volume, shape, spacing, stamp), decimate, prefilter)
+    return decimate_volume(_load(volume, shape, spacing, stamp, invert), decimate, prefilter)
 
 
 def _stamp(scene: Scene):
@@ -99,8 +100,8 @@ def scene_volume(scene: Scene):
     file's memo expires when it changes."""
     if scene.decimate > 1:
         return _decimated(scene.volume, scene.shape, scene.spacing, _stamp(scene),
-                          scene.decimate, scene.prefilter)[0]
-    return _load(scene.volume, scene.shape, scene.spacing, _stamp(scene))
+                          scene.decimate, scene.prefilter, scene.invert)[0]
+    return _load(scene.volume, scene.shape, scene.spacing, _stamp(scene), scene.invert)
 
 
 def scene_full_volume(scene: Scene):
@@ -109,7 +110,7 @@ def scene_full_volume(scene: Scene):
     if scene.decimate <= 1:
         return None
     return _decimated(scene.volume, scene.shape, scene.spacing, _stamp(scene),
-                      scene.decimate, scene.prefilter)[1]
+                      scene.decimate, scene.prefilter, scene.invert)[1]
 
 
 def scene_field(scene: Scene):
@@ -129,6 +130,9 @@ def _scene_field(scene: Scene, stamp):
     if scene.reference == "analytic":
         from isobench.bench.volumes.phantoms import PHANTOMS
         fld = PHANTOMS[scene.volume].field(volume.shape)
+        if scene.invert:
+            from isobench.bench.volumes.phantoms import NegatedField
+            fld = NegatedField(fld)
     full = scene_full_volume(scene)
     return reference_field(scene.reference, volume, fld,
                            None if full is None else full.values, scene.decimate)

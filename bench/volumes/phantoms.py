@@ -89,6 +89,23 @@ class PhantomField:
         return f"PhantomField({self.phantom.name!r}, shape={self.shape})"
 
 
+class NegatedField:
+    """``-f`` of a field ``f`` (value and gradient negated; :class:`methods.field.Field`): a
+    phantom's truth where the solid is {f < iso} (``--invert``, the scene key ``invert``)."""
+
+    def __init__(self, fld):
+        self.fld = fld
+
+    def value(self, points):
+        return -self.fld.value(points)
+
+    def gradient(self, points):
+        return -self.fld.gradient(points)
+
+    def __repr__(self) -> str:
+        return f"NegatedField({self.fld!r})"
+
+
 class Phantom:
     """Base class of the analytic phantoms.
 

@@ -452,3 +452,10 @@ def decimate_volume(full: Volume, decimate: int, prefilter="none") -> tuple[Volu
     s.meta.update(decimate=d, prefilter=prefilter or "none", full_shape=list(full_t.shape),
                   source_shape=list(full.shape))
     return s, full_t
+
+
+def negated(vol: Volume) -> Volume:
+    """``vol`` with its values negated (``meta["inverted"]``): the solid {f < iso} of the
+    volume is {-f > -iso} of this one (``--invert``, the scene key ``invert``)."""
+    from dataclasses import replace
+    return replace(vol, values=-vol.values, meta={**vol.meta, "inverted": True})

@@ -37,8 +37,7 @@ def test_one_default_size_and_the_shared_options():
         assert {"--rotate", "--zoom", "--size", "--spacing"} <= flags, cmd
         if cmd != "render":
             assert {"--frames", "--step", "--axis"} <= flags, cmd
-        if cmd != "run":
-            assert "--invert" in flags
+        assert "--invert" in flags, cmd
     argv = {"render": ["render", "sphere", "-o", "x.png"], "score": ["score", "sphere"],
             "animate": ["animate", "sphere", "-o", "d"]}
     for cmd, a in argv.items():
@@ -126,3 +125,33 @@ def test_spacing_reaches_run_and_score(tmp_path):
                   "--no-cache", "-q", env=_env(tmp_path))
     p = json.loads(s.stdout)["params"]
     assert p["spacing"] == [2.0, 1.0, 1.0] and p["invert"] is True and p["iso"] == 0.0
+
+
+def test_invert_scene_key_in_run(tmp_path):
+    """The scene key ``invert`` (and ``run --invert``): a sphere distance field judged inside
+    out, its reference covers the disk; the scene records it, the iso stays in the volume's
+    units in the command that reproduces a row, and the scene round-trips."""
+    from isobench.bench.study.scenes import scene_from_dict, scene_to_dict
+    n, r = _sphere_sdf(tmp_path / "sdf.npy")
+    scene = tmp_path / "sdf.toml"
+    scene.write_text(f'name = "sdf"\nvolume = "{tmp_path / "sdf.npy"}"\niso = 0.0\n'
+                     'invert = true\ndecimate = 1\nsize = [64, 64]\nrepeats = 1\n'
+                     'methods = ["catmull-rom/tricubic"]\nsweeps = false\n'
+                     '[camera]\nrotate = [30, 20, 0]\nframes = 2\n')
+    _isobench("run", scene, "-q", "--no-history", "-o", tmp_path / "out", env=_env(tmp_path))
+    res = json.loads((tmp_path / "out" / "results.json").read_text())
+    sc, rec = res["scenes"][0], res["records"][0]
+    assert sc["invert"] is True and sc["iso"] == 0.0
+    px = ImagePlane.of(make_volume(np.zeros((n, n, n))), View(30, 20, 0, 64, 64)).pixel_size
+    disk = math.pi * r ** 2 / px ** 2
+    # pooled over the two frames
+    assert rec["details"]["pixels_reference"] / 2 == pytest.approx(disk, rel=0.05)
+    assert rec["metrics"]["coverage_fn"] < 0.01 and rec["metrics"]["coverage_fp"] < 0.01
+    assert "--invert" in sc["commands"]["catmull-rom/tricubic"]
+    d = {"volume": str(tmp_path / "sdf.npy"), "iso": 0.25, "invert": True, "decimate": 1}
+    s = scene_from_dict(d)
+    assert s.iso == -0.25 and s.invert
+    again = scene_from_dict(scene_to_dict(s))
+    assert again.iso == -0.25 and again.invert
+    with pytest.raises(Exception, match="invert"):
+        scene_from_dict({**d, "invert": "yes"})
