@@ -74,6 +74,53 @@ def _catmull_rom_points(n0, n1, src, pts, out_val, out_grad):
         out_grad[n, 2] = gx
 
 
+@nb.njit(cache=True, nogil=True)
+def _hardy_points(n0, n1, src, pts, ainv, sites, ws, r2, out_val, out_grad):
+    """:class:`HardyField` at fractional indices ``pts[n0:n1]``: the cell's 64 clamped stencil
+    values, ``alpha = A^-1 f``, then the multiquadric sum and its world gradient."""
+    nz, ny, nx = src.shape
+    stencil = np.empty(64)
+    alpha = np.empty(64)
+    for n in range(n0, n1):
+        z0, w = cell_and_fraction(pts[n, 0], nz)
+        y0, v = cell_and_fraction(pts[n, 1], ny)
+        x0, u = cell_and_fraction(pts[n, 2], nx)
+        m = 0
+        for a in range(4):
+            za = clampi(z0 - 1 + a, nz)
+            for b in range(4):
+                yb = clampi(y0 - 1 + b, ny)
+                for c in range(4):
+                    stencil[m] = src[za, yb, clampi(x0 - 1 + c, nx)]
+                    m += 1
+        for i in range(64):
+            acc = 0.0
+            for j in range(64):
+                acc += ainv[i, j] * stencil[j]
+            alpha[i] = acc
+        pz = w * ws[0]
+        py = v * ws[1]
+        px = u * ws[2]
+        val = 0.0
+        gz = 0.0
+        gy = 0.0
+        gx = 0.0
+        for i in range(64):
+            dz = pz - sites[i, 0]
+            dy = py - sites[i, 1]
+            dx = px - sites[i, 2]
+            root = np.sqrt(dz * dz + dy * dy + dx * dx + r2)
+            val += alpha[i] * root
+            q = alpha[i] / root
+            gz += q * dz
+            gy += q * dy
+            gx += q * dx
+        out_val[n] = val
+        out_grad[n, 0] = gz
+        out_grad[n, 1] = gy
+        out_grad[n, 2] = gx
+
+
 class CatmullRomField:
     """The tricubic Catmull-Rom interpolant of S as a :class:`Field` (clamped borders).
 
@@ -101,7 +148,6 @@ class CatmullRomField:
 
 # -- the point interpolants of the built-in schemes (resampling error, paper Sec. 8) -----------
 
-HARDY_CHUNK = 4096
 
 
 def _cells(idx: np.ndarray, shape) -> tuple[np.ndarray, np.ndarray]:
@@ -181,27 +227,14 @@ class HardyField:
         self.r2 = default_r2(ws) if r2 is None else float(r2)
         self.ainv = hardy_inverse(ws, self.r2)[0]
         self.sites = stencil_sites(ws)
-        off = np.arange(4) - 1
-        self.offsets = np.stack(np.meshgrid(off, off, off, indexing="ij"), -1).reshape(64, 3)
 
     def _eval(self, points):
-        p = np.asarray(points, np.float64).reshape(-1, 3)
-        val, grad = np.empty(len(p)), np.empty((len(p), 3))
-        for a in range(0, len(p), HARDY_CHUNK):      # (chunk, 64, 3) temporaries
-            val[a:a + HARDY_CHUNK], grad[a:a + HARDY_CHUNK] = self._eval_chunk(
-                p[a:a + HARDY_CHUNK])
-        return val, grad
-
-    def _eval_chunk(self, p):
-        shape = np.asarray(self.values.shape)
-        c, t = _cells(p / self.scale, shape)
-        ix = np.clip(c[:, None, :] + self.offsets[None], 0, shape - 1)       # (N, 64, 3)
-        stencil = np.asarray(self.values[ix[..., 0], ix[..., 1], ix[..., 2]], np.float64)
-        alpha = stencil @ self.ainv.T
-        diff = (t * self.scale)[:, None, :] - self.sites[None]                # (N, 64, 3)
-        root = np.sqrt((diff ** 2).sum(-1) + self.r2)
-        val = (alpha * root).sum(-1)
-        grad = ((alpha / root)[..., None] * diff).sum(1)
+        idx = np.ascontiguousarray(np.asarray(points, np.float64).reshape(-1, 3) / self.scale)
+        val = np.empty(len(idx))
+        grad = np.empty((len(idx), 3))
+        run_rows(_hardy_points, len(idx), np.ascontiguousarray(self.values), idx,
+                 np.ascontiguousarray(self.ainv), np.ascontiguousarray(self.sites),
+                 np.ascontiguousarray(self.scale), self.r2, val, grad)
         return val, grad
 
     def value(self, points):

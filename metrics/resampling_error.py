@@ -119,7 +119,12 @@ def vertex_samples(resampled, hit_t: np.ndarray, n: int = VERTEX_SAMPLES, seed: 
     top = np.array([nk - 2, nj - 2, ni - 2])
     base = np.clip(np.floor(hit_t).astype(np.int64), 0, top)
     corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
-    t_idx = np.unique((base[:, None, :] + corners[None]).reshape(-1, 3), axis=0)
+    # the distinct vertices in (k, j, i) order, as np.unique(axis=0) gives them: the sorted
+    # linear indices without repeats (numpy 2.4's np.unique took 2.3 s where a sort takes 0.03)
+    lin = np.sort(np.ravel_multi_index(
+        (base[:, None, :] + corners[None]).reshape(-1, 3).T, (nk, nj, ni)))
+    lin = lin[np.concatenate(([True], lin[1:] != lin[:-1]))]
+    t_idx = np.stack(np.unravel_index(lin, (nk, nj, ni)), axis=1).astype(np.int64)
     t_idx = t_idx[_inside(_t_to_s(resampled, t_idx), resampled.source_shape, inset)]
     if len(t_idx) > n:
         pick = np.random.default_rng(seed).choice(len(t_idx), n, replace=False)

@@ -135,6 +135,32 @@ def test_point_fields_agree_with_independent_evaluations():
             np.testing.assert_allclose(fld.gradient(pts)[:, ax], fd, atol=1e-5)
 
 
+def test_hardy_field_equals_an_independent_numpy_evaluation():
+    """The numba kernel against the definition written out in numpy: alpha = A^-1 f of the
+    cell's 64 clamped stencil values, f(p) = sum alpha_m sqrt(|w ws - p_m|^2 + R^2), its
+    gradient sum alpha_m (w ws - p_m) / sqrt(...), at points inside and beyond S's box."""
+    from isobench.methods.resamplers.hardy import default_r2, hardy_inverse, stencil_sites
+    rng = np.random.default_rng(5)
+    vol = make_volume(rng.normal(size=(6, 7, 8)), (2.0, 1.0, 1.5), "noise", dtype=np.float64)
+    ws = np.asarray(vol.world_scale, np.float64)
+    pts = rng.uniform(-0.2, 1.2, (400, 3)) * (np.asarray(vol.shape) - 1) * ws
+    r2 = default_r2(tuple(ws))
+    ainv, sites = hardy_inverse(tuple(ws), r2)[0], stencil_sites(tuple(ws))
+    n = np.asarray(vol.shape)
+    s = np.clip(pts / ws, 0.0, n - 1.0)
+    c = np.minimum(np.floor(s), n - 2).astype(np.int64)
+    t = s - c
+    off = np.stack(np.meshgrid(*[np.arange(4) - 1] * 3, indexing="ij"), -1).reshape(64, 3)
+    ix = np.clip(c[:, None, :] + off[None], 0, n - 1)
+    alpha = vol.values[ix[..., 0], ix[..., 1], ix[..., 2]] @ ainv.T
+    diff = (t * ws)[:, None, :] - sites[None]
+    root = np.sqrt((diff ** 2).sum(-1) + r2)
+    fld = HardyField(vol)
+    np.testing.assert_allclose(fld.value(pts), (alpha * root).sum(-1), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(fld.gradient(pts), ((alpha / root)[..., None] * diff).sum(1),
+                               rtol=1e-11, atol=1e-11)
+
+
 def test_hits_of_the_quadratic_sphere_with_catmull_rom_tricubic():
     """The sphere phantom is quadratic: T's Catmull-Rom interpolant reproduces it, so at the
     hit points the error and the depth shift are float32-small; the tracer's field at the hits
@@ -185,3 +211,20 @@ def test_pooled_over_frames_and_none_for_a_method_without_t():
     assert m["resample_rms_vs_truth"] is None
     m0, _ = pooled(None, 10.0)
     assert set(m0) == set(METRIC_KEYS) and all(v is None for v in m0.values())
+
+
+def test_vertex_samples_are_the_distinct_corners_in_row_order():
+    """The distinct vertices of the cells holding the hits, as np.unique(axis=0) lists them."""
+    from types import SimpleNamespace
+
+    from isobench.metrics.resampling_error import vertex_samples
+    rng = np.random.default_rng(1)
+    shape = (41, 51, 61)
+    hit = rng.uniform(0, np.asarray(shape) - 1, (5000, 3))
+    res = SimpleNamespace(grid=SimpleNamespace(shape=shape), t_to_s=np.eye(4),
+                          source_shape=shape)
+    got = vertex_samples(res, hit, n=10**9, inset=0.0)
+    base = np.clip(np.floor(hit).astype(np.int64), 0, np.asarray(shape) - 2)
+    corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
+    want = np.unique((base[:, None, :] + corners[None]).reshape(-1, 3), axis=0)
+    assert np.array_equal(got, want)
