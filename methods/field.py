@@ -30,6 +30,9 @@ class Field(Protocol):
     def gradient(self, points: np.ndarray) -> np.ndarray:
         """Gradient d f / d world (z, y, x) at points (N, 3): shape (N, 3), float64."""
 
+    # optional: ``value_and_gradient(points) -> (values, gradients)``, both in one evaluation
+    # (metrics.resampling_error uses it where a field has it)
+
 
 @nb.njit(cache=True, nogil=True)
 def _catmull_rom_points(n0, n1, src, pts, out_val, out_grad):
@@ -132,7 +135,7 @@ class CatmullRomField:
         self.values = volume.values
         self.scale = volume.world_scale
 
-    def _eval(self, points):
+    def value_and_gradient(self, points):
         idx = np.ascontiguousarray(np.asarray(points, np.float64).reshape(-1, 3) / self.scale)
         val = np.empty(len(idx))
         grad = np.empty((len(idx), 3))
@@ -140,10 +143,10 @@ class CatmullRomField:
         return val, grad / self.scale
 
     def value(self, points):
-        return self._eval(points)[0]
+        return self.value_and_gradient(points)[0]
 
     def gradient(self, points):
-        return self._eval(points)[1]
+        return self.value_and_gradient(points)[1]
 
 
 # -- the point interpolants of the built-in schemes (resampling error, paper Sec. 8) -----------
@@ -198,16 +201,16 @@ class TrilinearField:
         self.values = volume.values
         self.scale = volume.world_scale
 
-    def _eval(self, points):
+    def value_and_gradient(self, points):
         p = np.asarray(points, np.float64).reshape(-1, 3)
         val, grad = trilinear_points(self.values, p / self.scale)
         return val, grad / self.scale
 
     def value(self, points):
-        return self._eval(points)[0]
+        return self.value_and_gradient(points)[0]
 
     def gradient(self, points):
-        return self._eval(points)[1]
+        return self.value_and_gradient(points)[1]
 
 
 class HardyField:
@@ -228,7 +231,7 @@ class HardyField:
         self.ainv = hardy_inverse(ws, self.r2)[0]
         self.sites = stencil_sites(ws)
 
-    def _eval(self, points):
+    def value_and_gradient(self, points):
         idx = np.ascontiguousarray(np.asarray(points, np.float64).reshape(-1, 3) / self.scale)
         val = np.empty(len(idx))
         grad = np.empty((len(idx), 3))
@@ -238,7 +241,7 @@ class HardyField:
         return val, grad
 
     def value(self, points):
-        return self._eval(points)[0]
+        return self.value_and_gradient(points)[0]
 
     def gradient(self, points):
-        return self._eval(points)[1]
+        return self.value_and_gradient(points)[1]

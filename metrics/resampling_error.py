@@ -162,13 +162,24 @@ def _moments(err) -> dict:
             "max": float(a.max()) if a.size else 0.0}
 
 
+def _value_and_gradient(fld):
+    """``points -> (value, gradient)`` of a field: one evaluation where the field computes
+    both at once (``value_and_gradient``, as the point fields of :mod:`methods.field` do),
+    else two."""
+    joint = getattr(fld, "value_and_gradient", None)
+    if joint is not None:
+        return joint
+    return lambda p: (fld.value(p), fld.gradient(p))
+
+
 def depth_shift(fld, points, direction, iso: float, steps: int = NEWTON_STEPS,
                 value_range: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     """Signed Newton depth shift ``s`` (N,) from each point along ``direction`` to the root of
     ``fld - iso`` near it, and the mask (N,) of the shifts that count (module docstring)."""
     d = np.asarray(direction, np.float64)
-    f0 = fld.value(points) - iso
-    g = fld.gradient(points)
+    both = _value_and_gradient(fld)
+    f0, g = both(points)
+    f0 = f0 - iso
     gd = g @ d
     ok = np.abs(gd) >= GRAZING * np.linalg.norm(g, axis=1)
     s = np.zeros(len(points))
@@ -178,8 +189,9 @@ def depth_shift(fld, points, direction, iso: float, steps: int = NEWTON_STEPS,
             s = np.where(ok, s - f / np.where(gd == 0, np.inf, gd), s)
         s = np.clip(s, -4 * MAX_SHIFT, 4 * MAX_SHIFT)
         x = points + s[:, None] * d
-        f = fld.value(x) - iso
-        gd = fld.gradient(x) @ d
+        f, g = both(x)
+        f = f - iso
+        gd = g @ d
     converged = (np.abs(f) <= 0.01 * np.abs(f0)) | (np.abs(f) <= 1e-9 * value_range)
     return s, ok & converged & (np.abs(s) <= MAX_SHIFT)
 

@@ -137,16 +137,16 @@ class SeparableField:
         self.weights_np = weights_np
         self.scale = np.asarray(world_scale, np.float64)
 
-    def _eval(self, points):
+    def value_and_gradient(self, points):
         p = np.asarray(points, np.float64).reshape(-1, 3)
         val, grad = separable_points(self.padded, self.pad, p / self.scale, self.weights_np)
         return val, grad / self.scale
 
     def value(self, points):
-        return self._eval(points)[0]
+        return self.value_and_gradient(points)[0]
 
     def gradient(self, points):
-        return self._eval(points)[1]
+        return self.value_and_gradient(points)[1]
 
 
 def window_extrema(c: np.ndarray, taps: int) -> tuple[np.ndarray, np.ndarray]:
