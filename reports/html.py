@@ -26,9 +26,9 @@ and the reference's pictures, magnified nearest-neighbour.
 
 A scene or method missing from ``assets`` is shown without pictures. Per scene the page has: its
 parameters, the speed / accuracy chart (times with min-max bars), a sortable metric table (with
-``undominated``: on how many metrics the method is on the front with the timing spread, and on
-how many more within the spread of the front, :func:`front_tiers`) and a stage-time table (every
-time ``median (min–max)`` over frames and repeats), the matrix of pictures (resamplers x
+``undominated``: on how many metrics the method is on the front as the measurements decide it,
+and on how many more within the spread of the front, :func:`front_tiers`) and a stage-time table
+(every time ``median (min–max)`` over frames and repeats), the matrix of pictures (resamplers x
 tracers, beside the reference; the sweeps and the mesh competitor below) with a switch between
 image, Sobel map, Sobel difference, CIEDE2000 heat map and the looping animations of the method
 and of its L* error (with colour bars). Then the methods (descriptions and citations from
@@ -172,9 +172,9 @@ def front_tiers(records: list[dict], metric_keys) -> dict[str, dict[str, list[st
 
 
 def undominated(records: list[dict], metric_keys) -> dict[str, list[str]]:
-    """Label -> the metrics (of ``metric_keys``) on which the method is on the front with its
-    spread (:func:`reports.figures.pareto_front`: no other method is at least as accurate and
-    faster beyond the timing spread, nor equally fast and strictly more accurate)."""
+    """Label -> the metrics (of ``metric_keys``) on which the method is on the front as the
+    measurements decide it (:func:`reports.figures.front_status`: more accurate than, or
+    faster beyond the timing spread than, every other method)."""
     return {label: t[ON_FRONT] for label, t in front_tiers(records, metric_keys).items()}
 
 
