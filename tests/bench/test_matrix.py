@@ -4,7 +4,6 @@ bad input; and the scene parser, the executors and the task interface."""
 import csv
 import json
 import pickle
-import time
 
 import pytest
 
@@ -52,15 +51,11 @@ def tiny(tmp_path_factory):
     scene.write_text(TINY)
     out = root / "out"
     argv = ["run", str(scene), "-q", "-o", str(out)]
-    t0 = time.perf_counter()
     assert main(argv) == 0
-    t1 = time.perf_counter()
     first = json.loads((out / "results.json").read_text())
     assert main(argv) == 0
-    t2 = time.perf_counter()
     second = json.loads((out / "results.json").read_text())
-    return {"out": out, "first": first, "second": second, "t_first": t1 - t0,
-            "t_second": t2 - t1, "scene": scene}
+    return {"out": out, "first": first, "second": second, "scene": scene}
 
 
 def test_run_writes_results_csv_report_and_pictures(tiny):
@@ -138,8 +133,7 @@ def test_rerun_reuses_the_cache(tiny):
     a, b = tiny["first"], tiny["second"]
     assert a["run"]["computed_records"] == 4 and a["run"]["cached_records"] == 0
     assert b["run"]["computed_records"] == 0 and b["run"]["cached_records"] == 4
-    assert a["records"] == b["records"]
-    assert tiny["t_second"] < tiny["t_first"]
+    assert a["records"] == b["records"]      # no timing asserted: the counts say it was reused
     # a changed parameter recomputes only what it touches
     out = tiny["out"]
     assert main(["run", str(tiny["scene"]), "-q", "--no-report", "--methods",
