@@ -148,22 +148,11 @@ def _box_interval(a, s_shape, jf, fi):
 
 
 @nb.njit(cache=True, inline="always")
-def _value4(t, kk, jidx, iidx, wj, wi, prof, have, stamp, iso, snap):
-    # the bicubic profile at plane kk (cached per pixel), snapped to iso within rounding
+def _value(t, kk, jidx, iidx, wj, wi, prof, have, stamp, iso, snap, cubic):
+    # the bicubic (cubic) or bilinear profile at plane kk, cached per pixel, snapped to iso
+    # within rounding
     if have[kk] != stamp:
-        v = _plane4(t, kk, jidx, iidx, wj, wi)
-        if abs(v - iso) <= snap * max(abs(v), abs(iso)):
-            v = iso
-        prof[kk] = v
-        have[kk] = stamp
-    return prof[kk]
-
-
-@nb.njit(cache=True, inline="always")
-def _value2(t, kk, jidx, iidx, wj, wi, prof, have, stamp, iso, snap):
-    # the bilinear profile at plane kk, likewise
-    if have[kk] != stamp:
-        v = _plane2(t, kk, jidx, iidx, wj, wi)
+        v = _plane4(t, kk, jidx, iidx, wj, wi) if cubic else _plane2(t, kk, jidx, iidx, wj, wi)
         if abs(v - iso) <= snap * max(abs(v), abs(iso)):
             v = iso
         prof[kk] = v
@@ -178,11 +167,11 @@ def _cell(t, k, cubic, jc, ic, wjc, wic, pc, hc, gc, jl, il, wjl, wil, pl, hl, g
     nk = t.shape[2]
     if cubic:
         for p in range(4):
-            gc[p] = _value4(t, clampi(k - 1 + p, nk), jc, ic, wjc, wic, pc, hc, stamp, iso,
-                            snap)
+            gc[p] = _value(t, clampi(k - 1 + p, nk), jc, ic, wjc, wic, pc, hc, stamp, iso,
+                           snap, True)
         return _segment_c(gc)
     for p in range(2):
-        gl[p] = _value2(t, clampi(k + p, nk), jl, il, wjl, wil, pl, hl, stamp, iso, snap)
+        gl[p] = _value(t, clampi(k + p, nk), jl, il, wjl, wil, pl, hl, stamp, iso, snap, False)
     return _segment_l(gl)
 
 
@@ -323,8 +312,8 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                 hit_t = -1.0
                 if k > k_in and k % BRICK == 0 and dcol[k // BRICK - 1] != dcol[k // BRICK]:
                     # a degree face inside the ray: f(k-), f(k+) are the two profiles at k
-                    fl = _value2(t, k, jl, il, wjl, wil, pl, hl, stamp, iso, snap)
-                    fc3 = _value4(t, k, jc, ic, wjc, wic, pc, hc, stamp, iso, snap)
+                    fl = _value(t, k, jl, il, wjl, wil, pl, hl, stamp, iso, snap, False)
+                    fc3 = _value(t, k, jc, ic, wjc, wic, pc, hc, stamp, iso, snap, True)
                     before = fc3 if cubic else fl
                     after = fl if cubic else fc3
                     if (before > iso) != (after > iso):
