@@ -164,8 +164,9 @@ def front_tiers(records: list[dict], metric_keys) -> dict[str, dict[str, list[st
         pts = [(r["timings"]["total_s"], r["timings"]["spread"]["total_s"]["min"],
                 r["timings"]["spread"]["total_s"]["max"], r["metrics"][k], r)
                for r in records]
+        status = front_status(pts)
         for r in records:
-            tier = front_status(pts).get(id(r)) if r["metrics"][k] is not None else None
+            tier = status.get(id(r)) if r["metrics"][k] is not None else None
             if tier in (ON_FRONT, WITHIN_SPREAD):
                 out[r["label"]][tier].append(k)
     return out
