@@ -106,21 +106,26 @@ class _ResampleJob:
         return tuple(map(float, self.volume.value_range))
 
     @classmethod
-    def of(cls, volume, view, method, factor, precision, background, sparse_for, params):
+    def of(cls, volume, view, method, factor, precision, background, sparse_for, params,
+           banded: bool = False):
+        """``banded``: T will be computed in bands where the pair has a sparse plan (lazy T),
+        which the memory check counts (:func:`methods.tgrid.make_tgrid`)."""
         spec = registry.get_resampler(method)
         if spec.direct:
             raise InputError(f"resampler {spec.name!r}: renders directly from S and makes no T")
         params = spec.check_params(params)
         dtype = _dtype(precision)
-        grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize)
-        background = volume.value_range[0] if background is None else float(background)
-        sparse_plan = note = None
+        note = None
         if sparse_for is not None:
+            note = sparse.why_dense(spec, registry.get_tracer(sparse_for[1]))
+        grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize,
+                          banded=banded and sparse_for is not None and note is None)
+        background = volume.value_range[0] if background is None else float(background)
+        sparse_plan = None
+        if sparse_for is not None and note is None:
             iso, tracer = sparse_for
-            tracer = registry.get_tracer(tracer)
-            note = sparse.why_dense(spec, tracer)
-            if note is None:
-                sparse_plan = sparse.plan(volume, grid, spec, tracer, float(iso), background)
+            sparse_plan = sparse.plan(volume, grid, spec, registry.get_tracer(tracer),
+                                      float(iso), background)
         return cls(volume, spec, params, dtype, grid, background, sparse_plan, note)
 
     def run(self, ranges=None, into: np.ndarray | None = None) -> np.ndarray:
@@ -152,7 +157,8 @@ class CastResult:
 
 def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
          skip: bool = True, gradient: str = "analytic", ranges=None,
-         rays=None, **params) -> HitBuffer:
+         rays=None, band: tuple[int, int] | None = None, rows: slice | None = None,
+         **params) -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
@@ -164,7 +170,11 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     ``(start, stop)`` to walk, within the sparse plan's (lazy T, :mod:`methods.casting.lazy`);
     default the plan's, or with no plan every cell that can differ from the background.
     ``rays``: (rows (H,), columns (W,)) bool, the image rows and columns to cast (default
-    all); the other pixels are left without a hit. A tracer that declares a ``prefilter``
+    all); the other pixels are left without a hit. ``band``: ``(v0, v1)``, only T's vertex rows
+    ``v0 .. v1-1`` along j hold values (a band of lazy T, :mod:`methods.casting.lazy`); then
+    ``ranges`` are given for the band's cell rows ``v0 .. v1-2`` and ``rows`` (a slice of the
+    image rows, default all) are the pixels cast, whose hit buffer is returned. A tracer that
+    declares a ``prefilter``
     (:class:`~methods.registry.TracerSpec`) traces the prefiltered T; that time counts as bounds.
     ``params``: the tracer's declared parameters; a tracer module with ``kernel_args`` passes
     extra arguments to its kernel (the adaptive one), computed over the cells walked.
@@ -190,6 +200,9 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     if plan is not None and gradient == "central" and not sparse_holds_central(module):
         raise InputError(f"gradient 'central': T was resampled sparsely for tracer "
                          f"{spec.name!r}, whose stencil misses the central differences")
+    v0, v1 = (0, t.shape[0]) if band is None else band
+    if band is not None and ranges is None:
+        raise InputError("band: a band of T is cast with the cell ranges of its rows")
     if ranges is not None:
         cstart, cstop = ranges
     elif plan is not None:
@@ -203,6 +216,8 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
                           if hasattr(module, "kernel_args") else ((), {}))
     t_ranges = time.perf_counter()
     jrow, icol = grid.pixel_t_coords()
+    if rows is not None:
+        jrow = jrow[rows]
     if rays is not None:
         # the caster skips a ray outside T, as it does a NaN coordinate
         jrow, icol = np.where(rays[0], jrow, np.nan), np.where(rays[1], icol, np.nan)
@@ -221,7 +236,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     def trace(cell_lo, cell_hi, first, done, base, caps_only):
         run_kernel(kernel, h, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol,
                    float(iso), PROFILE_SNAP, bool(skip), *geometry, mask, kpos, grad, tested,
-                   skipped, need, walkers, caps_only, *extra)
+                   skipped, need, walkers, caps_only, v0, *extra)
 
     # first pass: the caps, and which columns other rays walk (methods.casting.caster, "Two passes")
     none = np.full(cstart.shape, -1, np.int64)
@@ -231,11 +246,14 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     t_caps = time.perf_counter()
     if skip:
         nj, ni, nk = t.shape
-        shape = (nj - 1, ni - 1, min(nk - 1, PREFIX_CAPACITY))
+        shape = (v1 - v0 - 1, ni - 1, min(nk - 1, PREFIX_CAPACITY))
         cell_lo = workspace.empty("cell_lo", shape, np.float32)
         cell_hi = workspace.empty("cell_hi", shape, np.float32)
         walked = need.astype(bool)
-        first, done, base = prefix_bounds(module.cell_bounds, t, np.where(walked, cstart, 0),
+        # the band's cell intervals: its own rows' stencils lie inside it, so clamping at the
+        # band's ends changes none of them
+        first, done, base = prefix_bounds(module.cell_bounds, t[v0:v1],
+                                          np.where(walked, cstart, 0),
                                           np.where(walked, cstop, 0), cell_lo, cell_hi, iso)
     else:
         cell_lo = cell_hi = dummy
@@ -265,12 +283,15 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     """Lazy T: resample and cast window by window, front to back, only the cells the rays
     reach up to their first hit (:mod:`methods.casting.lazy`); the hit buffer is
     :func:`cast`'s of :func:`resample` with ``sparse_for=(iso, tracer)``, bit for bit. Where
-    the pair has no sparse plan, that is what it does. ``hits.stats`` adds ``lazy_passes``,
-    ``cells_windowed`` and ``vertices_resampled``; ``Resampled.seconds`` is the plan and every
-    pass's resampling."""
+    the pair has no sparse plan, that is what it does. T is computed in bands of rows
+    (:func:`methods.casting.lazy.bands`, within :data:`methods.tgrid.BAND_BYTES`), each freed
+    when its rays are done; with more than one band ``Resampled.values`` is then None (T is not
+    kept). ``hits.stats`` adds ``lazy_passes`` (summed over the bands), ``cells_windowed``,
+    ``vertices_resampled`` and ``bands``; ``Resampled.seconds`` is the plan and every pass's
+    resampling."""
     t0 = time.perf_counter()
     job = _ResampleJob.of(volume, view, method, factor, precision, background, (iso, tracer),
-                          params)
+                          params, banded=True)
     plan, grid = job.plan, job.grid
     if plan is None:
         res = Resampled(job.run(), grid, job.spec.name, time.perf_counter() - t0,
@@ -280,28 +301,57 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     nk, nj, ni = grid.shape
     jrow, icol = grid.pixel_t_coords()
     pj, pi = lazy.pixel_columns(jrow, nj), lazy.pixel_columns(icol, ni)
-    seen = np.zeros(plan.cell_start.shape, bool)
-    seen[np.ix_(pj[pj >= 0], pi[pi >= 0])] = True
-    windows = lazy.Windows(plan, module.LO, module.N_TAPS, nk, seen, initial_window)
     res = Resampled(None, grid, job.spec.name, time.perf_counter() - t0, job.background, plan,
                     volume.shape, None, job.value_range)
+    # the resamplers take ranges for all of T's rows: a band's are copied in, then cleared
+    vfrom_all = np.zeros((nj, ni), np.int64)
+    vto_all = np.zeros((nj, ni), np.int64)
 
-    def resample_more(vfrom, vto):
-        t = time.perf_counter()
-        if res.values is None:
-            # huge pages only where most of T's rows get a vertex (methods.workspace)
-            with workspace.small_pages(np.count_nonzero(vto > vfrom) < vto.size // 2):
-                res.values = job.run((vfrom, vto))
-        else:
-            res.values = job.run((vfrom, vto), res.values)
-        res.seconds += time.perf_counter() - t
+    def resample_more(v0, v1):
+        def run(vfrom, vto):
+            t = time.perf_counter()
+            vfrom_all[v0:v1], vto_all[v0:v1] = vfrom, vto
+            if res.values is None:
+                # huge pages only where most of the band's rows get a vertex (methods.workspace)
+                with workspace.small_pages(np.count_nonzero(vto > vfrom) < vto.size // 2):
+                    res.values = job.run((vfrom_all, vto_all))
+            else:
+                res.values = job.run((vfrom_all, vto_all), res.values)
+            vfrom_all[v0:v1] = vto_all[v0:v1] = 0
+            res.seconds += time.perf_counter() - t
+        return run
 
-    def cast_window(cstart, cstop, rays):
-        return cast(res, iso, tracer, solver, True, gradient, ranges=(cstart, cstop),
-                    rays=rays)
+    def cast_window(v0, v1, rows):
+        def run(cstart, cstop, rays):
+            return cast(res, iso, tracer, solver, True, gradient, ranges=(cstart, cstop),
+                        rays=rays, band=(v0, v1), rows=rows)
+        return run
 
-    hits = lazy.trace_lazily(windows, pj, pi, resample_more, cast_window)
+    bands = lazy.bands(nj, ni * nk * np.dtype(job.dtype).itemsize, module.LO, module.N_TAPS)
+    hits = HitBuffer.empty(len(jrow), len(icol))
+    hits.cells_tested = np.zeros(hits.shape, np.int32)
+    hits.cells_skipped = np.zeros(hits.shape, np.int32)
+    totals: dict = {}
+    for c0, c1, v0, v1 in bands:
+        rows = lazy.band_rows(pj, c0, c1)
+        if rows is None:
+            continue
+        seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
+        seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
+        windows = lazy.Windows(plan.rows(v0, v1), module.LO, module.N_TAPS, nk, seen,
+                               initial_window)
+        band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),
+                                 cast_window(v0, v1, rows))
+        lazy.merge_rows(hits, band, rows)
+        lazy.add_stats(totals, band.stats)
+        if len(bands) > 1 and res.values is not None:
+            # the band is done: its memory goes back (the next band recomputes the rows
+            # the two share)
+            workspace.discard(ray_major(res.values)[v0:v1])
+    hits.stats = lazy.final_stats(totals, hits, len(bands))
     hits.stats["plan_vertices"] = plan.vertices
+    if len(bands) > 1:
+        res.values = None               # released band by band: T is not kept
     return res, hits
 
 

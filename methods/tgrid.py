@@ -31,6 +31,9 @@ from isobench.methods.volume import Volume
 MAX_T_BYTES = int(float(os.environ.get("ISOBENCH_MAX_T_BYTES", 8 * 2**30)))
 #: The most memory one render may plan to use, whatever the machine has (ISOBENCH_MAX_BYTES).
 MAX_BYTES = int(float(os.environ.get("ISOBENCH_MAX_BYTES", 32 * 2**30)))
+#: The most bytes of T's values that lazy T holds at once: it computes and frees T in bands of
+#: rows within this (ISOBENCH_BAND_BYTES; :func:`methods.casting.lazy.bands`).
+BAND_BYTES = int(float(os.environ.get("ISOBENCH_BAND_BYTES", 512 * 2**20)))
 #: Bytes per T vertex besides T's own values while casting: the float32 cell intervals lo, hi.
 BOUNDS_BYTES_PER_VERTEX = 8
 #: Bytes per image pixel of the hit buffer (mask, depth, gradient, normal, counters), shading
@@ -54,10 +57,13 @@ def available_memory() -> int | None:
         return None
 
 
-def render_bytes(shape, itemsize: int, width: int, height: int) -> int:
+def render_bytes(shape, itemsize: int, width: int, height: int, banded: bool = False) -> int:
     """Estimated peak memory of one render: T (``itemsize`` bytes per vertex), its cell
-    intervals (:data:`BOUNDS_BYTES_PER_VERTEX`) and the image (:data:`BYTES_PER_PIXEL`)."""
+    intervals (:data:`BOUNDS_BYTES_PER_VERTEX`) and the image (:data:`BYTES_PER_PIXEL`). With
+    ``banded`` (lazy T) only a band of T's vertices is held at once (:data:`BAND_BYTES`)."""
     nvert = int(np.prod(np.asarray(shape, dtype=np.float64)))
+    if banded:
+        nvert = min(nvert, BAND_BYTES // itemsize)
     return int(nvert * (itemsize + BOUNDS_BYTES_PER_VERTEX) + width * height * BYTES_PER_PIXEL)
 
 
@@ -90,11 +96,12 @@ class TGrid:
 
 
 def make_tgrid(volume: Volume, view: View, factor: float = DEFAULT_FACTOR,
-               itemsize: int = 4) -> TGrid:
+               itemsize: int = 4, banded: bool = False) -> TGrid:
     """Build T's geometry; checks *before* anything is allocated that T has at least one cell
     per axis and that T and a render of ``view`` fit in memory (:func:`render_bytes` against
     :data:`MAX_T_BYTES` for T and the smaller of :data:`MAX_BYTES` and
-    :func:`available_memory` for the whole render)."""
+    :func:`available_memory` for the whole render). ``banded``: T is computed and freed in
+    bands (lazy T), so only a band's bytes count."""
     if not (isinstance(factor, (int, float)) and math.isfinite(factor) and factor > 0):
         raise InputError(f"factor: expected a positive number, got {factor!r}")
     plane = ImagePlane.of(volume, view)
@@ -111,13 +118,15 @@ def make_tgrid(volume: Volume, view: View, factor: float = DEFAULT_FACTOR,
                          f"{factor!r}; every axis needs at least 2 samples (one cell), so use a "
                          f"larger factor")
     nbytes = int(np.prod(n.astype(np.float64))) * itemsize
+    if banded:
+        nbytes = min(nbytes, BAND_BYTES)
     if nbytes > MAX_T_BYTES:
         raise InputError(f"factor: T would have shape {tuple(int(x) for x in n)} "
                          f"({nbytes / 2**30:.1f} GiB), over the limit of "
                          f"{MAX_T_BYTES / 2**30:.1f} GiB (ISOBENCH_MAX_T_BYTES); "
                          f"use a smaller factor or volume")
     # the whole render, checked before anything is allocated (DESIGN.md, "Errors")
-    need = render_bytes(n, itemsize, view.width, view.height)
+    need = render_bytes(n, itemsize, view.width, view.height, banded)
     avail = available_memory()
     budget = MAX_BYTES if avail is None else min(MAX_BYTES, avail)
     if need > budget:

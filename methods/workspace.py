@@ -9,11 +9,14 @@ previous frame's array any more (its reference count says so), so later frames w
 memory that is already mapped. The contents are undefined, as with ``np.empty``.
 
 Buffers smaller than :data:`MIN_BYTES` are plain ``np.empty``. :func:`release` drops the kept
-buffers (their memory returns to the system once no array uses it).
+buffers (their memory returns to the system once no array uses it); :func:`discard` returns
+the memory of part of a buffer while keeping it.
 """
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import mmap
 import sys
 import threading
@@ -22,6 +25,12 @@ from contextlib import contextmanager
 import numpy as np
 
 MIN_BYTES = 64 * 2**20
+MADV_DONTNEED = getattr(mmap, "MADV_DONTNEED", 4)
+try:
+    _LIBC = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
+    _LIBC.madvise.argtypes = (ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int)
+except (OSError, AttributeError, TypeError):
+    _LIBC = None
 _KEPT: dict[str, np.ndarray] = {}
 _LOCK = threading.Lock()
 _PINNED = threading.local()         # per thread: name -> array (reuse), small_pages
@@ -48,6 +57,21 @@ def empty(name: str, shape, dtype) -> np.ndarray:
         return buf[:nbytes].view(dtype).reshape(shape)
 
 
+def discard(array: np.ndarray) -> None:
+    """Give the memory of a C-contiguous ``array`` back to the system (``MADV_DONTNEED`` on the
+    whole pages inside it) while keeping the buffer: the pages read as zeros and are mapped
+    anew when next written. Lazy T frees a finished band of T this way
+    (:mod:`methods.casting.lazy`). Does nothing where the system has no ``madvise``."""
+    if array.size == 0 or not array.flags.c_contiguous:
+        return
+    page = mmap.PAGESIZE
+    start = array.__array_interface__["data"][0]
+    lo = -(-start // page) * page
+    hi = (start + array.nbytes) // page * page
+    if hi > lo and _LIBC is not None:
+        _LIBC.madvise(ctypes.c_void_p(lo), ctypes.c_size_t(hi - lo), MADV_DONTNEED)
+
+
 def _allocate(nbytes: int) -> np.ndarray:
     """Fresh anonymous memory of ``nbytes``, advised for transparent huge pages where the
     system offers them (``MADV_HUGEPAGE``) unless :func:`small_pages` says not: a 2 MiB page
@@ -56,7 +80,8 @@ def _allocate(nbytes: int) -> np.ndarray:
     if getattr(_PINNED, "small_pages", False):
         return np.empty(nbytes, np.uint8)
     try:
-        region = mmap.mmap(-1, nbytes)
+        # private: the system's transparent huge pages apply to private anonymous memory
+        region = mmap.mmap(-1, nbytes, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
         region.madvise(mmap.MADV_HUGEPAGE)
     except (AttributeError, OSError, ValueError):
         return np.empty(nbytes, np.uint8)

@@ -206,7 +206,8 @@ def _gradient(t, k, lo, tt, jidx, iidx, wj, dwj, wi, dwi, wk, dwk, g, cubic):
 
 @nb.njit(cache=True, nogil=True)
 def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol, iso, snap,
-         skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only, deg):
+         skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only, jb,
+         deg):
     # The shared kernel's contract (methods.casting.caster), plus deg: the degree of every
     # brick of B^3 cells (1 trilinear, 0 tricubic), indexed [j0 // B, i0 // B, k // B].
     nj, ni, nk = t.shape
@@ -216,6 +217,7 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
         if not (jf >= 0.0 and jf <= nj - 1.0):
             continue
         j0 = min(int(np.floor(jf)), nj - 2)
+        jcell = j0 - jb                # j0's row in the cell arrays (a band's)
         wjc = np.empty(4)
         dwjc = np.empty(4)
         wic = np.empty(4)
@@ -256,8 +258,8 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                 continue
             i0 = min(int(np.floor(fi)), ni - 2)
             dcol = dj[i0 // BRICK]
-            k_range0 = cstart[j0, i0]
-            k_range1 = cstop[j0, i0]
+            k_range0 = cstart[jcell, i0]
+            k_range1 = cstop[jcell, i0]
             k_in, k_out, face = _box_interval(a, s_shape, jf, fi)
             k_in = max(k_in, 0.0)
             k_out = min(k_out, nk - 1.0)
@@ -287,13 +289,13 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                         grad[r, c, 2] = m[face, 2]
                     continue
             if caps_only:
-                need[j0, i0] = 1
+                need[jcell, i0] = 1
                 walk[r, c] = 1
                 continue
             k_first = max(k_range0, k_cell)
             k_last = min(k_range1, int(np.floor(k_out)) + 1, nk - 1)
             if skip:
-                fc = first[j0, i0]
+                fc = first[jcell, i0]
                 if fc < 0:
                     skipped[r, c] = max(k_last - k_first, 0)
                     continue
@@ -303,8 +305,8 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                 nskip = 0
             ntest = 0
             for k in range(k_first, k_last):
-                if skip and k < done[j0, i0] and (iso < cell_lo[j0, i0, k - base[j0, i0]]
-                                                  or iso > cell_hi[j0, i0, k - base[j0, i0]]):
+                if skip and k < done[jcell, i0] and (iso < cell_lo[jcell, i0, k - base[jcell, i0]]
+                                                  or iso > cell_hi[jcell, i0, k - base[jcell, i0]]):
                     nskip += 1
                     continue
                 ntest += 1

@@ -130,7 +130,7 @@ def _profile(t, k, jidx, iidx, wj, wi, prof, have, stamp, iso, snap, g):
 
 @nb.njit(cache=True, nogil=True)
 def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol, iso, snap,
-         skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only):
+         skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only, jb):
     # t is T in ray-major layout (j, i, k); cell bounds are (j, i, k) cells; first[j, i] is the
     # column's first candidate cell (-1: the column interval excludes iso). The cells of a
     # column that can hold the surface at all lie in [cstart, cstop) (a sparse plan's range,
@@ -139,7 +139,9 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
     # later cells are tested without skipping. a is t_to_s, m camera_to_world, s_shape S's
     # shape (module doc, "Clipping"). With caps_only, only the caps are found, and walk[r, c]
     # and need[j, i] are set for the rays that must walk their cells and for their columns
-    # ("Two passes"); otherwise only the rays with walk[r, c] set are traced.
+    # ("Two passes"); otherwise only the rays with walk[r, c] set are traced. The cell arrays
+    # (cstart .. cell_hi, need) hold T's cell rows from jb on (a band of T, lazy T's
+    # methods.casting.lazy; 0: all of them); t and the rays are indexed as in all of T.
     nj, ni, nk = t.shape
     height = jrow.shape[0]
     width = icol.shape[0]
@@ -148,6 +150,7 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
         if not (jf >= 0.0 and jf <= nj - 1.0):
             continue
         j0 = min(int(np.floor(jf)), nj - 2)
+        jcell = j0 - jb                # j0's row in the cell arrays (a band's)
         wj = np.empty(N_TAPS)
         dwj = np.empty(N_TAPS)
         wi = np.empty(N_TAPS)
@@ -171,8 +174,8 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
             if not (fi >= 0.0 and fi <= ni - 1.0):
                 continue
             i0 = min(int(np.floor(fi)), ni - 2)
-            k_range0 = cstart[j0, i0]
-            k_range1 = cstop[j0, i0]
+            k_range0 = cstart[jcell, i0]
+            k_range1 = cstop[jcell, i0]
             k_in, k_out, face = _box_interval(a, s_shape, jf, fi)
             k_in = max(k_in, 0.0)
             k_out = min(k_out, nk - 1.0)
@@ -201,14 +204,14 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                         grad[r, c, 2] = m[face, 2]
                     continue
             if caps_only:
-                need[j0, i0] = 1
+                need[jcell, i0] = 1
                 walk[r, c] = 1
                 continue
             k_first = max(k_range0, k_cell)
             k_last = min(k_range1, int(np.floor(k_out)) + 1, nk - 1)
             # counters: cells of the clipped range skipped by their interval, and tested
             if skip:
-                fc = first[j0, i0]
+                fc = first[jcell, i0]
                 if fc < 0:
                     skipped[r, c] = max(k_last - k_first, 0)
                     continue
@@ -218,8 +221,8 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                 nskip = 0
             ntest = 0
             for k in range(k_first, k_last):
-                if skip and k < done[j0, i0] and (iso < cell_lo[j0, i0, k - base[j0, i0]]
-                                                  or iso > cell_hi[j0, i0, k - base[j0, i0]]):
+                if skip and k < done[jcell, i0] and (iso < cell_lo[jcell, i0, k - base[jcell, i0]]
+                                                  or iso > cell_hi[jcell, i0, k - base[jcell, i0]]):
                     nskip += 1
                     continue
                 ntest += 1

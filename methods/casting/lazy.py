@@ -22,9 +22,19 @@ nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells
 
 So the image is the dense one bit for bit (tested: :mod:`tests.methods.test_lazy`), and T holds
 only the vertices some ray's walk reads, plus at most as many again from the last doubling.
-T itself stays a T-shaped ``np.empty`` (:func:`methods.workspace.empty`): only the pages of the
-computed ranges are ever touched, but a 4 KiB page holds 1024 float32 along one row, so a row
-with any vertex costs at least one page.
+
+*Bands.* T's values live in a T-shaped buffer (:func:`methods.workspace.empty`) of which only
+the pages of computed ranges are touched; but a page holds 1024 float32 along one row, so a row
+with any vertex costs at least a page, and a large T would make most of its pages resident.
+So the steps above run band by band: T's cell rows along j are cut into bands whose vertex rows
+(the cells' and their stencils') fit :data:`methods.tgrid.BAND_BYTES` (:func:`bands`); a band
+casts the image rows whose rays lie in its cells, and once they are done its pages go back to
+the system (:func:`methods.workspace.discard`) before the next band starts. The next band
+recomputes the few vertex rows two bands share, with the same kernel at the same indices, so
+the values, and the image, are the same whatever the bands (tested). All indexing stays T's:
+the resamplers and the caster see T and the rays as in one piece, the cell arrays of a band
+start at its first vertex row (the caster's ``jb``), and a band's cell intervals are computed
+on its rows (their stencils lie inside it). So the memory of a frame is a band of T, not T.
 """
 
 from __future__ import annotations
@@ -35,6 +45,7 @@ import numpy as np
 from isobench.methods.casting.sparse import SparsePlan, _vertex_ranges
 from isobench.methods.hits import HitBuffer
 from isobench.methods.parallel import run_rows
+from isobench.methods.tgrid import BAND_BYTES
 
 #: cells in a column's first window; later windows double
 INITIAL_WINDOW = 32
@@ -113,6 +124,56 @@ def _merge(into: HitBuffer, new: HitBuffer, pixels: np.ndarray) -> None:
     into.cells_skipped[pixels] = new.cells_skipped[pixels]
 
 
+def bands(nj: int, row_bytes: int, lo_off: int, n_taps: int,
+          budget: int | None = None) -> list[tuple[int, int, int, int]]:
+    """T in bands along j (module doc, "Bands"): ``(c0, c1, v0, v1)`` per band, its own cell
+    rows ``c0 .. c1-1`` and the vertex rows ``v0 .. v1-1`` their stencils (offsets ``lo_off ..
+    lo_off + n_taps - 1``) read, with ``(v1 - v0) row_bytes`` within ``budget`` (default
+    :data:`methods.tgrid.BAND_BYTES`) where a band of one cell row allows it. ``nj``: T's
+    vertex rows; ``row_bytes``: the bytes of one (i, k) plane of T."""
+    budget = BAND_BYTES if budget is None else budget
+    per_band = max(int(budget // max(int(row_bytes), 1)) - (n_taps - 1), 1)
+    out = []
+    for c0 in range(0, nj - 1, per_band):
+        c1 = min(c0 + per_band, nj - 1)
+        out.append((c0, c1, max(c0 + lo_off, 0), min(c1 - 1 + lo_off + n_taps, nj)))
+    return out
+
+
+def band_rows(pj: np.ndarray, c0: int, c1: int) -> slice | None:
+    """The image rows whose rays lie in T's cell rows ``c0 .. c1-1`` (``pj``: each image row's
+    cell row, :func:`pixel_columns`; it grows with the row), or None."""
+    inside = np.flatnonzero((pj >= c0) & (pj < c1))
+    return None if inside.size == 0 else slice(int(inside[0]), int(inside[-1]) + 1)
+
+
+def merge_rows(into: HitBuffer, band: HitBuffer, rows: slice) -> None:
+    """Copy a band's hit buffer (image ``rows``) into the image's."""
+    into.mask[rows] = band.mask
+    into.depth[rows] = band.depth
+    into.normal[rows] = band.normal
+    into.cells_tested[rows] = band.cells_tested
+    into.cells_skipped[rows] = band.cells_skipped
+
+
+def add_stats(totals: dict, stats: dict) -> None:
+    """Add the numeric counters and seconds of ``stats`` to ``totals`` (others: the last)."""
+    for key, value in stats.items():
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            totals[key] = totals.get(key, 0) + value
+        else:
+            totals[key] = value
+
+
+def final_stats(totals: dict, hits: HitBuffer, n_bands: int = 1) -> dict:
+    """``totals`` with the image's counters taken from its hit buffer."""
+    return {**totals, "pixels_hit": int(hits.mask.sum()),
+            "cells_tested": int(hits.cells_tested.sum()),
+            "cells_skipped": int(hits.cells_skipped.sum()),
+            "columns_skipped": int(((hits.cells_tested == 0) & (hits.cells_skipped > 0)).sum()),
+            "bands": n_bands}
+
+
 def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cast) -> HitBuffer:
     """Resample and cast window by window until every ray hit or reached its column's end
     (module doc). ``pj`` (H,), ``pi`` (W,): each pixel's cell column (:func:`pixel_columns`);
@@ -133,11 +194,7 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
         # after the first pass only the image rows and columns with a pixel to cast
         rays = None if hits is None else (cast_here.any(axis=1), cast_here.any(axis=0))
         new = cast(windows.start, np.where(active, windows.end, windows.start), rays)
-        for key, value in new.stats.items():
-            if isinstance(value, (int, float)) and not isinstance(value, bool):
-                totals[key] = totals.get(key, 0) + value
-            else:
-                totals[key] = value
+        add_stats(totals, new.stats)
         if hits is None:
             hits = new
         else:
@@ -149,13 +206,9 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
         active = windows.grow(columns)
         if not active.any():
             break
-    totals.update(pixels_hit=int(hits.mask.sum()), cells_tested=int(hits.cells_tested.sum()),
-                  cells_skipped=int(hits.cells_skipped.sum()),
-                  columns_skipped=int(((hits.cells_tested == 0)
-                                       & (hits.cells_skipped > 0)).sum()),
-                  lazy_passes=windows.passes, cells_windowed=windows.cells,
+    totals.update(lazy_passes=windows.passes, cells_windowed=windows.cells,
                   vertices_resampled=windows.vertices)
-    hits.stats = totals
+    hits.stats = final_stats(totals, hits)
     return hits
 
 

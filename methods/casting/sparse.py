@@ -70,6 +70,12 @@ class SparsePlan:
     def vertices(self) -> int:
         return int((self.vert_stop - self.vert_start).sum())
 
+    def rows(self, v0: int, v1: int) -> SparsePlan:
+        """The plan of T's vertex rows ``v0 .. v1-1`` along j and their cell rows (views)."""
+        return SparsePlan(self.cell_start[v0:v1 - 1], self.cell_stop[v0:v1 - 1],
+                          self.vert_start[v0:v1], self.vert_stop[v0:v1], self.active_s_cells,
+                          self.radius, self.tracer_module)
+
 
 def why_dense(resampler: ResamplerSpec, tracer: TracerSpec) -> str | None:
     """Why this pair cannot resample sparsely (None: it can); warns once per pair."""
@@ -89,19 +95,21 @@ def why_dense(resampler: ResamplerSpec, tracer: TracerSpec) -> str | None:
 
 
 @nb.njit(cache=True, nogil=True)
-def _padded_intervals(z0, z1, s_lo, s_hi, pad, bg, lo, hi):
-    # cell (z, y, x) of the padded grid is S cell (z, y, x) - pad: S's interval, or for the
-    # padding the nearest edge cell's united with the background
+def _padded_intervals(z0, z1, s_lo, s_hi, pad, bg, lo, hi, zoff):
+    # plane z of lo / hi is plane z + zoff of the padded grid, whose cell (z, y, x) is S cell
+    # (z, y, x) - pad: S's interval, or for the padding the nearest edge cell's united with the
+    # background
     sz, sy, sx = s_lo.shape
     for z in range(z0, z1):
-        zz = min(max(z - pad, 0), sz - 1)
+        zg = z + zoff
+        zz = min(max(zg - pad, 0), sz - 1)
         for y in range(lo.shape[1]):
             yy = min(max(y - pad, 0), sy - 1)
             for x in range(lo.shape[2]):
                 xx = min(max(x - pad, 0), sx - 1)
                 a = s_lo[zz, yy, xx]
                 b = s_hi[zz, yy, xx]
-                if zz != z - pad or yy != y - pad or xx != x - pad:
+                if zz != zg - pad or yy != y - pad or xx != x - pad:
                     a = min(a, bg)
                     b = max(b, bg)
                 lo[z, y, x] = a
@@ -135,13 +143,16 @@ def _window_xy(z0, z1, lo, hi, r, lo2, hi2):
 
 
 @nb.njit(cache=True, nogil=True)
-def _window_z_and_test(z0, z1, lo2, hi2, r, pad, s_shape, iso, weight, active):
-    # the window along z, then the test of the module docstring per cell
+def _window_z_and_test(z0, z1, lo2, hi2, r, pad, s_shape, iso, weight, active, zl, zoff):
+    # the window along z, then the test of the module docstring per cell: active[q] for the
+    # planes z = q + zl of lo2 / hi2, which are planes z + zoff of the padded grid
     nz, ny, nx = lo2.shape
     sz, sy, sx = s_shape[0], s_shape[1], s_shape[2]
     row_lo = np.empty(nx, lo2.dtype)
     row_hi = np.empty(nx, hi2.dtype)
-    for z in range(z0, z1):
+    for q in range(z0, z1):
+        z = q + zl
+        zg = z + zoff
         for y in range(ny):
             for x in range(nx):
                 row_lo[x] = lo2[z, y, x]
@@ -158,9 +169,9 @@ def _window_z_and_test(z0, z1, lo2, hi2, r, pad, s_shape, iso, weight, active):
                 margin = 1e-6 * max(abs(u_lo), abs(u_hi))
                 top = mid + half + margin
                 act = iso >= mid - half - margin and iso <= top
-                near = (z - pad < r or z - pad > sz - 1 - r or y - pad < r
+                near = (zg - pad < r or zg - pad > sz - 1 - r or y - pad < r
                         or y - pad > sy - 1 - r or x - pad < r or x - pad > sx - 1 - r)
-                active[z, y, x] = act or (near and top >= iso)
+                active[q, y, x] = act or (near and top >= iso)
 
 
 _ACTIVE: dict = {}
@@ -194,7 +205,11 @@ def forget() -> None:
     _ACTIVE.clear()
 
 
-def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
+#: planes of the padded grid per slab of :func:`_active_s_cells`
+ACTIVE_CHUNK = 64
+
+
+def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight, chunk=ACTIVE_CHUNK):
     """The padded grid of S cells whose neighbourhood may hold the surface (module docstring).
 
     Cell (z, y, x) of the grid is S cell (z, y, x) - pad. Its interval is S's (the nearest edge
@@ -202,18 +217,27 @@ def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight):
     cells within Chebyshev distance r (scipy.ndimage's minimum / maximum filter of size 2r + 1,
     mode "nearest", as separable passes); the cell is active where ``iso`` lies in
     ``[mid(U) - weight half(U), mid(U) + weight half(U)]`` widened by 1e-6 of U's magnitude, or,
-    within r of S's faces, where that range reaches above ``iso`` (a cap).
+    within r of S's faces, where that range reaches above ``iso`` (a cap). Computed in slabs of
+    ``chunk`` planes (the result does not depend on it).
     """
     shape = tuple(n + 2 * pad for n in s_lo.shape)
-    lo = np.empty(shape, np.float32)
-    hi = np.empty(shape, np.float32)
-    run_rows(_padded_intervals, shape[0], s_lo, s_hi, pad, bg, lo, hi)
-    lo2 = np.empty(shape, np.float32)
-    hi2 = np.empty(shape, np.float32)
-    run_rows(_window_xy, shape[0], lo, hi, r, lo2, hi2)
     active = np.empty(shape, np.bool_)
-    run_rows(_window_z_and_test, shape[0], lo2, hi2, r, pad, np.array(s_lo.shape), float(iso),
-             float(weight), active)
+    chunk = max(int(chunk), 1)
+    # in slabs of planes, each with the r planes either side its window reads, so that the
+    # temporaries are a slab's, not four times S's
+    for z0 in range(0, shape[0], chunk):
+        z1 = min(z0 + chunk, shape[0])
+        p0, p1 = max(z0 - r, 0), min(z1 + r, shape[0])
+        planes = (p1 - p0,) + shape[1:]
+        lo = np.empty(planes, np.float32)
+        hi = np.empty(planes, np.float32)
+        run_rows(_padded_intervals, planes[0], s_lo, s_hi, pad, bg, lo, hi, p0)
+        lo2 = np.empty(planes, np.float32)
+        hi2 = np.empty(planes, np.float32)
+        run_rows(_window_xy, planes[0], lo, hi, r, lo2, hi2)
+        del lo, hi
+        run_rows(_window_z_and_test, z1 - z0, lo2, hi2, r, pad, np.array(s_lo.shape),
+                 float(iso), float(weight), active[z0:z1], z0 - p0, p0)
     return active
 
 

@@ -1,0 +1,125 @@
+"""Lazy T in bands (methods.casting.lazy, "Bands"): the dense image bit for bit whatever the
+bands, the bands' layout, freed memory, and the plan's S cells computed slab by slab."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy import ndimage
+
+from isobench.bench.study.spread import bit_identical
+from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
+from isobench.methods import workspace
+from isobench.methods.casting import lazy, sparse
+from isobench.methods.casting.lazy import band_rows, bands
+from isobench.methods.render import render, resample_and_cast
+from isobench.methods.shading import shade
+from isobench.methods.view import View
+
+COMBOS = [("catmull-rom", "tricubic"), ("trilinear", "trilinear")]
+
+
+@settings(max_examples=200, deadline=None)
+@given(nj=st.integers(2, 300), row_bytes=st.integers(1, 5000), budget=st.integers(1, 10**6),
+       taps=st.sampled_from([(0, 2), (-1, 4), (-2, 6)]))
+def test_bands_cover_every_cell_row_once_with_its_stencil(nj, row_bytes, budget, taps):
+    lo_off, n_taps = taps
+    layout = bands(nj, row_bytes, lo_off, n_taps, budget)
+    own = np.concatenate([np.arange(c0, c1) for c0, c1, _, _ in layout])
+    np.testing.assert_array_equal(own, np.arange(nj - 1))        # a partition, in order
+    fits = budget >= n_taps * row_bytes
+    for c0, c1, v0, v1 in layout:
+        assert 0 <= v0 < v1 <= nj and c0 < c1
+        # every own cell's stencil rows, clamped to T, lie in the band
+        assert v0 == max(c0 + lo_off, 0) and v1 == min(c1 - 1 + lo_off + n_taps, nj)
+        if fits:
+            assert (v1 - v0) * row_bytes <= budget
+
+
+def test_band_rows_are_the_image_rows_in_the_cells():
+    pj = np.array([-1, -1, 0, 0, 1, 2, 2, 2, 3, 5, 5, -1])
+    assert band_rows(pj, 0, 2) == slice(2, 5)
+    assert band_rows(pj, 2, 4) == slice(5, 9)
+    assert band_rows(pj, 4, 5) is None
+    assert band_rows(pj, 5, 9) == slice(9, 11)
+
+
+def _banded(monkeypatch, vol, iso, view, resampler, tracer, budget, **kw):
+    monkeypatch.setattr(lazy, "BAND_BYTES", budget)
+    res, hits = resample_and_cast(vol, view, iso, resampler, tracer, **kw)
+    return res, hits
+
+
+@pytest.mark.parametrize("budget", [2**16, 2**19])
+@pytest.mark.parametrize("resampler,tracer", COMBOS)
+@pytest.mark.parametrize("name", sorted(PHANTOMS))
+def test_bands_give_the_dense_image_bit_for_bit(monkeypatch, name, resampler, tracer, budget):
+    ph = get_phantom(name)
+    vol, view = ph.volume(), View(23, 41, 7, 72, 60)
+    dense = render(vol, ph.default_iso, view, resampler, tracer, sparse=False)
+    res, hits = _banded(monkeypatch, vol, ph.default_iso, view, resampler, tracer, budget)
+    assert hits.stats["bands"] >= 3 and res.values is None       # T not kept
+    assert dense.hits.mask.any()
+    assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
+    assert hits.stats["pixels_hit"] == int(dense.hits.mask.sum())
+
+
+def test_bands_with_central_gradients_small_windows_and_cardano(monkeypatch):
+    ph = get_phantom("marschner-lobb")
+    vol, view = ph.volume(), View(-120, 75, 200, 64, 56)
+    for kw, window in (({"gradient": "central"}, 32), ({"solver": "cardano"}, 2)):
+        dense = render(vol, ph.default_iso, view, sparse=False, **kw)
+        _, hits = _banded(monkeypatch, vol, ph.default_iso, view, "catmull-rom", "tricubic",
+                          2**17, initial_window=window, **kw)
+        assert hits.stats["bands"] >= 3
+        assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
+
+
+def test_one_band_keeps_t():
+    ph = get_phantom("sphere")
+    res, hits = resample_and_cast(ph.volume(), View(10, 20, 0, 32, 32), ph.default_iso)
+    assert hits.stats["bands"] == 1 and res.values is not None
+
+
+def test_discarded_pages_read_as_zeros_and_the_edges_are_kept():
+    page = 4096
+    buf = np.frombuffer(workspace._allocate(64 * page), np.uint8)
+    buf[:] = 7
+    part = buf[100: 40 * page + 50]             # starts and ends inside a page
+    workspace.discard(part)
+    assert (buf[:page] == 7).all()               # the partial first page is kept
+    assert (buf[page: 40 * page] == 0).all()     # the whole pages inside were given back
+    assert (buf[40 * page:] == 7).all()          # the partial last page and after are kept
+    buf[page: 2 * page] = 3                      # and can be written again
+    assert (buf[page: 2 * page] == 3).all()
+
+
+def _active_by_scipy(s_lo, s_hi, pad, r, bg, iso, weight):
+    # the definition of sparse._active_s_cells with numpy and scipy.ndimage
+    lo = np.pad(s_lo, pad, mode="edge").astype(np.float64)
+    hi = np.pad(s_hi, pad, mode="edge").astype(np.float64)
+    inner = np.zeros(lo.shape, bool)
+    inner[tuple(slice(pad, pad + n) for n in s_lo.shape)] = True
+    lo = np.where(inner, lo, np.minimum(lo, bg))
+    hi = np.where(inner, hi, np.maximum(hi, bg))
+    u_lo = ndimage.minimum_filter(lo, size=2 * r + 1, mode="nearest")
+    u_hi = ndimage.maximum_filter(hi, size=2 * r + 1, mode="nearest")
+    mid, half = 0.5 * (u_lo + u_hi), 0.5 * (u_hi - u_lo) * weight
+    margin = 1e-6 * np.maximum(np.abs(u_lo), np.abs(u_hi))
+    top = mid + half + margin
+    act = (iso >= mid - half - margin) & (iso <= top)
+    near = np.ones(lo.shape, bool)
+    near[tuple(slice(pad + r, pad + n - r) for n in s_lo.shape)] = False
+    return act | (near & (top >= iso))
+
+
+@pytest.mark.parametrize("chunk", [1, 5, 64, 1000])
+def test_active_s_cells_by_slabs_match_their_definition(chunk):
+    rng = np.random.default_rng(3)
+    s_lo = rng.uniform(0, 1, (23, 17, 19)).astype(np.float32)
+    s_hi = (s_lo + rng.uniform(0, 0.2, s_lo.shape)).astype(np.float32)
+    pad, r = 4, 3
+    got = sparse._active_s_cells(s_lo, s_hi, pad, r, np.float32(0.05), 0.6, 2.37, chunk)
+    want = _active_by_scipy(s_lo, s_hi, pad, r, np.float32(0.05), 0.6, 2.37)
+    assert 0 < want.sum() < want.size
+    np.testing.assert_array_equal(got, want)
