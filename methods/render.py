@@ -312,8 +312,8 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
             t = time.perf_counter()
             vfrom_all[v0:v1], vto_all[v0:v1] = vfrom, vto
             if res.values is None:
-                # huge pages only where most of the band's rows get a vertex (methods.workspace)
-                with workspace.small_pages(np.count_nonzero(vto > vfrom) < vto.size // 2):
+                # a few dozen vertices a row: 4 KiB pages (methods.workspace._allocate)
+                with workspace.small_pages():
                     res.values = job.run((vfrom_all, vto_all))
             else:
                 res.values = job.run((vfrom_all, vto_all), res.values)

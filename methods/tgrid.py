@@ -33,7 +33,7 @@ MAX_T_BYTES = int(float(os.environ.get("ISOBENCH_MAX_T_BYTES", 8 * 2**30)))
 MAX_BYTES = int(float(os.environ.get("ISOBENCH_MAX_BYTES", 32 * 2**30)))
 #: The most bytes of T's values that lazy T holds at once: it computes and frees T in bands of
 #: rows within this (ISOBENCH_BAND_BYTES; :func:`methods.casting.lazy.bands`).
-BAND_BYTES = int(float(os.environ.get("ISOBENCH_BAND_BYTES", 512 * 2**20)))
+BAND_BYTES = int(float(os.environ.get("ISOBENCH_BAND_BYTES", 2**30)))
 #: Bytes per T vertex besides T's own values while casting: the float32 cell intervals lo, hi.
 BOUNDS_BYTES_PER_VERTEX = 8
 #: Bytes per image pixel of the hit buffer (mask, depth, gradient, normal, counters), shading

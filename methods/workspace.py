@@ -73,18 +73,24 @@ def discard(array: np.ndarray) -> None:
 
 
 def _allocate(nbytes: int) -> np.ndarray:
-    """Fresh anonymous memory of ``nbytes``, advised for transparent huge pages where the
-    system offers them (``MADV_HUGEPAGE``) unless :func:`small_pages` says not: a 2 MiB page
-    faults once, where 4 KiB pages fault 512 times (touching a 1.7 GB T measured 2.7 s
-    against 7.6-9.6 s here, loaded), but one byte written makes all 2 MiB resident."""
-    if getattr(_PINNED, "small_pages", False):
-        return np.empty(nbytes, np.uint8)
+    """Fresh private anonymous memory of ``nbytes``, advised for transparent huge pages
+    (``MADV_HUGEPAGE``) unless :func:`small_pages` says 4 KiB pages (``MADV_NOHUGEPAGE``).
+
+    A 2 MiB page faults once where 4 KiB pages fault 512 times, but its first write zeroes all
+    2 MiB: right for a T written whole, wrong for lazy T, which writes a few dozen vertices
+    of each row. Measured here (ML 256^3 at 1024^2, first frame, T 1.7 GB): catmull-rom/tricubic
+    8.7 s with huge pages against 4.2 s with small ones. (numpy's own ``np.empty`` asks for huge
+    pages on Linux, so it is not used for either.) Private, not shared, memory: only private
+    pages go back to the system on :func:`discard`."""
+    small = getattr(_PINNED, "small_pages", False)
     try:
-        # private: the system's transparent huge pages apply to private anonymous memory
         region = mmap.mmap(-1, nbytes, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)
-        region.madvise(mmap.MADV_HUGEPAGE)
+    except (OSError, ValueError, OverflowError):
+        raise MemoryError(f"could not map {nbytes / 2**30:.1f} GiB") from None
+    try:
+        region.madvise(mmap.MADV_NOHUGEPAGE if small else mmap.MADV_HUGEPAGE)
     except (AttributeError, OSError, ValueError):
-        return np.empty(nbytes, np.uint8)
+        pass
     return np.frombuffer(region, np.uint8)
 
 
@@ -107,8 +113,8 @@ def reuse(name: str, array: np.ndarray):
 
 @contextmanager
 def small_pages(on: bool = True):
-    """Within the block (in the calling thread), new kept buffers use ordinary pages: for a
-    caller that writes only a small part of one (lazy T for a small image)."""
+    """Within the block (in the calling thread), new kept buffers use 4 KiB pages: for a
+    caller that writes only a small part of each row of one (lazy T)."""
     before = getattr(_PINNED, "small_pages", False)
     _PINNED.small_pages = bool(on)
     try:
