@@ -332,22 +332,23 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     hits.cells_tested = np.zeros(hits.shape, np.int32)
     hits.cells_skipped = np.zeros(hits.shape, np.int32)
     totals: dict = {}
-    for c0, c1, v0, v1 in bands:
-        rows = lazy.band_rows(pj, c0, c1)
-        if rows is None:
-            continue
-        seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
-        seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
-        windows = lazy.Windows(plan.rows(v0, v1), module.LO, module.N_TAPS, nk, seen,
-                               initial_window)
-        band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),
-                                 cast_window(v0, v1, rows))
-        lazy.merge_rows(hits, band, rows)
-        lazy.add_stats(totals, band.stats)
-        if len(bands) > 1 and res.values is not None:
-            # the band is done: its memory goes back (the next band recomputes the rows
-            # the two share)
-            workspace.discard(ray_major(res.values)[v0:v1])
+    with workspace.frame():             # every pass pads / prefilters S once
+        for c0, c1, v0, v1 in bands:
+            rows = lazy.band_rows(pj, c0, c1)
+            if rows is None:
+                continue
+            seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
+            seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
+            windows = lazy.Windows(plan.rows(v0, v1), module.LO, module.N_TAPS, nk, seen,
+                                   initial_window)
+            band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),
+                                     cast_window(v0, v1, rows))
+            lazy.merge_rows(hits, band, rows)
+            lazy.add_stats(totals, band.stats)
+            if len(bands) > 1 and res.values is not None:
+                # the band is done: its memory goes back (the next band recomputes the rows
+                # the two share)
+                workspace.discard(ray_major(res.values)[v0:v1])
     hits.stats = lazy.final_stats(totals, hits, len(bands))
     hits.stats["plan_vertices"] = plan.vertices
     if len(bands) > 1:

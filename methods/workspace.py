@@ -112,6 +112,31 @@ def reuse(name: str, array: np.ndarray):
 
 
 @contextmanager
+def frame():
+    """Within the block (in the calling thread), :func:`memo` keeps what it makes: one frame
+    that resamples S in several passes (lazy T) pads or prefilters S once. S must not change
+    within the block."""
+    before = getattr(_PINNED, "memo", None)
+    _PINNED.memo = {}
+    try:
+        yield
+    finally:
+        _PINNED.memo = before
+
+
+def memo(name: str, source: np.ndarray, make):
+    """``make()``, kept for ``name`` and the array ``source`` within a :func:`frame` block
+    (made anew outside one)."""
+    cache = getattr(_PINNED, "memo", None)
+    if cache is None:
+        return make()
+    key = (name, id(source), source.shape, source.dtype.str)
+    if key not in cache:
+        cache[key] = (source, make())       # holding source keeps its id unique
+    return cache[key][1]
+
+
+@contextmanager
 def small_pages(on: bool = True):
     """Within the block (in the calling thread), new kept buffers use 4 KiB pages: for a
     caller that writes only a small part of each row of one (lazy T)."""

@@ -26,6 +26,7 @@ import numba as nb
 import numpy as np
 from scipy import ndimage
 
+from isobench.methods import workspace
 from isobench.methods.resamplers.separable import (
     SeparableField,
     outward_float32,
@@ -81,7 +82,8 @@ def resample_bspline3(values, t_to_s, shape, background=None, dtype=np.float32,
     """
     src, a, bg, out = prepare(values, t_to_s, shape, background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    resample_separable(_rows, coefficients(src), a, bg, out, kstart, kstop)
+    coeffs = workspace.memo("bspline coefficients", src, lambda: coefficients(src))
+    resample_separable(_rows, coeffs, a, bg, out, kstart, kstop)
     return logical(out)
 
 

@@ -27,6 +27,7 @@ import math
 import numba as nb
 import numpy as np
 
+from isobench.methods import workspace
 from isobench.methods.resamplers.separable import (
     SeparableField,
     outward_float32,
@@ -129,7 +130,8 @@ def resample_lanczos3(values, t_to_s, shape, background=None, dtype=np.float32,
     """
     src, a, bg, out = prepare(values, t_to_s, shape, background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    resample_separable(_rows, np.pad(src, -LO, mode="edge"), a, bg, out, kstart, kstop)
+    padded = workspace.memo("lanczos padded", src, lambda: np.pad(src, -LO, mode="edge"))
+    resample_separable(_rows, padded, a, bg, out, kstart, kstop)
     return logical(out)
 
 

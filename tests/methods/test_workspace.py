@@ -46,3 +46,24 @@ def test_consecutive_renders_with_a_held_result_do_not_share_t(monkeypatch):
     c = resample(vol, View(40, -20, 5), "trilinear", 2.0)     # a's buffer is free again
     np.testing.assert_array_equal(c.values, b_copy)
     workspace.release()
+
+
+def test_memo_keeps_within_a_frame_only():
+    src = np.arange(6.0)
+    made = []
+
+    def make():
+        made.append(1)
+        return src * 2
+
+    first = workspace.memo("test", src, make)
+    again = workspace.memo("test", src, make)
+    assert len(made) == 2 and first is not again             # outside a frame: made anew
+    with workspace.frame():
+        a = workspace.memo("test", src, make)
+        b = workspace.memo("test", src, make)
+        c = workspace.memo("test", src.copy(), make)          # another array: made for it
+        assert a is b and c is not a and len(made) == 4
+    np.testing.assert_array_equal(a, src * 2)
+    workspace.memo("test", src, make)
+    assert len(made) == 5
