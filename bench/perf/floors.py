@@ -17,9 +17,10 @@ before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
   once and re-traced (build / frames + the mean re-trace). Floor: within 2x;
 * *peak RSS* of a 512^3 frame at 1024^2 in a fresh process (``VmHWM``,
   :func:`bench.perf.suite._timed_frame`). Floor: < 4 GiB;
-* *exponents*: frame time against the volume edge n in {128, 256, 384, 512} at 1024^2 and
-  against the image side 256..2048 at 256^3, each frame in a fresh process, fitted by least
-  squares on log-log (:func:`bench.perf.suite.exponent_tables`). Floor: n-exponent <= 2.3 (the
+* *exponents*: frame time against the volume edge n in {64, ..., 512} at 1024^2 (fitted on
+  128-512) and against the image side 256..2048 at 256^3, each frame in a fresh process (its
+  peak counted from the first frame on, not the phantom's making), fitted by least squares on
+  log-log (:func:`bench.perf.suite.exponent_tables`). Floor: n-exponent <= 2.3 (the
   surface grows as n^2; T as n^3); the pixel exponent is reported (ideal 1).
 """
 
@@ -172,8 +173,8 @@ def verdicts(first: list[dict], anim: list[dict], rss: dict | None, fits: dict,
 
 
 def measure(n=256, size=1024, frames=24, repeats=3, big_n=512,
-            volumes=(128, 256, 384, 512), images=(256, 512, 1024, 2048),
-            exponents=None) -> dict:
+            volumes=(64, 128, 256, 384, 512), images=(256, 512, 1024, 2048),
+            exponents=None, fit_from=128) -> dict:
     """Everything of the module docstring; ``exponents`` (``exponent_tables``' result) is
     reused where the caller measured it already (the suite)."""
     vol, iso = ml_volume(n)
@@ -183,7 +184,7 @@ def measure(n=256, size=1024, frames=24, repeats=3, big_n=512,
     result["first_frame"] = first_frames(vol, iso, view, repeats)
     result["animation"] = animation(vol, iso, view, frames, repeats)
     if exponents is None:
-        exponents = exponent_tables(volumes, images, size, n, repeats, fit_from=min(volumes))
+        exponents = exponent_tables(volumes, images, size, n, repeats, fit_from=fit_from)
     by_n, by_image, fits = exponents
     result["exponents"] = {"by_volume": by_n, "by_image": by_image, "fits": fits}
     rss = next((r for r in by_n if r["n"] == big_n and r.get("size") == size), None)
@@ -229,16 +230,19 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=3, help="at least 3")
     p.add_argument("--n", type=int, default=256, help="S edge of the frame rows")
     p.add_argument("--size", type=int, default=1024, help="image side of the frame rows")
-    p.add_argument("--volumes", type=int, nargs="+", default=[128, 256, 384, 512],
+    p.add_argument("--volumes", type=int, nargs="+", default=[64, 128, 256, 384, 512],
                    help="S edges of the volume sweep (the largest: the RSS floor)")
+    p.add_argument("--fit-from", type=int, default=128,
+                   help="the smallest S edge of the exponent's fit (the floor's: 128)")
     p.add_argument("--images", type=int, nargs="+", default=[256, 512, 1024, 2048])
     args = p.parse_args(argv)
     repeats = max(3, args.repeats)
     if args.quick:
-        result = measure(64, 256, args.frames or 4, repeats, 96, (32, 64, 96), (64, 128, 256))
+        result = measure(64, 256, args.frames or 4, repeats, 96, (32, 64, 96), (64, 128, 256),
+                         fit_from=32)
     else:
         result = measure(args.n, args.size, args.frames or 24, repeats, max(args.volumes),
-                         tuple(args.volumes), tuple(args.images))
+                         tuple(args.volumes), tuple(args.images), fit_from=args.fit_from)
     print_floors(result)
     print(f"\nwrote {write_json(args.output, result)}")
     return 0

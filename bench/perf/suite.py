@@ -178,6 +178,10 @@ ph = get_phantom("marschner-lobb")
 vol = ph.volume((n, n, n))
 view = View(30, 20, 0, size, size)
 render(vol, ph.default_iso, View(30, 20, 0, 8, 8))
+try:                    # the peak from here on: the frames, not making the phantom
+    open("/proc/self/clear_refs", "w").write("5")
+except OSError:
+    pass
 t = []
 for _ in range(repeats):
     t0 = time.perf_counter()
@@ -353,7 +357,7 @@ def main(argv=None) -> int:
           f"{fits['volume_fit_range']}, ~ pixels^{fits['pixel_exponent']}")
     from isobench.bench.perf import floors
     print("\n== the floors of issue 14 (bench.perf.floors)")
-    out["floors"] = (floors.measure(64, 256, 4, 3, 96, (32, 64, 96), (64, 128, 256))
+    out["floors"] = (floors.measure(64, 256, 4, 3, 96, (32, 64, 96), (64, 128, 256), fit_from=32)
                      if args.quick else floors.measure(frames=frames))
     floors.print_floors(out["floors"])
     print("\n== model only what the scene requires: dense against sparse T (catmull-rom/tricubic)")

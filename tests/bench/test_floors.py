@@ -37,7 +37,8 @@ def test_an_unmeasured_floor_says_so():
 
 
 def test_a_tiny_real_run_records_spreads_and_floors():
-    r = measure(24, 48, frames=2, repeats=3, big_n=32, volumes=(24, 32), images=(32, 48))
+    r = measure(24, 48, frames=2, repeats=3, big_n=32, volumes=(16, 24, 32), images=(32, 48),
+                fit_from=24)
     assert [row["method"] for row in r["first_frame"]] == [
         "catmull-rom/tricubic", "trilinear/trilinear", "mesh: skimage + embree"]
     for row in r["first_frame"] + r["animation"]:
@@ -55,3 +56,11 @@ def test_runs_alone():
     p = subprocess.run([sys.executable, "-m", "isobench.bench.perf.floors", "--help"],
                        capture_output=True, text=True)
     assert p.returncode == 0 and "floors" in p.stdout
+
+
+def test_the_exponent_is_fitted_from_fit_from_on():
+    # the fit uses the sizes from fit_from on: a known slope of 2 there, a wild point below
+    rows = {16: 1000.0, 24: 24.0 ** 2, 32: 32.0 ** 2}
+    from isobench.bench.perf import suite
+    ok = [n for n in rows if n >= 24]
+    assert abs(suite.fit_exponent(ok, [rows[n] for n in ok]) - 2.0) < 1e-12
