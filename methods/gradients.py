@@ -40,17 +40,18 @@ def sparse_holds_central(tracer_module) -> bool:
 
 
 @nb.njit(cache=True, nogil=True)
-def _difference(t, j, i, k, axis):
-    nj, ni, nk = t.shape
+def _difference(t, j, i, k, axis, jb, nj):
+    # T's row j (of nj) is t's row j - jb
+    ni, nk = t.shape[1], t.shape[2]
     n = (nk, nj, ni)[axis]
     x = (k, j, i)[axis]
     lo = max(x - 1, 0)
     hi = min(x + 1, n - 1)
     if axis == 0:
-        return (float(t[j, i, hi]) - float(t[j, i, lo])) / (hi - lo)
+        return (float(t[j - jb, i, hi]) - float(t[j - jb, i, lo])) / (hi - lo)
     if axis == 1:
-        return (float(t[hi, i, k]) - float(t[lo, i, k])) / (hi - lo)
-    return (float(t[j, hi, k]) - float(t[j, lo, k])) / (hi - lo)
+        return (float(t[hi - jb, i, k]) - float(t[lo - jb, i, k])) / (hi - lo)
+    return (float(t[j - jb, hi, k]) - float(t[j - jb, lo, k])) / (hi - lo)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -60,8 +61,8 @@ def _cell(x, n):
 
 
 @nb.njit(cache=True, nogil=True)
-def _central_kernel(r0, r1, t, jrow, icol, kpos, which, grad):
-    nj, ni, nk = t.shape
+def _central_kernel(r0, r1, t, jrow, icol, kpos, which, grad, jb, nj):
+    ni, nk = t.shape[1], t.shape[2]
     for r in range(r0, r1):
         j0, v = _cell(jrow[r], nj)
         for c in range(len(icol)):
@@ -77,15 +78,18 @@ def _central_kernel(r0, r1, t, jrow, icol, kpos, which, grad):
                         wb = v if b else 1.0 - v
                         for d in range(2):
                             wd = u if d else 1.0 - u
-                            acc += wa * wb * wd * _difference(t, j0 + b, i0 + d, k0 + a, axis)
+                            acc += wa * wb * wd * _difference(t, j0 + b, i0 + d, k0 + a, axis, jb,
+                                                           nj)
                 grad[r, c, axis] = acc
 
 
-def central_gradient(t, jrow, icol, kpos, which, grad) -> None:
+def central_gradient(t, jrow, icol, kpos, which, grad, jb: int = 0,
+                     nj: int | None = None) -> None:
     """Overwrite ``grad[r, c]`` (T index order k, j, i) with the central-difference gradient
     of the ray-major T ``t`` (j, i, k) at the hits ``(jrow[r], icol[c], kpos[r, c])`` where
-    ``which[r, c]`` (module docstring)."""
+    ``which[r, c]`` (module docstring). ``t`` may hold T's rows ``jb ..`` only (a band, of T's
+    ``nj`` rows; default all)."""
     from isobench.methods.parallel import run_rows
     run_rows(_central_kernel, len(jrow), t, np.ascontiguousarray(jrow, np.float64),
              np.ascontiguousarray(icol, np.float64), np.ascontiguousarray(kpos, np.float64),
-             np.ascontiguousarray(which), grad)
+             np.ascontiguousarray(which), grad, int(jb), t.shape[0] if nj is None else int(nj))

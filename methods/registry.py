@@ -130,7 +130,11 @@ class ResamplerSpec(_DeclaresParams):
     :class:`methods.field.Field` (the resampling error's "vs scheme"; None: not measured).
     ``interpolant``: the name of the interpolant family it evaluates (default: its own name), so
     that a reference built from the same interpolant is flagged (bench.study.truth).
-    ``direct``: the spec makes no T but renders straight from S, ``function(volume, iso, view,
+    ``bands``: ``function`` also takes ``row0`` and ``rows`` and then computes only T's rows
+    ``row0 .. row0 + rows - 1`` along j, into an array of that band's shape, each value T's
+    bit for bit (lazy T computes T band by band, :mod:`methods.casting.lazy`; a resampler
+    without it gets one band, all of T). ``direct``: the spec makes no T but renders straight
+    from S, ``function(volume, iso, view,
     tracer, factor, solver, skip, material, gradient) -> methods.render.Render`` (its
     ``resampled`` None: no resampling error); ``tracers``: the tracers it pairs with (empty:
     every one).
@@ -146,6 +150,7 @@ class ResamplerSpec(_DeclaresParams):
     interpolant: str | None = None
     direct: bool = False
     tracers: tuple[str, ...] = ()
+    bands: bool = False
 
     @property
     def interpolant_name(self) -> str:
@@ -329,13 +334,13 @@ def _register_builtins() -> None:
         "trilinear interpolation of the 8 vertices of the S cell",
         "LaMar, Hamann & Joy 1999, Sec. 4, eq. (3)",
         s_bound=f"{tracers}.trilinear:cell_bounds",       # between the cell's 8 values
-        field=f"{fields}:TrilinearField"))
+        field=f"{fields}:TrilinearField", bands=True))
     register_resampler(ResamplerSpec(
         "catmull-rom", f"{resamplers}.catmull_rom:resample_catmull_rom",
         "tricubic Catmull-Rom spline, 64-point stencil",
         "LaMar, Hamann & Joy 1999, Secs. 3-4; Catmull & Rom 1974",
         s_bound=f"{tracers}.tricubic:cell_bounds",        # hull of the 64 Bernstein coeffs
-        field=f"{fields}:CatmullRomField"))
+        field=f"{fields}:CatmullRomField", bands=True))
     register_resampler(ResamplerSpec(
         "hardy", f"{resamplers}.hardy:resample_hardy",
         "Hardy's multiquadric over the 64-point stencil",
@@ -347,12 +352,12 @@ def _register_builtins() -> None:
         "lanczos3", f"{resamplers}.lanczos:resample_lanczos3",
         "Lanczos-3 windowed sinc, 6 taps per axis (216-point stencil), weights normalised",
         "Duchon 1979; Turkowski 1990", s_bound=f"{resamplers}.lanczos:cell_bounds",
-        field=f"{resamplers}.lanczos:lanczos_field"))
+        field=f"{resamplers}.lanczos:lanczos_field", bands=True))
     register_resampler(ResamplerSpec(
         "bspline3", f"{resamplers}.bspline:resample_bspline3",
         "interpolating cubic B-spline (prefiltered coefficients, C2), 64-point stencil",
         "Unser, Aldroubi & Eden 1991", s_bound=f"{resamplers}.bspline:cell_bounds",
-        field=f"{resamplers}.bspline:bspline_field"))
+        field=f"{resamplers}.bspline:bspline_field", bands=True))
     register_resampler(ResamplerSpec(
         "direct", "isobench.methods.direct.render:render_direct",
         "no rotation step: rays traced through S's cells at any direction (3-D DDA); per cell "

@@ -108,7 +108,8 @@ class _ResampleJob:
     @classmethod
     def of(cls, volume, view, method, factor, precision, background, sparse_for, params,
            banded: bool = False):
-        """``banded``: T will be computed in bands where the pair has a sparse plan (lazy T),
+        """``banded``: T will be computed in bands where the pair has a sparse plan (lazy T)
+        and the resampler computes bands (:attr:`~methods.registry.ResamplerSpec.bands`),
         which the memory check counts (:func:`methods.tgrid.make_tgrid`)."""
         spec = registry.get_resampler(method)
         if spec.direct:
@@ -119,7 +120,8 @@ class _ResampleJob:
         if sparse_for is not None:
             note = sparse.why_dense(spec, registry.get_tracer(sparse_for[1]))
         grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize,
-                          banded=banded and sparse_for is not None and note is None)
+                          banded=banded and spec.bands and sparse_for is not None
+                          and note is None)
         background = volume.value_range[0] if background is None else float(background)
         sparse_plan = None
         if sparse_for is not None and note is None:
@@ -128,13 +130,18 @@ class _ResampleJob:
                                       float(iso), background)
         return cls(volume, spec, params, dtype, grid, background, sparse_plan, note)
 
-    def run(self, ranges=None, into: np.ndarray | None = None) -> np.ndarray:
+    def run(self, ranges=None, into: np.ndarray | None = None,
+            rows: tuple[int, int] | None = None) -> np.ndarray:
         """T's values (k, j, i) at the vertex ``ranges`` (per ray-major vertex row ``(start,
         stop)``; default all); with ``into`` (T from an earlier call), into that array, whose
-        other entries are kept."""
+        other entries are kept. With ``rows`` ``(v0, v1)``, of T's rows ``v0 .. v1-1`` along j
+        only (a band; the resampler must declare ``bands``): ``ranges`` and the result are the
+        band's."""
         params = dict(self.params)
         if ranges is not None:
             params["ranges"] = ranges
+        if rows is not None:
+            params["row0"], params["rows"] = int(rows[0]), int(rows[1] - rows[0])
         function = registry.resolve(self.spec.function)
         args = (self.volume.values, self.grid.t_to_s, self.grid.shape, self.background,
                 self.dtype, self.volume.world_scale)
@@ -170,11 +177,11 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     ``(start, stop)`` to walk, within the sparse plan's (lazy T, :mod:`methods.casting.lazy`);
     default the plan's, or with no plan every cell that can differ from the background.
     ``rays``: (rows (H,), columns (W,)) bool, the image rows and columns to cast (default
-    all); the other pixels are left without a hit. ``band``: ``(v0, v1)``, only T's vertex rows
-    ``v0 .. v1-1`` along j hold values (a band of lazy T, :mod:`methods.casting.lazy`); then
-    ``ranges`` are given for the band's cell rows ``v0 .. v1-2`` and ``rows`` (a slice of the
-    image rows, default all) are the pixels cast, whose hit buffer is returned. A tracer that
-    declares a ``prefilter``
+    all); the other pixels are left without a hit. ``band``: ``(v0, v1)``, ``resampled.values``
+    holds only T's vertex rows ``v0 .. v1-1`` along j (a band of lazy T,
+    :mod:`methods.casting.lazy`); then ``ranges`` are given for the band's cell rows
+    ``v0 .. v1-2``. ``rows`` (a slice of the image rows, default all): the pixels cast, whose
+    hit buffer is returned. A tracer that declares a ``prefilter``
     (:class:`~methods.registry.TracerSpec`) traces the prefiltered T; that time counts as bounds.
     ``params``: the tracer's declared parameters; a tracer module with ``kernel_args`` passes
     extra arguments to its kernel (the adaptive one), computed over the cells walked.
@@ -201,8 +208,9 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
         raise InputError(f"gradient 'central': T was resampled sparsely for tracer "
                          f"{spec.name!r}, whose stencil misses the central differences")
     v0, v1 = (0, t.shape[0]) if band is None else band
-    if band is not None and ranges is None:
-        raise InputError("band: a band of T is cast with the cell ranges of its rows")
+    if band is not None and (ranges is None or v1 - v0 != t.shape[0]):
+        raise InputError(f"band: expected T's rows {v0}..{v1 - 1} and their cell ranges")
+    nj_all = grid.shape[1]
     if ranges is not None:
         cstart, cstop = ranges
     elif plan is not None:
@@ -236,7 +244,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     def trace(cell_lo, cell_hi, first, done, base, caps_only):
         run_kernel(kernel, h, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol,
                    float(iso), PROFILE_SNAP, bool(skip), *geometry, mask, kpos, grad, tested,
-                   skipped, need, walkers, caps_only, v0, *extra)
+                   skipped, need, walkers, caps_only, v0, nj_all, *extra)
 
     # first pass: the caps, and which columns other rays walk (methods.casting.caster, "Two passes")
     none = np.full(cstart.shape, -1, np.int64)
@@ -250,9 +258,9 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
         cell_lo = workspace.empty("cell_lo", shape, np.float32)
         cell_hi = workspace.empty("cell_hi", shape, np.float32)
         walked = need.astype(bool)
-        # the band's cell intervals: its own rows' stencils lie inside it, so clamping at the
+        # a band's cell intervals: its own rows' stencils lie inside it, so clamping at the
         # band's ends changes none of them
-        first, done, base = prefix_bounds(module.cell_bounds, t[v0:v1],
+        first, done, base = prefix_bounds(module.cell_bounds, t,
                                           np.where(walked, cstart, 0),
                                           np.where(walked, cstop, 0), cell_lo, cell_hi, iso)
     else:
@@ -261,7 +269,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     t1 = time.perf_counter()
     trace(cell_lo, cell_hi, first, done, base, False)
     if gradient == "central":
-        central_gradient(values, jrow, icol, kpos, mask & ~caps, grad)
+        central_gradient(values, jrow, icol, kpos, mask & ~caps, grad, v0, nj_all)
     t2 = time.perf_counter()
     hits = HitBuffer(mask, grid.depth_of_k(kpos), normals_from_t_gradient(grad, mask),
                      tested, skipped)
@@ -278,20 +286,21 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
                       tracer="tricubic", factor: float = DEFAULT_FACTOR,
                       precision: str = "float32", solver: str = "robust",
                       gradient: str = "analytic", background: float | None = None,
-                      initial_window: int = lazy.INITIAL_WINDOW,
+                      initial_window: int = lazy.INITIAL_WINDOW, keep_t: bool = False,
                       **params) -> tuple[Resampled, HitBuffer]:
     """Lazy T: resample and cast window by window, front to back, only the cells the rays
     reach up to their first hit (:mod:`methods.casting.lazy`); the hit buffer is
     :func:`cast`'s of :func:`resample` with ``sparse_for=(iso, tracer)``, bit for bit. Where
     the pair has no sparse plan, that is what it does. T is computed in bands of rows
-    (:func:`methods.casting.lazy.bands`, within :data:`methods.tgrid.BAND_BYTES`), each freed
-    when its rays are done; with more than one band ``Resampled.values`` is then None (T is not
-    kept). ``hits.stats`` adds ``lazy_passes`` (summed over the bands), ``cells_windowed``,
-    ``vertices_resampled`` and ``bands``; ``Resampled.seconds`` is the plan and every pass's
-    resampling."""
+    (:func:`methods.casting.lazy.bands`, within :data:`methods.tgrid.BAND_BYTES`), one after
+    the other in the same buffer; with more than one band ``Resampled.values`` is then None
+    (T is never whole). ``keep_t``: one band, all of T, kept in ``Resampled.values`` (for a
+    measure of T after the render: the resampling error). ``hits.stats`` adds
+    ``lazy_passes`` (summed over the bands), ``cells_windowed``, ``vertices_resampled`` and
+    ``bands``; ``Resampled.seconds`` is the plan and every pass's resampling."""
     t0 = time.perf_counter()
     job = _ResampleJob.of(volume, view, method, factor, precision, background, (iso, tracer),
-                          params, banded=True)
+                          params, banded=not keep_t)
     plan, grid = job.plan, job.grid
     if plan is None:
         res = Resampled(job.run(), grid, job.spec.name, time.perf_counter() - t0,
@@ -303,21 +312,17 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     pj, pi = lazy.pixel_columns(jrow, nj), lazy.pixel_columns(icol, ni)
     res = Resampled(None, grid, job.spec.name, time.perf_counter() - t0, job.background, plan,
                     volume.shape, None, job.value_range)
-    # the resamplers take ranges for all of T's rows: a band's are copied in, then cleared
-    vfrom_all = np.zeros((nj, ni), np.int64)
-    vto_all = np.zeros((nj, ni), np.int64)
 
     def resample_more(v0, v1):
         def run(vfrom, vto):
             t = time.perf_counter()
-            vfrom_all[v0:v1], vto_all[v0:v1] = vfrom, vto
+            rows = (v0, v1) if len(bands) > 1 else None
             if res.values is None:
                 # a few dozen vertices a row: 4 KiB pages (methods.workspace._allocate)
                 with workspace.small_pages():
-                    res.values = job.run((vfrom_all, vto_all))
+                    res.values = job.run((vfrom, vto), rows=rows)
             else:
-                res.values = job.run((vfrom_all, vto_all), res.values)
-            vfrom_all[v0:v1] = vto_all[v0:v1] = 0
+                res.values = job.run((vfrom, vto), res.values, rows=rows)
             res.seconds += time.perf_counter() - t
         return run
 
@@ -327,7 +332,9 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
                         rays=rays, band=(v0, v1), rows=rows)
         return run
 
-    bands = lazy.bands(nj, ni * nk * np.dtype(job.dtype).itemsize, module.LO, module.N_TAPS)
+    row_bytes = ni * nk * np.dtype(job.dtype).itemsize
+    bands = (lazy.bands(nj, row_bytes, module.LO, module.N_TAPS)
+             if job.spec.bands and not keep_t else [(0, nj - 1, 0, nj)])
     hits = HitBuffer.empty(len(jrow), len(icol))
     hits.cells_tested = np.zeros(hits.shape, np.int32)
     hits.cells_skipped = np.zeros(hits.shape, np.int32)
@@ -337,6 +344,8 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
             rows = lazy.band_rows(pj, c0, c1)
             if rows is None:
                 continue
+            if len(bands) > 1:
+                res.values = None       # the band's rows go into the same buffer
             seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
             seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
             windows = lazy.Windows(plan.rows(v0, v1), module.LO, module.N_TAPS, nk, seen,
@@ -345,14 +354,10 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
                                      cast_window(v0, v1, rows))
             lazy.merge_rows(hits, band, rows)
             lazy.add_stats(totals, band.stats)
-            if len(bands) > 1 and res.values is not None:
-                # the band is done: its memory goes back (the next band recomputes the rows
-                # the two share)
-                workspace.discard(ray_major(res.values)[v0:v1])
     hits.stats = lazy.final_stats(totals, hits, len(bands))
     hits.stats["plan_vertices"] = plan.vertices
     if len(bands) > 1:
-        res.values = None               # released band by band: T is not kept
+        res.values = None               # T was never whole: only its last band is in memory
     return res, hits
 
 
@@ -418,7 +423,7 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
            trace="tricubic", factor: float = DEFAULT_FACTOR, solver: str = "robust",
            skip: bool = True, precision: str = "float32", material: Material = Material(),
            sparse: bool = True, gradient: str = "analytic", lazy_t: bool = True,
-           **params) -> Render:
+           keep_t: bool = False, **params) -> Render:
     """Resample, cast and shade in one call (Section 6 of the paper); times every stage.
 
     ``sparse`` (the default) resamples only the part of T the isosurface can reach
@@ -429,7 +434,9 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     the normals' estimator (:func:`cast`); ``central`` keeps T sparse only where the tracer's
     stencil holds its differences (:func:`methods.gradients.sparse_holds_central`). With
     ``sparse`` and ``lazy_t`` (the default) T is computed front to back only as far as the rays
-    reach (:func:`resample_and_cast`, :mod:`methods.casting.lazy`; the same image again).
+    reach (:func:`resample_and_cast`, :mod:`methods.casting.lazy`; the same image again), in
+    bands of T's rows unless ``keep_t`` (then ``Render.resampled`` holds all of T, for the
+    resampling error; a large T then needs its full memory).
     A resampler whose spec is ``direct`` (:class:`methods.registry.ResamplerSpec`; the
     ``direct`` path, :mod:`methods.direct`) makes no T: its function renders from S, and
     ``sparse``, ``lazy_t`` and ``precision`` (T's) do not apply.
@@ -452,7 +459,7 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     t0 = time.perf_counter()
     if sparse and lazy_t:
         res, hits = resample_and_cast(volume, view, iso, resample_method, trace, factor,
-                                      precision, solver, gradient, **params)
+                                      precision, solver, gradient, keep_t=keep_t, **params)
     else:
         res = resample(volume, view, resample_method, factor, precision,
                        sparse_for=(iso, trace) if sparse else None, **params)

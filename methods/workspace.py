@@ -9,14 +9,11 @@ previous frame's array any more (its reference count says so), so later frames w
 memory that is already mapped. The contents are undefined, as with ``np.empty``.
 
 Buffers smaller than :data:`MIN_BYTES` are plain ``np.empty``. :func:`release` drops the kept
-buffers (their memory returns to the system once no array uses it); :func:`discard` returns
-the memory of part of a buffer while keeping it.
+buffers (their memory returns to the system once no array uses it).
 """
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
 import mmap
 import sys
 import threading
@@ -25,12 +22,6 @@ from contextlib import contextmanager
 import numpy as np
 
 MIN_BYTES = 64 * 2**20
-MADV_DONTNEED = getattr(mmap, "MADV_DONTNEED", 4)
-try:
-    _LIBC = ctypes.CDLL(ctypes.util.find_library("c"), use_errno=True)
-    _LIBC.madvise.argtypes = (ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int)
-except (OSError, AttributeError, TypeError):
-    _LIBC = None
 _KEPT: dict[str, np.ndarray] = {}
 _LOCK = threading.Lock()
 _PINNED = threading.local()         # per thread: name -> array (reuse), small_pages
@@ -57,21 +48,6 @@ def empty(name: str, shape, dtype) -> np.ndarray:
         return buf[:nbytes].view(dtype).reshape(shape)
 
 
-def discard(array: np.ndarray) -> None:
-    """Give the memory of a C-contiguous ``array`` back to the system (``MADV_DONTNEED`` on the
-    whole pages inside it) while keeping the buffer: the pages read as zeros and are mapped
-    anew when next written. Lazy T frees a finished band of T this way
-    (:mod:`methods.casting.lazy`). Does nothing where the system has no ``madvise``."""
-    if array.size == 0 or not array.flags.c_contiguous:
-        return
-    page = mmap.PAGESIZE
-    start = array.__array_interface__["data"][0]
-    lo = -(-start // page) * page
-    hi = (start + array.nbytes) // page * page
-    if hi > lo and _LIBC is not None:
-        _LIBC.madvise(ctypes.c_void_p(lo), ctypes.c_size_t(hi - lo), MADV_DONTNEED)
-
-
 def _allocate(nbytes: int) -> np.ndarray:
     """Fresh private anonymous memory of ``nbytes``, advised for transparent huge pages
     (``MADV_HUGEPAGE``) unless :func:`small_pages` says 4 KiB pages (``MADV_NOHUGEPAGE``).
@@ -80,8 +56,8 @@ def _allocate(nbytes: int) -> np.ndarray:
     2 MiB: right for a T written whole, wrong for lazy T, which writes a few dozen vertices
     of each row. Measured here (ML 256^3 at 1024^2, first frame, T 1.7 GB): catmull-rom/tricubic
     8.7 s with huge pages against 4.2 s with small ones. (numpy's own ``np.empty`` asks for huge
-    pages on Linux, so it is not used for either.) Private, not shared, memory: only private
-    pages go back to the system on :func:`discard`."""
+    pages on Linux, so it is not used for either.) Private memory: shared anonymous memory
+    would take no huge pages where the system's ``shmem_enabled`` is ``never``."""
     small = getattr(_PINNED, "small_pages", False)
     try:
         region = mmap.mmap(-1, nbytes, flags=mmap.MAP_PRIVATE | mmap.MAP_ANONYMOUS)

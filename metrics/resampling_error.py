@@ -215,7 +215,7 @@ def measure(resampled, hits, volume, iso: float, tracer: str, references: dict,
     if resampled.values is None:
         raise InputError("render: T was computed and freed band by band (lazy T of more than "
                          "ISOBENCH_BAND_BYTES); the resampling error needs all of T: raise "
-                         "ISOBENCH_BAND_BYTES or render with lazy_t=False")
+                         "ISOBENCH_BAND_BYTES or render with keep_t=True")
     scale = np.asarray(volume.world_scale, np.float64)
     t = np.asarray(resampled.values)
     h_world, direction = hit_samples(resampled, hits, scale, hit_n, seed, inset)

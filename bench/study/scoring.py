@@ -179,7 +179,7 @@ def render_path(volume: Volume, iso: float, views: list[View], resample: str = "
     for rep in range(int(repeats)):
         for i, v in enumerate(views):
             r = render(volume, iso, v, resample, trace, factor, solver, skip, precision,
-                       material, gradient=gradient, **params)
+                       material, gradient=gradient, keep_t=True, **params)
             if rep == 0:
                 if on_first is not None:
                     on_first(r)

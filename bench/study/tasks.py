@@ -348,7 +348,7 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
             with _PeakMemory() as pm:
                 r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
                            scene.solver, scene.skip, scene.precision, material,
-                           gradient=method.gradient, **params)
+                           gradient=method.gradient, keep_t=True, **params)
             if repeat == 0:
                 out["resampling"].append(_resampling_error(r, vol, scene, method, truth))
             _add_frame(out, r.timings, pm.peak_mb, r.hits, r.rgb)

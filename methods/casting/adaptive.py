@@ -207,17 +207,18 @@ def _gradient(t, k, lo, tt, jidx, iidx, wj, dwj, wi, dwi, wk, dwk, g, cubic):
 @nb.njit(cache=True, nogil=True)
 def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol, iso, snap,
          skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only, jb,
-         deg):
+         nj_all, deg):
     # The shared kernel's contract (methods.casting.caster), plus deg: the degree of every
     # brick of B^3 cells (1 trilinear, 0 tricubic), indexed [j0 // B, i0 // B, k // B].
-    nj, ni, nk = t.shape
+    ni, nk = t.shape[1], t.shape[2]
+    nj = nj_all                         # t holds T's rows from jb on
     width = icol.shape[0]
     for r in range(r0, r1):
         jf = jrow[r]
         if not (jf >= 0.0 and jf <= nj - 1.0):
             continue
         j0 = min(int(np.floor(jf)), nj - 2)
-        jcell = j0 - jb                # j0's row in the cell arrays (a band's)
+        jcell = j0 - jb                # j0's row in t's band
         wjc = np.empty(4)
         dwjc = np.empty(4)
         wic = np.empty(4)
@@ -239,9 +240,9 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
         _weights_l(jf - j0, wjl)
         _dweights_l(jf - j0, dwjl)
         for q in range(4):
-            jc[q] = clampi(j0 - 1 + q, nj)
+            jc[q] = clampi(j0 - 1 + q, nj) - jb
         for q in range(2):
-            jl[q] = clampi(j0 + q, nj)
+            jl[q] = clampi(j0 + q, nj) - jb
         pc = np.empty(nk)
         hc = np.zeros(nk, np.int64)
         pl = np.empty(nk)

@@ -130,7 +130,8 @@ def _profile(t, k, jidx, iidx, wj, wi, prof, have, stamp, iso, snap, g):
 
 @nb.njit(cache=True, nogil=True)
 def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol, iso, snap,
-         skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only, jb):
+         skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only, jb,
+         nj_all):
     # t is T in ray-major layout (j, i, k); cell bounds are (j, i, k) cells; first[j, i] is the
     # column's first candidate cell (-1: the column interval excludes iso). The cells of a
     # column that can hold the surface at all lie in [cstart, cstop) (a sparse plan's range,
@@ -139,10 +140,11 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
     # later cells are tested without skipping. a is t_to_s, m camera_to_world, s_shape S's
     # shape (module doc, "Clipping"). With caps_only, only the caps are found, and walk[r, c]
     # and need[j, i] are set for the rays that must walk their cells and for their columns
-    # ("Two passes"); otherwise only the rays with walk[r, c] set are traced. The cell arrays
-    # (cstart .. cell_hi, need) hold T's cell rows from jb on (a band of T, lazy T's
-    # methods.casting.lazy; 0: all of them); t and the rays are indexed as in all of T.
-    nj, ni, nk = t.shape
+    # ("Two passes"); otherwise only the rays with walk[r, c] set are traced. T has nj_all
+    # rows along j; t and the cell arrays (cstart .. cell_hi, need) hold its rows from jb on
+    # (a band of T, lazy T's methods.casting.lazy; jb 0: all of them).
+    ni, nk = t.shape[1], t.shape[2]
+    nj = nj_all
     height = jrow.shape[0]
     width = icol.shape[0]
     for r in range(r0, r1):
@@ -150,7 +152,7 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
         if not (jf >= 0.0 and jf <= nj - 1.0):
             continue
         j0 = min(int(np.floor(jf)), nj - 2)
-        jcell = j0 - jb                # j0's row in the cell arrays (a band's)
+        jcell = j0 - jb                # j0's row in t's band
         wj = np.empty(N_TAPS)
         dwj = np.empty(N_TAPS)
         wi = np.empty(N_TAPS)
@@ -162,7 +164,7 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
         _weights(jf - j0, wj)
         _dweights(jf - j0, dwj)
         for q in range(N_TAPS):
-            jidx[q] = clampi(j0 + LO + q, nj)
+            jidx[q] = clampi(j0 + LO + q, nj) - jb
         prof = np.empty(nk)
         have = np.zeros(nk, np.int64)
         g = np.zeros(N_TAPS)

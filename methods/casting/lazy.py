@@ -23,18 +23,17 @@ nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells
 So the image is the dense one bit for bit (tested: :mod:`tests.methods.test_lazy`), and T holds
 only the vertices some ray's walk reads, plus at most as many again from the last doubling.
 
-*Bands.* T's values live in a T-shaped buffer (:func:`methods.workspace.empty`) of which only
-the pages of computed ranges are touched; but a page holds 1024 float32 along one row, so a row
-with any vertex costs at least a page, and a large T would make most of its pages resident.
-So the steps above run band by band: T's cell rows along j are cut into bands whose vertex rows
-(the cells' and their stencils') fit :data:`methods.tgrid.BAND_BYTES` (:func:`bands`); a band
-casts the image rows whose rays lie in its cells, and once they are done its pages go back to
-the system (:func:`methods.workspace.discard`) before the next band starts. The next band
-recomputes the few vertex rows two bands share, with the same kernel at the same indices, so
-the values, and the image, are the same whatever the bands (tested). All indexing stays T's:
-the resamplers and the caster see T and the rays as in one piece, the cell arrays of a band
-start at its first vertex row (the caster's ``jb``), and a band's cell intervals are computed
-on its rows (their stencils lie inside it). So the memory of a frame is a band of T, not T.
+*Bands.* A page holds 1024 float32 along one row of T, so a row with any vertex costs at
+least a page, and the pages touched grow with T (1.7 GB for Marschner-Lobb 256^3 at 1024^2).
+So the steps above run band by band: T's cell rows along j are cut into bands whose vertex
+rows (the cells' and their stencils') fit :data:`methods.tgrid.BAND_BYTES` (:func:`bands`), and
+every band's rows go into the same buffer (:func:`methods.workspace.empty`, kept from frame to
+frame): a band casts the image rows whose rays lie in its cells, then the next band overwrites
+it, recomputing the few vertex rows two bands share. A resampler computes a band's values
+from T's own row indices (:attr:`methods.registry.ResamplerSpec.bands`), and the caster reads
+the band with T's rows offset by the band's first (its ``jb``), so the values, and the image,
+are the same whatever the bands (tested). A band's cell intervals are computed on its rows
+(their stencils lie inside it). So the memory of a frame is a band of T, not T.
 """
 
 from __future__ import annotations

@@ -16,6 +16,7 @@ import numpy as np
 from isobench.methods import workspace
 from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import (
+    band_shape,
     clamp_reach,
     logical,
     prepare,
@@ -25,14 +26,14 @@ from isobench.methods.resamplers.shared import (
 
 
 def resample_catmull_rom(values, t_to_s, shape, background=None, dtype=np.float32,
-                         world_scale=None, ranges=None):
+                         world_scale=None, ranges=None, row0=0, rows=None):
     """Resample S at the vertices of T with the tricubic Catmull-Rom spline (module docstring).
 
     Same signature as :func:`methods.resamplers.trilinear.resample_trilinear`.
     """
-    src, a, bg, out = prepare(values, t_to_s, shape, background, dtype)
+    src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
     padded = workspace.memo("catmull-rom padded", src, lambda: np.pad(src, 1, mode="edge"))
     run_rows(resample_rows, out.shape[0], padded, 1, True, a, bg,
-             clamp_reach(a), kstart, kstop, out)
+             clamp_reach(a), kstart, kstop, out, row0)
     return logical(out)

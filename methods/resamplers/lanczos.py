@@ -35,7 +35,7 @@ from isobench.methods.resamplers.separable import (
     separable_rows,
     window_extrema,
 )
-from isobench.methods.resamplers.shared import logical, prepare, vertex_ranges
+from isobench.methods.resamplers.shared import band_shape, logical, prepare, vertex_ranges
 
 TAPS = 6
 LO = -2
@@ -118,20 +118,20 @@ def overshoot() -> float:
 
 
 @nb.njit(nogil=True)       # not cacheable (methods.resamplers.separable.resample_separable)
-def _rows(j0, j1, src, a, bg, reach, kstart, kstop, out):
-    separable_rows(j0, j1, src, -LO, TAPS, lanczos_weights, a, bg, reach, kstart, kstop, out)
+def _rows(j0, j1, src, a, bg, reach, kstart, kstop, out, row0):
+    separable_rows(j0, j1, src, -LO, TAPS, lanczos_weights, a, bg, reach, kstart, kstop, out, row0)
 
 
 def resample_lanczos3(values, t_to_s, shape, background=None, dtype=np.float32,
-                      world_scale=None, ranges=None):
+                      world_scale=None, ranges=None, row0=0, rows=None):
     """Resample S at the vertices of T with the Lanczos-3 filter (module docstring).
 
     Same signature as :func:`methods.resamplers.trilinear.resample_trilinear`.
     """
-    src, a, bg, out = prepare(values, t_to_s, shape, background, dtype)
+    src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
     padded = workspace.memo("lanczos padded", src, lambda: np.pad(src, -LO, mode="edge"))
-    resample_separable(_rows, padded, a, bg, out, kstart, kstop)
+    resample_separable(_rows, padded, a, bg, out, kstart, kstop, row0)
     return logical(out)
 
 

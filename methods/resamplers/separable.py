@@ -27,11 +27,13 @@ POINT_CHUNK = 4096
 
 
 @nb.njit(nogil=True)
-def separable_rows(j0, j1, src, pad, taps, weights, a, bg, reach, kstart, kstop, out):
+def separable_rows(j0, j1, src, pad, taps, weights, a, bg, reach, kstart, kstop, out,
+                   row0=0):
     """T rows j0..j1-1 (ray-major ``out``), vertices ``[kstart, kstop)`` of each row.
 
     ``src``: the coefficient array padded by ``pad`` = -LO samples per side, so that the stencil
     of S cell c starts at ``src``'s index c; ``weights(t, w)`` fills the ``taps`` weights.
+    ``out``'s row j is T's row ``j + row0`` (:func:`methods.resamplers.shared.resample_rows`).
     """
     pz, py, px = src.shape
     dims = np.array([pz - 2 * pad, py - 2 * pad, px - 2 * pad])
@@ -54,7 +56,7 @@ def separable_rows(j0, j1, src, pad, taps, weights, a, bg, reach, kstart, kstop,
     for j in range(j0, j1):
         for i in range(ni):
             for r in range(3):
-                b[r] = a[r, 1] * j + a[r, 2] * i + a[r, 3]
+                b[r] = a[r, 1] * (j + row0) + a[r, 2] * i + a[r, 3]
             for k0 in range(kstart[j, i], kstop[j, i], ROW_CHUNK):
                 n = min(ROW_CHUNK, kstop[j, i] - k0)
                 row_cells(b, d, k0, n, dims, reach, sz_, sy_, off, tz, ty, tx, inside)
@@ -77,10 +79,10 @@ def separable_rows(j0, j1, src, pad, taps, weights, a, bg, reach, kstart, kstop,
                     out[j, i, k0 + m] = acc
 
 
-def resample_separable(rows, src_padded, a, bg, out, kstart, kstop):
+def resample_separable(rows, src_padded, a, bg, out, kstart, kstop, row0=0):
     """Run a method's ``rows`` kernel over all of T's rows (in parallel, :func:`run_rows`).
 
-    ``rows(j0, j1, src, a, bg, reach, kstart, kstop, out)`` is the method's own numba function
+    ``rows(j0, j1, src, a, bg, reach, kstart, kstop, out, row0)`` is the method's own numba function
     calling :func:`separable_rows` with its padding, taps and weight function: the weight
     function is then a compile-time constant of ``rows``. Neither is cached on disk: numba
     cannot cache a function that holds a function pointer (a dispatcher passed from Python as
@@ -89,7 +91,7 @@ def resample_separable(rows, src_padded, a, bg, out, kstart, kstop):
     """
     from isobench.methods.parallel import run_rows
     run_rows(rows, out.shape[0], np.ascontiguousarray(src_padded), a, bg, clamp_reach(a),
-             kstart, kstop, out)
+             kstart, kstop, out, row0)
 
 
 def separable_points(src_padded, pad, idx, weights_np):

@@ -94,7 +94,7 @@ def row_cells(b, d, k0, n, dims, reach, sz_, sy_, off, tz, ty, tx, inside):
 
 
 @nb.njit(cache=True, nogil=True)
-def resample_rows(j0, j1, src, pad, cubic, a, bg, reach, kstart, kstop, out):
+def resample_rows(j0, j1, src, pad, cubic, a, bg, reach, kstart, kstop, out, row0=0):
     """The resampling kernel of the trilinear and Catmull-Rom resamplers, over the ray-major
     rows j0..j1-1 of T (``out``), vertices ``[kstart, kstop)`` of each row.
 
@@ -102,7 +102,9 @@ def resample_rows(j0, j1, src, pad, cubic, a, bg, reach, kstart, kstop, out):
     c-1..c+2 of every cell c is ``src``'s c..c+3 whatever the border; trilinear: 0). A vertex within
     ``reach`` of S's box gets the tensor sum of its cell's stencil
     (:func:`methods.resamplers.stencil.tensor_stencil`) with the Catmull-Rom weights (``cubic``) or
-    the linear ones; the others get ``bg``.
+    the linear ones; the others get ``bg``. ``out``'s row j is T's row ``j + row0`` (a band of T,
+    :mod:`methods.casting.lazy`; the position is computed from T's row, so a band's values
+    are T's bit for bit).
     """
     pz, py, px = src.shape
     dims = np.array([pz - 2 * pad, py - 2 * pad, px - 2 * pad])
@@ -122,7 +124,7 @@ def resample_rows(j0, j1, src, pad, cubic, a, bg, reach, kstart, kstop, out):
     for j in range(j0, j1):
         for i in range(ni):
             for r in range(3):
-                b[r] = a[r, 1] * j + a[r, 2] * i + a[r, 3]
+                b[r] = a[r, 1] * (j + row0) + a[r, 2] * i + a[r, 3]
             for k0 in range(kstart[j, i], kstop[j, i], ROW_CHUNK):
                 n = min(ROW_CHUNK, kstop[j, i] - k0)
                 row_cells(b, d, k0, n, dims, reach, sz_, sy_, off, tz, ty, tx, inside)
@@ -136,6 +138,17 @@ def resample_rows(j0, j1, src, pad, cubic, a, bg, reach, kstart, kstop, out):
                     else:
                         out[j, i, k0 + m] = tensor_stencil(flat, off[m], sy_, sz_, (1.0 - w, w),
                                                            (1.0 - v, v), (1.0 - u, u))
+
+
+def band_shape(shape, row0: int, rows: int | None):
+    """T's ``shape`` (k, j, i), or that of its rows ``row0 .. row0 + rows - 1`` along j (a band,
+    ``rows`` not None): the shape a resampler's output takes."""
+    if rows is None:
+        return shape
+    nk, nj, ni = (int(n) for n in shape)
+    if not (0 <= row0 and rows >= 2 and row0 + rows <= nj):
+        raise InputError(f"row0, rows: expected a band of T's {nj} rows, got {row0}, {rows}")
+    return (nk, int(rows), ni)
 
 
 def prepare(values, t_to_s, shape, background, dtype):

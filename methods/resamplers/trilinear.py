@@ -13,6 +13,7 @@ import numpy as np
 
 from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import (
+    band_shape,
     clamp_reach,
     logical,
     prepare,
@@ -22,14 +23,16 @@ from isobench.methods.resamplers.shared import (
 
 
 def resample_trilinear(values, t_to_s, shape, background=None, dtype=np.float32,
-                       world_scale=None, ranges=None):
+                       world_scale=None, ranges=None, row0=0, rows=None):
     """Resample S at the vertices of T by trilinear interpolation (see module docstring).
 
     ``values`` is S (z, y, x); ``t_to_s`` the 4x4 affine from T index to S index; ``shape`` T's
     shape. Returns T's values as ``dtype``. ``world_scale`` is accepted for a uniform signature.
+    With ``rows``, only T's rows ``row0 .. row0 + rows - 1`` along j (a band of lazy T,
+    :mod:`methods.casting.lazy`): the result has that band's shape, its values T's there.
     """
-    src, a, bg, out = prepare(values, t_to_s, shape, background, dtype)
+    src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
     run_rows(resample_rows, out.shape[0], src, 0, False, a, bg, clamp_reach(a), kstart, kstop,
-             out)
+             out, row0)
     return logical(out)

@@ -91,7 +91,8 @@ def test_direct_trilinear_converges_to_rotated():
     origins, d = plane.rays_world()
     means = []
     for factor in (2.0, 4.0, 8.0):
-        r = render(vol, ph.default_iso, view, "trilinear", "trilinear", factor=factor)
+        r = render(vol, ph.default_iso, view, "trilinear", "trilinear", factor=factor,
+                   keep_t=True)         # the resampling error reads T after the render
         both = direct.mask & r.hits.mask
         # inside S by one voxel (where the resampling error is measured)
         x = (origins + direct.depth[..., None] * d) / vol.world_scale

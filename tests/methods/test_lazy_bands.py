@@ -1,5 +1,5 @@
 """Lazy T in bands (methods.casting.lazy, "Bands"): the dense image bit for bit whatever the
-bands, the bands' layout, freed memory, and the plan's S cells computed slab by slab."""
+bands, the bands' layout, a band's values T's, and the plan's S cells computed slab by slab."""
 
 import numpy as np
 import pytest
@@ -9,7 +9,6 @@ from scipy import ndimage
 
 from isobench.bench.study.spread import bit_identical
 from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
-from isobench.methods import workspace
 from isobench.methods.casting import lazy, sparse
 from isobench.methods.casting.lazy import band_rows, bands
 from isobench.methods.render import render, resample_and_cast
@@ -58,7 +57,7 @@ def test_bands_give_the_dense_image_bit_for_bit(monkeypatch, name, resampler, tr
     vol, view = ph.volume(), View(23, 41, 7, 72, 60)
     dense = render(vol, ph.default_iso, view, resampler, tracer, sparse=False)
     res, hits = _banded(monkeypatch, vol, ph.default_iso, view, resampler, tracer, budget)
-    assert hits.stats["bands"] >= 3 and res.values is None       # T not kept
+    assert hits.stats["bands"] >= 3 and res.values is None       # T never whole
     assert dense.hits.mask.any()
     assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
     assert hits.stats["pixels_hit"] == int(dense.hits.mask.sum())
@@ -79,19 +78,6 @@ def test_one_band_keeps_t():
     ph = get_phantom("sphere")
     res, hits = resample_and_cast(ph.volume(), View(10, 20, 0, 32, 32), ph.default_iso)
     assert hits.stats["bands"] == 1 and res.values is not None
-
-
-def test_discarded_pages_read_as_zeros_and_the_edges_are_kept():
-    page = 4096
-    buf = np.frombuffer(workspace._allocate(64 * page), np.uint8)
-    buf[:] = 7
-    part = buf[100: 40 * page + 50]             # starts and ends inside a page
-    workspace.discard(part)
-    assert (buf[:page] == 7).all()               # the partial first page is kept
-    assert (buf[page: 40 * page] == 0).all()     # the whole pages inside were given back
-    assert (buf[40 * page:] == 7).all()          # the partial last page and after are kept
-    buf[page: 2 * page] = 3                      # and can be written again
-    assert (buf[page: 2 * page] == 3).all()
 
 
 def _active_by_scipy(s_lo, s_hi, pad, r, bg, iso, weight):
@@ -123,3 +109,22 @@ def test_active_s_cells_by_slabs_match_their_definition(chunk):
     want = _active_by_scipy(s_lo, s_hi, pad, r, np.float32(0.05), 0.6, 2.37)
     assert 0 < want.sum() < want.size
     np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("resampler", ["trilinear", "catmull-rom", "lanczos3", "bspline3"])
+def test_a_band_of_t_holds_t_s_values_bit_for_bit(resampler):
+    from isobench.methods.registry import get_resampler, resolve
+    from isobench.methods.tgrid import make_tgrid
+    ph = get_phantom("skull")
+    vol = ph.volume()
+    grid = make_tgrid(vol, View(23, 41, 7, 32, 32), 1.5)
+    spec = get_resampler(resampler)
+    assert spec.bands
+    fn = resolve(spec.function)
+    args = (vol.values, grid.t_to_s, grid.shape, float(vol.value_range[0]), np.float32,
+            vol.world_scale)
+    whole = np.array(fn(*args))
+    v0, v1 = 7, grid.shape[1] - 5
+    band = np.array(fn(*args, row0=v0, rows=v1 - v0))
+    assert band.shape == (grid.shape[0], v1 - v0, grid.shape[2])
+    np.testing.assert_array_equal(band, whole[:, v0:v1])
