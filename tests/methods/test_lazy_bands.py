@@ -128,3 +128,19 @@ def test_a_band_of_t_holds_t_s_values_bit_for_bit(resampler):
     band = np.array(fn(*args, row0=v0, rows=v1 - v0))
     assert band.shape == (grid.shape[0], v1 - v0, grid.shape[2])
     np.testing.assert_array_equal(band, whole[:, v0:v1])
+
+
+def test_keep_t_gives_one_band_and_the_same_image(monkeypatch):
+    from isobench.methods.errors import InputError
+    from isobench.metrics.resampling_error import measure_render
+    ph = get_phantom("skull")
+    vol, view = ph.volume(), View(30, 20, 0, 48, 48)
+    monkeypatch.setattr(lazy, "BAND_BYTES", 2**17)
+    banded = render(vol, ph.default_iso, view)
+    kept = render(vol, ph.default_iso, view, keep_t=True)
+    assert banded.hits.stats["bands"] >= 3 and kept.hits.stats["bands"] == 1
+    assert kept.resampled.values is not None and banded.resampled.values is None
+    assert bit_identical(banded.hits, banded.rgb, kept.hits, kept.rgb)
+    assert measure_render(kept, vol, ph.default_iso, "catmull-rom", "tricubic") is not None
+    with pytest.raises(InputError, match="keep_t"):
+        measure_render(banded, vol, ph.default_iso, "catmull-rom", "tricubic")
