@@ -57,14 +57,26 @@ def available_memory() -> int | None:
         return None
 
 
+#: Bytes per column of T (one (j, i)) of lazy T's per-column arrays (the plan's and the
+#: windows' ranges, int64): an upper estimate.
+COLUMN_BYTES = 160
+
+
+def held_vertices(shape, itemsize: int, banded: bool = False) -> float:
+    """The T vertices one render holds at once: all of T, or with ``banded`` (lazy T) a band of
+    at most :data:`BAND_BYTES`, but at least the 4 rows a band of one cell row needs."""
+    nk, nj, ni = (float(n) for n in shape)
+    whole = nk * nj * ni
+    return min(whole, max(BAND_BYTES / itemsize, 4.0 * nk * ni)) if banded else whole
+
+
 def render_bytes(shape, itemsize: int, width: int, height: int, banded: bool = False) -> int:
-    """Estimated peak memory of one render: T (``itemsize`` bytes per vertex), its cell
-    intervals (:data:`BOUNDS_BYTES_PER_VERTEX`) and the image (:data:`BYTES_PER_PIXEL`). With
-    ``banded`` (lazy T) only a band of T's vertices is held at once (:data:`BAND_BYTES`)."""
-    nvert = int(np.prod(np.asarray(shape, dtype=np.float64)))
-    if banded:
-        nvert = min(nvert, BAND_BYTES // itemsize)
-    return int(nvert * (itemsize + BOUNDS_BYTES_PER_VERTEX) + width * height * BYTES_PER_PIXEL)
+    """Estimated peak memory of one render: T's vertices held (:func:`held_vertices`, ``itemsize``
+    bytes each), their cell intervals (:data:`BOUNDS_BYTES_PER_VERTEX`), with ``banded`` the
+    per-column arrays (:data:`COLUMN_BYTES`), and the image (:data:`BYTES_PER_PIXEL`)."""
+    columns = float(shape[1]) * float(shape[2]) * COLUMN_BYTES if banded else 0.0
+    return int(held_vertices(shape, itemsize, banded) * (itemsize + BOUNDS_BYTES_PER_VERTEX)
+               + columns + width * height * BYTES_PER_PIXEL)
 
 
 @dataclass(frozen=True)
@@ -117,9 +129,7 @@ def make_tgrid(volume: Volume, view: View, factor: float = DEFAULT_FACTOR,
         raise InputError(f"factor: T would have shape {tuple(int(x) for x in n)} for factor "
                          f"{factor!r}; every axis needs at least 2 samples (one cell), so use a "
                          f"larger factor")
-    nbytes = int(np.prod(n.astype(np.float64))) * itemsize
-    if banded:
-        nbytes = min(nbytes, BAND_BYTES)
+    nbytes = held_vertices(n, itemsize, banded) * itemsize
     if nbytes > MAX_T_BYTES:
         raise InputError(f"factor: T would have shape {tuple(int(x) for x in n)} "
                          f"({nbytes / 2**30:.1f} GiB), over the limit of "
