@@ -213,7 +213,8 @@ def print_floors(result: dict) -> None:
     print_table(ex["by_volume"] + ex["by_image"],
                 [("n", "S edge", ""), ("size", "image", ""), ("median_ms", "median ms", ".0f"),
                  ("min_ms", "min ms", ".0f"), ("max_ms", "max ms", ".0f"),
-                 ("rss_mb", "peak RSS MiB", ".0f"), ("error", "refused", "")])
+                 ("rss_mb", "peak RSS MiB", ".0f"), ("setup_rss_mb", "setup peak MiB", ".0f"),
+                 ("bands", "bands", ""), ("error", "refused", "")])
     print("\n== floors (issue 14)")
     print_table([dict(f, status={True: "met", False: "NOT MET", None: "-"}[f["met"]])
                  for f in result["floors"]],

@@ -178,7 +178,11 @@ ph = get_phantom("marschner-lobb")
 vol = ph.volume((n, n, n))
 view = View(30, 20, 0, size, size)
 render(vol, ph.default_iso, View(30, 20, 0, 8, 8))
-try:                    # the peak from here on: the frames, not making the phantom
+def hwm():
+    return [int(line.split()[1]) for line in open("/proc/self/status")
+            if line.startswith("VmHWM")][0] / 1024
+setup = hwm()           # making the phantom (float64, then float32) and the warm-up
+try:                    # the peak from here on: the frames, with the volume held
     open("/proc/self/clear_refs", "w").write("5")
 except OSError:
     pass
@@ -187,15 +191,17 @@ for _ in range(repeats):
     t0 = time.perf_counter()
     r = render(vol, ph.default_iso, view)
     t.append(time.perf_counter() - t0)
-hwm = [int(line.split()[1]) for line in open("/proc/self/status") if line.startswith("VmHWM")]
 print(json.dumps({"seconds": t, "resample_s": r.timings["resample_s"],
-                  "pixels_hit": int(r.hits.mask.sum()), "rss_mb": hwm[0] / 1024}))
+                  "pixels_hit": int(r.hits.mask.sum()), "rss_mb": hwm(),
+                  "setup_rss_mb": setup, "bands": r.hits.stats.get("bands")}))
 """
 
 
 def _timed_frame(n: int, size: int, repeats: int) -> dict:
     """One catmull-rom/tricubic frame of Marschner-Lobb n^3 at size^2 in a fresh process (its
-    own peak RSS; kernels loaded by a warm-up frame): median, min and max of ``repeats``."""
+    own peak RSS; kernels loaded by a warm-up frame): median, min and max of ``repeats``.
+    ``rss_mb``: the peak resident memory of the frames (the volume held, ``/proc`` ``VmHWM``
+    reset after the warm-up), ``setup_rss_mb``: the peak before, of making the phantom."""
     import json
     import subprocess
 
@@ -209,6 +215,7 @@ def _timed_frame(n: int, size: int, repeats: int) -> dict:
     return {"n": n, "size": size, "median_ms": float(np.median(t)) * 1e3,
             "min_ms": float(t.min()) * 1e3, "max_ms": float(t.max()) * 1e3,
             "resample_ms": d["resample_s"] * 1e3, "rss_mb": d["rss_mb"],
+            "setup_rss_mb": d["setup_rss_mb"], "bands": d["bands"],
             "pixels_hit": d["pixels_hit"]}
 
 
