@@ -11,7 +11,9 @@ interface runs a stage:
     task propagates to the caller.
 
 Implementations: :class:`InProcessExecutor` (the default: one after the other in this
-process, so timings are not disturbed by other tasks), :class:`ProcessExecutor`
+process, so timings are not disturbed by other tasks; the untimed stages on a pool of one
+thread per CPU, since their work is numpy, FLIP, Pillow and numba kernels that release the
+GIL), :class:`ProcessExecutor`
 (``concurrent.futures.ProcessPoolExecutor``; numba kernels load from the on-disk cache in every
 worker) and :class:`bench.study.dask_executor.DaskExecutor` (Dask distributed: an existing
 scheduler, or a ``LocalCluster`` started for the run; ``dask[distributed]`` is the optional
@@ -43,6 +45,11 @@ class Executor:
             on_done: Callable[[int, object], None] | None = None) -> list:
         raise NotImplementedError
 
+    def map_untimed(self, fn: Callable, args_list: Sequence[tuple],
+                    on_done: Callable[[int, object], None] | None = None) -> list:
+        """:meth:`map` for a stage without method timings (module docstring)."""
+        return self.map(fn, args_list, on_done)
+
     def describe(self) -> str:
         return self.name
 
@@ -57,9 +64,13 @@ class Executor:
 
 
 class InProcessExecutor(Executor):
-    """Run every task in this process, in order."""
+    """Run every task in this process, in order; the untimed stages (:meth:`map_untimed`) on
+    ``untimed_threads`` threads (default: one per CPU)."""
 
     name = "in-process"
+
+    def __init__(self, untimed_threads: int | None = None):
+        self.untimed_threads = untimed_threads
 
     def map(self, fn, args_list, on_done=None):
         out = []
@@ -68,6 +79,26 @@ class InProcessExecutor(Executor):
             out.append(r)
             if on_done is not None:
                 on_done(i, r)
+        return out
+
+    def map_untimed(self, fn, args_list, on_done=None):
+        """The tasks on a pool of threads; an exception in one cancels those not started
+        and propagates (after the running ones end)."""
+        workers = min(getattr(self, "untimed_threads", None) or available_cpus(),
+                      len(args_list))
+        if workers <= 1:
+            return self.map(fn, args_list, on_done)
+        pool = cf.ThreadPoolExecutor(workers, thread_name_prefix="isobench-task")
+        futures = {pool.submit(fn, *args): i for i, args in enumerate(args_list)}
+        out = [None] * len(futures)
+        try:
+            for fut in cf.as_completed(futures):
+                i = futures[fut]
+                out[i] = fut.result()
+                if on_done is not None:
+                    on_done(i, out[i])
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
         return out
 
 

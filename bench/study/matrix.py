@@ -286,7 +286,7 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
             else:
                 prog.say(f"all {len(jobs)} records cached ({cache_root}); copying their "
                          f"pictures and writing the report")
-            refs = dict(zip(need_ref, executor.map(
+            refs = dict(zip(need_ref, executor.map_untimed(
                 task_reference, [(sc, cache_root) for sc in need_ref.values()],
                 prog.callback(0))))
             for sc in scenes:
@@ -299,7 +299,7 @@ def _run_locked(scenes, out_dir: Path, executor, cache_dir, use_cache, progress,
             grouped: dict[tuple, list] = {}
             for (sc, m, _, _), res in zip(frame_tasks, batch_results):
                 grouped.setdefault((sc.name, m.label), []).append(res)
-            finished = executor.map(
+            finished = executor.map_untimed(
                 task_finish, [(sc, m, grouped[(sc.name, m.label)], refs[sc.name]["path"],
                                str(d)) for sc, m, d, _ in todo],
                 prog.callback(len(need_ref) + len(frame_tasks)))

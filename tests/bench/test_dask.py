@@ -205,6 +205,8 @@ def test_tasks_carry_no_volume_and_the_reference_is_computed_once(scene_file, tm
                                                           for a in args_list)
             return super().map(fn, args_list, on_done)
 
+        map_untimed = map                # the references and the scoring, recorded alike
+
     ex = Recording()
     run_matrix(load_scenes(scene_file), tmp_path / "out", ex, progress=False, report=False,
                frame_batch=1)

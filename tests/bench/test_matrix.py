@@ -284,6 +284,35 @@ def test_executors_map_in_order_and_report_progress():
         get_executor("dask")
 
 
+def _meet(barrier, x):
+    barrier.wait(timeout=10)              # returns only when both tasks run at once
+    return x * x
+
+
+def _fail_on_two(x):
+    if x == 2:
+        raise ValueError("two")
+    return x
+
+
+def test_untimed_stage_runs_tasks_side_by_side_in_order():
+    """The in-process executor's untimed stages (the references, the scoring) run on a thread
+    per CPU: two tasks that each wait for the other finish (a serial map would time out),
+    the results come back in the order of the arguments, every task is reported once, and a
+    task's exception propagates."""
+    import threading
+    barrier = threading.Barrier(2)
+    seen = []
+    ex = InProcessExecutor(untimed_threads=2)
+    assert ex.map_untimed(_meet, [(barrier, 3), (barrier, 4)],
+                          lambda i, r: seen.append((i, r))) == [9, 16]
+    assert sorted(seen) == [(0, 9), (1, 16)]
+    assert ex.map_untimed(_square, [(i,) for i in range(7)]) == [i * i for i in range(7)]
+    with pytest.raises(ValueError, match="two"):
+        ex.map_untimed(_fail_on_two, [(i,) for i in range(5)])
+    assert InProcessExecutor(untimed_threads=1).map_untimed(_square, [(5,)]) == [25]
+
+
 def test_tasks_take_and_give_picklable_data(tmp_path):
     from isobench.bench.study import tasks as matrix
     [s] = load_scenes(_write(tmp_path, TINY.replace('"catmull-rom/tricubic", ', '')))
