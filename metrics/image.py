@@ -160,7 +160,22 @@ def normal_error(normal, ref_normal, mask) -> dict:
     return _stats(ang[m])
 
 
-def delta_e_2000(rgb, ref_rgb, mask=None) -> dict:
+def delta_e_map(rgb, ref_rgb, lab=None, ref_lab=None) -> np.ndarray:
+    """The per-pixel CIEDE2000 map of :func:`delta_e_2000`:
+    ``colour.delta_E(rgb_to_lab(rgb), rgb_to_lab(ref_rgb), method="CIE 2000")``. ``lab`` and
+    ``ref_lab``, where given, are those CIELAB images already computed (:func:`rgb_to_lab` of
+    the same images), so a caller that needs them anyway converts each image once."""
+    a = np.asarray(rgb)
+    b = np.asarray(ref_rgb)
+    _same(a, b, "delta_e_2000")
+    lab = rgb_to_lab(a) if lab is None else np.asarray(lab)
+    ref_lab = rgb_to_lab(b) if ref_lab is None else np.asarray(ref_lab)
+    _same(lab, a, "delta_e_2000 (lab)")
+    _same(ref_lab, b, "delta_e_2000 (ref_lab)")
+    return np.asarray(colour.delta_E(lab, ref_lab, method="CIE 2000"))
+
+
+def delta_e_2000(rgb, ref_rgb, mask=None, de_map=None) -> dict:
     """CIEDE2000 colour difference between the method's and the reference's shaded images.
 
     Definition: both linear RGB images go to CIELAB D65 by :func:`rgb_to_lab`, then
@@ -168,12 +183,14 @@ def delta_e_2000(rgb, ref_rgb, mask=None) -> dict:
     "The CIEDE2000 color-difference formula: implementation notes, supplementary test data, and
     mathematical observations", Color Res. Appl. 30(1)). Over ``mask`` (pass the pixels hit by
     either, ``mask | ref_mask``, so coverage errors count with the background colour): ``mean``,
-    ``p95`` and ``max``; all pixels if ``mask`` is None.
+    ``p95`` and ``max``; all pixels if ``mask`` is None. ``de_map``: the per-pixel map
+    (:func:`delta_e_map`) of these images where the caller has it already.
     """
     a = np.asarray(rgb)
     b = np.asarray(ref_rgb)
     _same(a, b, "delta_e_2000")
-    de = colour.delta_E(rgb_to_lab(a), rgb_to_lab(b), method="CIE 2000")
+    de = delta_e_map(a, b) if de_map is None else np.asarray(de_map)
+    _same(de, a[..., 0], "delta_e_2000 (de_map)")
     m = np.ones(de.shape, bool) if mask is None else np.asarray(mask, bool)
     return _stats(np.asarray(de)[m])
 

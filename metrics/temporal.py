@@ -14,6 +14,7 @@ flicker, it does not show the absence of flicker); over an empty pixel set it is
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from isobench.methods.catmull_rom import M_C
@@ -93,37 +94,93 @@ def project(points, plane) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 def _reconstruct(mask, depth, normals_world, row, col, pixel_size, taps=TAPS):
     """Frame t+1's depth and world normal at fractional pixels (row, col): the tensor
     Catmull-Rom (``taps`` 4) or bilinear (2) interpolant of its pixels, and which points can be
-    interpolated (every tap a hit within the image, depth slope bounded by ``DEPTH_SLOPE``)."""
+    interpolated (every tap a hit within the image, depth slope bounded by ``DEPTH_SLOPE``).
+
+    Per point, with ``r0 = floor(row)``, ``c0 = floor(col)`` and the weights ``w_r``, ``w_c``
+    at ``row - r0`` and ``col - c0`` (Catmull-Rom ``[1 t t^2 t^3] M_C``, or linear
+    ``[1 - t, t]``): ``d = sum_ab w_r[a] w_c[b] depth[r0 + lo + a, c0 + lo + b]`` (``lo`` -1
+    for 4 taps, 0 for 2), the normal the same sum
+    of ``normals_world`` divided by its length; the point counts where its taps lie in the
+    image, all are hits, their depths span at most ``DEPTH_SLOPE (taps - 1) pixel_size`` and
+    the summed normal is not zero; elsewhere ``d`` is NaN. One numba pass over the points
+    (:func:`_reconstruct_kernel`; the numpy form of the same sums, kept in the tests, agrees
+    to rounding)."""
+    if taps not in (2, 4):
+        raise InputError(f"taps: expected 2 or 4, got {taps!r}")
+    return _reconstruct_kernel(np.ascontiguousarray(mask, np.bool_),
+                               np.ascontiguousarray(depth, np.float64),
+                               np.ascontiguousarray(normals_world, np.float64),
+                               np.ascontiguousarray(row, np.float64),
+                               np.ascontiguousarray(col, np.float64), int(taps),
+                               float(DEPTH_SLOPE * (taps - 1) * pixel_size), _M_C)
+
+
+_M_C = np.ascontiguousarray(M_C, np.float64)
+
+
+@nb.njit(cache=True, nogil=True)
+def _tap_weights(t, taps, mc, out):
+    if taps == 2:
+        out[0] = 1.0 - t
+        out[1] = t
+        return
+    t2 = t * t
+    t3 = t ** 3
+    for j in range(4):
+        out[j] = mc[0, j] + t * mc[1, j] + t2 * mc[2, j] + t3 * mc[3, j]
+
+
+@nb.njit(cache=True, nogil=True)
+def _reconstruct_kernel(mask, depth, normals, row, col, taps, slope_limit, mc):
     h, w = mask.shape
     lo = -1 if taps == 4 else 0
-    r0 = np.floor(row).astype(np.int64)
-    c0 = np.floor(col).astype(np.int64)
-    ok = (r0 + lo >= 0) & (c0 + lo >= 0) & (r0 + lo + taps <= h) & (c0 + lo + taps <= w)
-    r0, c0 = np.where(ok, r0, -lo), np.where(ok, c0, -lo)
-    wr, wc = _weights(row - r0, taps), _weights(col - c0, taps)
-    d = np.zeros(len(row))
-    n = np.zeros((len(row), 3))
-    dmin, dmax = np.full(len(row), np.inf), np.full(len(row), -np.inf)
-    for a in range(taps):
-        for b in range(taps):
-            r, c = r0 + lo + a, c0 + lo + b
-            ok &= mask[r, c]
-            wt = wr[:, a] * wc[:, b]
-            d += wt * depth[r, c]
-            n += wt[:, None] * normals_world[r, c]
-            dmin, dmax = np.minimum(dmin, depth[r, c]), np.maximum(dmax, depth[r, c])
-    ok &= (dmax - dmin) <= DEPTH_SLOPE * (taps - 1) * pixel_size
-    norm = np.linalg.norm(n, axis=1)
-    ok &= norm > 0
-    return np.where(ok, d, np.nan), n / np.where(norm > 0, norm, 1.0)[:, None], ok
-
-
-def _weights(t, taps):
-    """(N, taps) interpolation weights at fractions t: Catmull-Rom ``[1 t t^2 t^3] M_C`` or
-    linear."""
-    if taps == 2:
-        return np.stack([1.0 - t, t], axis=1)
-    return np.stack([np.ones_like(t), t, t * t, t ** 3], axis=1) @ M_C
+    n_pts = row.shape[0]
+    d_out = np.empty(n_pts)
+    n_out = np.empty((n_pts, 3))
+    ok_out = np.empty(n_pts, np.bool_)
+    wr = np.empty(4)
+    wc = np.empty(4)
+    for p in range(n_pts):
+        r0 = int(np.floor(row[p]))
+        c0 = int(np.floor(col[p]))
+        ok = r0 + lo >= 0 and c0 + lo >= 0 and r0 + lo + taps <= h and c0 + lo + taps <= w
+        if not ok:
+            r0 = -lo
+            c0 = -lo
+        _tap_weights(row[p] - r0, taps, mc, wr)
+        _tap_weights(col[p] - c0, taps, mc, wc)
+        d = 0.0
+        n0 = 0.0
+        n1 = 0.0
+        n2 = 0.0
+        dmin = np.inf
+        dmax = -np.inf
+        for a in range(taps):
+            for b in range(taps):
+                r = r0 + lo + a
+                c = c0 + lo + b
+                if not mask[r, c]:
+                    ok = False
+                wt = wr[a] * wc[b]
+                z = depth[r, c]
+                d += wt * z
+                n0 += wt * normals[r, c, 0]
+                n1 += wt * normals[r, c, 1]
+                n2 += wt * normals[r, c, 2]
+                dmin = min(dmin, z)
+                dmax = max(dmax, z)
+        if not (dmax - dmin <= slope_limit):
+            ok = False
+        norm = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+        if not (norm > 0):
+            ok = False
+        scale = norm if norm > 0 else 1.0
+        n_out[p, 0] = n0 / scale
+        n_out[p, 1] = n1 / scale
+        n_out[p, 2] = n2 / scale
+        d_out[p] = d if ok else np.nan
+        ok_out[p] = ok
+    return d_out, n_out, ok_out
 
 
 def pair_normal_angles(mask0, depth0, normal0, plane0, mask1, depth1, normal1,

@@ -24,6 +24,7 @@ from isobench.bench.study.cache import (
     Cache,
     code_version,
     read_json_entry,
+    read_npz_entry,
     record_key,
     write_json_entry,
 )
@@ -32,6 +33,7 @@ from isobench.bench.study.lock import folder_lock
 from isobench.bench.study.report_assets import scene_scaled_maps, scene_views_info
 from isobench.bench.study.scenes import MESH_LABEL, Scene
 from isobench.bench.study.tasks import (
+    DIFFERENCE_MAPS,
     RECORD_ARRAYS,
     RECORD_ASSETS,
     REFERENCE_ASSETS,
@@ -237,10 +239,11 @@ def run_matrix(scenes: list[Scene], out_dir, executor: Executor | None = None,
 
 
 def _cached_record(record_dir: Path) -> dict | None:
-    """A verified cached record whose pictures are all there, or None (recompute)."""
+    """A verified cached record whose pictures are all there and whose difference-map arrays
+    are a verified entry (the output's maps are drawn from them), or None (recompute)."""
     rec = read_json_entry(record_dir / "record.json")
-    if rec is not None and all((record_dir / n).is_file()
-                               for n in RECORD_ASSETS + RECORD_ARRAYS):
+    if rec is not None and all((record_dir / n).is_file() for n in RECORD_ASSETS) and \
+            all(read_npz_entry(record_dir / n) is not None for n in RECORD_ARRAYS):
         return rec
     return None
 
@@ -390,6 +393,8 @@ def _copy_pictures(sc: Scene, jobs, refs, out_dir: Path) -> dict:
         sub.mkdir(exist_ok=True)
         entry["methods"][m.label] = {n.split(".")[0]: _copy(d / n, sub / n, out_dir)
                                      for n in RECORD_ASSETS}
+        entry["methods"][m.label].update({n.split(".")[0]: (sub / n).relative_to(out_dir)
+                                          .as_posix() for n in DIFFERENCE_MAPS})
     return entry
 
 

@@ -11,13 +11,19 @@ from isobench.bench.study.scenes import Scene
 
 
 def scene_scaled_maps(entry: dict, folders: list[tuple[Path, Path]]) -> None:
-    """Redraw a scene's difference maps with scales over all its methods
-    (:func:`bench.study.pictures.scene_scales`) from the records' cached arrays, over the
-    copies in the output folder; the scales go into ``entry["scales"]`` (the colour bars)."""
+    """Draw a scene's difference maps with scales over all its methods
+    (:func:`bench.study.pictures.scene_scales`) from the records' cached arrays
+    (``maps.npz``, verified when the record was taken from the cache or just written) into
+    the output folder's picture folders; the scales go into ``entry["scales"]`` (the colour
+    bars)."""
     from isobench.bench.study.cache import read_npz_entry
     from isobench.bench.study.pictures import draw_difference_maps, scene_scales
-    arrays = [(read_npz_entry(d / "maps.npz"), sub) for d, sub in folders]
-    arrays = [(a, sub) for a, sub in arrays if a is not None]
+    arrays = []
+    for d, sub in folders:
+        a = read_npz_entry(d / "maps.npz")
+        if a is None:
+            raise RuntimeError(f"cache entry {d}/maps.npz vanished or went bad during the run")
+        arrays.append((a, sub))
     if not arrays:
         return
     scales = scene_scales([a for a, _ in arrays])

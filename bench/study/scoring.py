@@ -225,11 +225,25 @@ def compare(renders: list, ref_frames: list, views: list[View],
     return Score(metrics, details, timings, {}, frames)
 
 
-def score_frames(frames: list[Frame], resampling: tuple[list, float] | None = None
-                 ) -> tuple[dict, dict]:
+#: What :func:`score_frames` can be given already computed (``known``).
+KNOWN_KEYS = ("flicker_free_reference", "delta_e_map")
+
+
+def score_frames(frames: list[Frame], resampling: tuple[list, float] | None = None,
+                 known: dict | None = None) -> tuple[dict, dict]:
     """The metric dict (keys :data:`METRIC_KEYS`) and the further statistics of rendered
     frames, pooled over all frames (module docstring). ``resampling`` as in :func:`compare`;
-    ``flicker_free`` needs every frame's ``plane`` (else None)."""
+    ``flicker_free`` needs every frame's ``plane`` (else None). ``known`` (keys among
+    :data:`KNOWN_KEYS`) holds what the caller computed already from the same frames: the
+    reference's ``flicker_free`` (the same for every method of a scene: the study computes
+    it once per scene) and the per-pixel CIEDE2000 map stack
+    (:func:`metrics.image.delta_e_map`, which the study draws too); the values are the
+    same as those computed here."""
+    known = dict(known or {})
+    unknown = set(known) - set(KNOWN_KEYS)
+    if unknown:
+        raise InputError(f"known: expected keys among {', '.join(KNOWN_KEYS)}, got "
+                         f"{', '.join(sorted(unknown))}")
     M = np.stack([f.hits.mask for f in frames])
     R = np.stack([f.ref_hits.mask for f in frames])
     d = np.stack([f.hits.depth for f in frames])
@@ -247,12 +261,15 @@ def score_frames(frames: list[Frame], resampling: tuple[list, float] | None = No
     # every metric through the registry (isobench.metrics.METRICS)
     flicker_free = metric("flicker_free")
     ff = flicker_free(M, d, n, planes) if has_planes else None
-    ff_ref = flicker_free(R, dr, nr, planes) if has_planes else None
+    if "flicker_free_reference" in known:
+        ff_ref = known["flicker_free_reference"]
+    else:
+        ff_ref = flicker_free(R, dr, nr, planes) if has_planes else None
     rs_metrics, rs_details = pooled(*resampling) if resampling else pooled(None, 0.0)
     cov = metric("coverage")(M, R)
     de = metric("depth_error")(d, dr, common)
     ne = metric("normal_error")(n, nr, common)
-    dE = metric("delta_e_2000")(rgb, rgb_r, either)
+    dE = metric("delta_e_2000")(rgb, rgb_r, either, de_map=known.get("delta_e_map"))
     fl = metric("flip")(rgb, rgb_r, either)
     metrics = {
         "sobel_energy": metric("sobel_energy")(L, Lr, common),

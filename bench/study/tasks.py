@@ -188,9 +188,9 @@ def reference_mesh(path, vol, iso: float, kind: str, ref_factor: int, field, ful
     return mesh, False
 
 
-def _lightness(rgb):
-    from isobench.metrics.image import lightness
-    return lightness(rgb)
+def _lab(rgb):
+    from isobench.metrics.image import rgb_to_lab
+    return rgb_to_lab(rgb)
 
 
 def task_reference(scene: Scene, cache_root: str) -> dict:
@@ -210,7 +210,10 @@ def task_reference(scene: Scene, cache_root: str) -> dict:
     trace_s = [h.stats["trace_s"] for h in hits]
     rgb = np.stack([shade(h) for h in hits])
     mask = np.stack([h.mask for h in hits])
-    L = _lightness(rgb)
+    depth = np.stack([h.depth for h in hits])
+    normal = np.stack([h.normal for h in hits])
+    lab = _lab(rgb)
+    L = lab[..., 0]
     sob = sobel(L)
     vals = sob[0][eroded(mask[0])]           # the metric's pixels: no silhouettes
     vmax = _assets.nice_ceiling(float(np.percentile(vals, 98)) if vals.size else 1.0)
@@ -220,16 +223,37 @@ def task_reference(scene: Scene, cache_root: str) -> dict:
     scales["sobel_diff"] = {"cmap": "berlin", "vmin": -vmax / 2, "vmax": vmax / 2,
                             "label": "Sobel(method) - Sobel(reference)"}
     folder.mkdir(parents=True, exist_ok=True)
-    _save_npz(folder / "frames.npz", mask=mask, depth=np.stack([h.depth for h in hits]),
-              normal=np.stack([h.normal for h in hits]), rgb=rgb, L=L, sobel=sob)
+    _save_npz(folder / "frames.npz", mask=mask, depth=depth, normal=normal, rgb=rgb, L=L,
+              lab=lab, sobel=sob)
     _assets.write_image(folder / "reference.png", rgb[0])
     _assets.write_map(folder / "reference_sobel.png", sob[0], scales["sobel"], mask[0])
     _assets.write_gif(folder / "reference_anim.gif", [_srgb8(x) for x in rgb])
     stats = {"triangles": int(len(mesh.triangles)), "build_s": float(mesh.build_s),
              "mesh_cached": bool(mesh_cached), "trace_s": float(np.mean(trace_s)),
-             "scales": scales}
+             "scales": scales,
+             "flicker_free": _json_float(_reference_flicker_free(scene, mask, depth, normal))}
     write_json_entry(meta_path, stats)        # last: the folder's entry is complete
     return {"path": str(folder), "stats": stats}
+
+
+def _reference_flicker_free(scene: Scene, mask, depth, normal):
+    """The reference's own :func:`metrics.temporal.flicker_free` over the scene's path (every
+    method's record reports it: computed once per scene, from the arrays that
+    ``frames.npz`` keeps)."""
+    from isobench.methods.view import ImagePlane
+    from isobench.metrics import metric
+    vol = scene_volume(scene)
+    planes = [ImagePlane.of(vol, v) for v in scene_views(scene)]
+    return metric("flicker_free")(mask, depth, normal, planes)
+
+
+def _json_float(x):
+    """A float (or None) as JSON keeps it: a non-finite one as its ``repr`` string."""
+    return x if x is None or np.isfinite(x) else repr(float(x))
+
+
+def _from_json_float(x):
+    return None if x is None else float(x)
 
 
 def reference_cached(folder) -> dict | None:
@@ -237,7 +261,8 @@ def reference_cached(folder) -> dict | None:
     (:func:`bench.study.cache.read_entry`; a bad one is removed), else None."""
     folder = Path(folder)
     meta = read_json_entry(folder / "meta.json")
-    if meta is None or read_npz_entry(folder / "frames.npz") is None:
+    if meta is None or "flicker_free" not in meta or \
+            read_npz_entry(folder / "frames.npz") is None:
         return None
     return meta
 
@@ -456,12 +481,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
                 record_dir: str) -> dict:
     """Stage 3: metrics over all frames and the pictures (into ``record_dir``); returns the
     record (without its cache ``key``)."""
-    import colour
-
     from isobench.bench.study.scoring import METRIC_KEYS, Frame, score_frames
     from isobench.bench.study.truth import judged_by_own_interpolant
     from isobench.methods.view import ImagePlane
-    from isobench.metrics.image import lightness, rgb_to_lab, sobel
+    from isobench.metrics.image import delta_e_map, rgb_to_lab, sobel
 
     vol = scene_volume(scene)
     ref = _reference_frames(ref_path)
@@ -474,8 +497,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     cat = {k: np.concatenate([b[k] for b in batches]) for k in ("mask", "depth", "normal",
                                                                    "rgb")}
     views = scene_views(scene)
-    L = lightness(cat["rgb"])
+    lab = rgb_to_lab(cat["rgb"])
+    L = lab[..., 0]                                  # metrics.image.lightness
     S = sobel(L)
+    de = delta_e_map(cat["rgb"], ref["rgb"], lab, ref["lab"])
     frames = []
     for t, v in enumerate(views):
         hits = HitBuffer(cat["mask"][t], cat["depth"][t], cat["normal"][t])
@@ -483,8 +508,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
         frames.append(Frame(v, hits, cat["rgb"][t], rh, ref["rgb"][t], L[t], ref["L"][t],
                             S[t], ref["sobel"][t], ImagePlane.of(vol, v)))
     errors = [e for b in batches for e in (b.get("resampling") or [])]
+    known = {"flicker_free_reference": _from_json_float(meta["flicker_free"]),
+             "delta_e_map": de}
     metrics, details = score_frames(frames, (errors, float(np.ptp(vol.value_range)))
-                                    if errors else None)
+                                    if errors else None, known)
     metrics = {k: (metrics[k] if k in scene.metrics else None) for k in METRIC_KEYS}
     if method.kind == "external":
         from isobench.bench.study.external import not_measured
@@ -502,22 +529,14 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     # pictures
     folder = Path(record_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    m0, r0 = cat["mask"][0], ref["mask"][0]
-    either = cat["mask"] | ref["mask"]
-    de = np.asarray(colour.delta_E(rgb_to_lab(cat["rgb"]), rgb_to_lab(ref["rgb"]),
-                                   method="CIE 2000"))
     _assets.write_image(folder / "image.png", cat["rgb"][0])
-    _assets.write_map(folder / "sobel.png", S[0], scales["sobel"], m0)
-    _assets.write_map(folder / "sobel_diff.png", S[0] - ref["sobel"][0], scales["sobel_diff"],
-                      m0 | r0)
-    _assets.write_map(folder / "delta_e.png", de[0], scales["delta_e"], either[0])
+    _assets.write_map(folder / "sobel.png", S[0], scales["sobel"], cat["mask"][0])
     _assets.write_gif(folder / "anim.gif", [_srgb8(x) for x in cat["rgb"]])
+    # the difference maps are drawn from these, on the scene's scales, into the output
+    # folder (bench.study.report_assets.scene_scaled_maps)
     _save_npz(folder / "maps.npz", **_assets.map_arrays(
         S[0] - ref["sobel"][0], de[0], np.where(cat["mask"] & ref["mask"], L - ref["L"], 0.0),
         cat["mask"], ref["mask"]))
-    _assets.write_gif(folder / "error.gif", [_assets.error_map(L[t], ref["L"][t],
-                                                               cat["mask"][t], ref["mask"][t])
-                                             for t in range(len(views))])
     return {"scene": scene.name, "label": method.label, "resample": method.resample,
             "trace": method.trace, "kind": method.kind, "series": list(method.series),
             "params": _resolved_params(scene, method, vol), "frames": len(views),
@@ -525,8 +544,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
             "judged_by_own_interpolant": judged_by_own_interpolant(scene, method)}
 
 
-RECORD_ASSETS = ("image.png", "sobel.png", "sobel_diff.png", "delta_e.png", "anim.gif",
-                 "error.gif")
+RECORD_ASSETS = ("image.png", "sobel.png", "anim.gif")
+#: The pictures drawn from a record's ``maps.npz`` on its scene's scales into the output folder
+#: (:func:`bench.study.pictures.draw_difference_maps`), not kept in the cache.
+DIFFERENCE_MAPS = ("sobel_diff.png", "delta_e.png", "error.gif")
 #: The arrays a record keeps for the report's per-scene difference maps
 #: (:func:`bench.study.pictures.draw_difference_maps`).
 RECORD_ARRAYS = ("maps.npz",)

@@ -81,6 +81,38 @@ def test_score_keys_and_an_exact_method_on_the_sphere(sphere):
     assert s.timings["reference_build_s"] == 0.0        # the mesh was passed in
 
 
+def _same(a, b):
+    return a == b or (isinstance(a, float) and isinstance(b, float) and np.isnan(a)
+                      and np.isnan(b))
+
+
+def test_known_values_give_the_same_scores(sphere):
+    """score_frames given what the study computes once (the reference's flicker_free per
+    scene, the CIEDE2000 map it also draws) returns exactly the metrics and details it
+    computes itself; an unknown key is refused."""
+    from isobench.bench.study.scoring import score_frames
+    from isobench.metrics.image import delta_e_map, rgb_to_lab
+    from isobench.metrics.temporal import flicker_free
+    vol, fld, ref = sphere
+    res = score(vol, fld, 0.0, "trilinear", "trilinear", View(20, 30, 0, 40, 40), frames=3,
+                reference=ref)
+    fr = res.frames
+    rgb, rgb_r = np.stack([f.rgb for f in fr]), np.stack([f.ref_rgb for f in fr])
+    known = {"flicker_free_reference": flicker_free(
+                 np.stack([f.ref_hits.mask for f in fr]),
+                 np.stack([f.ref_hits.depth for f in fr]),
+                 np.stack([f.ref_hits.normal for f in fr]), [f.plane for f in fr]),
+             "delta_e_map": delta_e_map(rgb, rgb_r, rgb_to_lab(rgb), rgb_to_lab(rgb_r))}
+    m0, d0 = score_frames(fr)
+    m1, d1 = score_frames(fr, known=known)
+    assert m0.keys() == m1.keys() and d0.keys() == d1.keys()
+    assert all(_same(m0[k], m1[k]) for k in m0), [k for k in m0 if not _same(m0[k], m1[k])]
+    assert all(_same(d0[k], d1[k]) for k in d0)
+    assert d1["flicker_free_reference"] == known["flicker_free_reference"] is not None
+    with pytest.raises(InputError, match="known"):
+        score_frames(fr, known={"sobel": 1.0})
+
+
 def test_score_trilinear_is_worse_than_catmull_rom_on_the_sphere(sphere):
     vol, fld, ref = sphere
     kw = dict(view=View(20, 10, 0), frames=1, size=(64, 64), reference=ref)

@@ -158,6 +158,20 @@ def test_delta_e_identical_and_known_pair():
     assert delta_e_2000(a, b, mask)["mean"] == pytest.approx(float(expect[2, 3]), rel=1e-9)
 
 
+def test_delta_e_from_a_given_map_or_lab_is_the_same():
+    """delta_e_2000 from a map computed once (delta_e_map, from the images or from their
+    CIELAB already converted) gives exactly the statistics it computes itself."""
+    from isobench.metrics.image import delta_e_map, rgb_to_lab
+    rng = np.random.default_rng(5)
+    a, b = rng.random((2, 4, 9, 7, 3))
+    mask = rng.random((4, 9, 7)) > 0.3
+    de = delta_e_map(a, b)
+    assert np.array_equal(de, delta_e_map(a, b, rgb_to_lab(a), rgb_to_lab(b)))
+    assert delta_e_2000(a, b, mask, de_map=de) == delta_e_2000(a, b, mask)
+    with pytest.raises(InputError):
+        delta_e_2000(a, b, mask, de_map=de[0])
+
+
 def test_delta_e_sharma_pair_through_lab():
     # Sharma, Wu & Dalal (2005), Table 1, pair 1: L*a*b* (50, 2.6772, -79.7751) vs
     # (50, 0, -82.7485): Delta E00 = 2.0425; checks that colour's 'CIE 2000' is the formula.

@@ -136,3 +136,75 @@ def test_bad_shapes_are_rejected():
     with pytest.raises(InputError, match="shape"):
         flicker(np.zeros((3, H, W)), np.zeros((3, H, W + 1)), np.ones((3, H, W), bool),
                 np.ones((3, H, W), bool))
+
+
+# -- the numba reconstruction against its numpy definition --------------------------------
+
+def _reconstruct_numpy(mask, depth, normals_world, row, col, pixel_size, taps):
+    """The definition of metrics.temporal._reconstruct in numpy (its earlier implementation):
+    vectorised over the points, the taps summed in the same order."""
+    from isobench.methods.catmull_rom import M_C
+    from isobench.metrics.temporal import DEPTH_SLOPE
+
+    def weights(t):
+        if taps == 2:
+            return np.stack([1.0 - t, t], axis=1)
+        return np.stack([np.ones_like(t), t, t * t, t ** 3], axis=1) @ M_C
+
+    h, w = mask.shape
+    lo = -1 if taps == 4 else 0
+    r0 = np.floor(row).astype(np.int64)
+    c0 = np.floor(col).astype(np.int64)
+    ok = (r0 + lo >= 0) & (c0 + lo >= 0) & (r0 + lo + taps <= h) & (c0 + lo + taps <= w)
+    r0, c0 = np.where(ok, r0, -lo), np.where(ok, c0, -lo)
+    wr, wc = weights(row - r0), weights(col - c0)
+    d = np.zeros(len(row))
+    n = np.zeros((len(row), 3))
+    dmin, dmax = np.full(len(row), np.inf), np.full(len(row), -np.inf)
+    for a in range(taps):
+        for b in range(taps):
+            r, c = r0 + lo + a, c0 + lo + b
+            ok &= mask[r, c]
+            wt = wr[:, a] * wc[:, b]
+            d += wt * depth[r, c]
+            n += wt[:, None] * normals_world[r, c]
+            dmin, dmax = np.minimum(dmin, depth[r, c]), np.maximum(dmax, depth[r, c])
+    ok &= (dmax - dmin) <= DEPTH_SLOPE * (taps - 1) * pixel_size
+    norm = np.linalg.norm(n, axis=1)
+    ok &= norm > 0
+    return np.where(ok, d, np.nan), n / np.where(norm > 0, norm, 1.0)[:, None], ok
+
+
+@pytest.mark.parametrize("taps", [4, 2])
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_numba_reconstruction_equals_the_numpy_definition(taps, seed):
+    """On random frames (holes in the mask, depth steps, points inside, at and beyond the
+    image's edges) the kernel's depths and normals equal the numpy definition's to 1e-12
+    (relative), and the same points count."""
+    from isobench.metrics.temporal import _reconstruct
+    rng = np.random.default_rng(seed)
+    h, w, n_pts = 23, 31, 4000
+    mask = rng.random((h, w)) > 0.15
+    yy, xx = np.mgrid[0:h, 0:w]
+    depth = 50 + 0.3 * yy + 0.2 * xx + np.where(rng.random((h, w)) > 0.9, 3.0, 0.0)
+    depth = np.where(mask, depth, 0.0)
+    normals = rng.normal(size=(h, w, 3))
+    normals[rng.random((h, w)) > 0.97] = 0.0
+    row = rng.uniform(-3, h + 2, n_pts)
+    col = rng.uniform(-3, w + 2, n_pts)
+    row[:50] = np.round(row[:50])                          # on pixel rows exactly
+    pixel = 0.8
+    d, n, ok = _reconstruct(mask, depth, normals, row, col, pixel, taps)
+    d0, n0, ok0 = _reconstruct_numpy(mask, depth, normals, row, col, pixel, taps)
+    assert ok.dtype == bool and np.array_equal(ok, ok0)
+    assert 0 < ok.sum() < n_pts                            # both kinds of points occur
+    assert np.array_equal(np.isnan(d), np.isnan(d0))
+    np.testing.assert_allclose(d[ok], d0[ok], rtol=1e-12, atol=0)
+    np.testing.assert_allclose(n, n0, rtol=1e-12, atol=1e-15)
+
+
+def test_reconstruction_rejects_other_tap_counts():
+    from isobench.metrics.temporal import _reconstruct
+    with pytest.raises(InputError, match="taps"):
+        _reconstruct(np.ones((4, 4), bool), np.zeros((4, 4)), np.zeros((4, 4, 3)),
+                     np.zeros(1), np.zeros(1), 1.0, 3)
