@@ -152,6 +152,9 @@ class QuinticSplineField:
         run_rows(_quintic_points, len(idx), self.coef, idx, self._hi, float(PAD), val, grad)
         return val.reshape(p.shape[:-1]), (grad / self.scale).reshape(p.shape)
 
+    def value_and_gradient(self, points) -> tuple[np.ndarray, np.ndarray]:
+        return self.evaluate(points)
+
     def value(self, points) -> np.ndarray:
         return self.evaluate(points)[0]
 

@@ -173,12 +173,13 @@ def _value_and_gradient(fld):
 
 
 def depth_shift(fld, points, direction, iso: float, steps: int = NEWTON_STEPS,
-                value_range: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+                value_range: float = 1.0, start=None) -> tuple[np.ndarray, np.ndarray]:
     """Signed Newton depth shift ``s`` (N,) from each point along ``direction`` to the root of
-    ``fld - iso`` near it, and the mask (N,) of the shifts that count (module docstring)."""
+    ``fld - iso`` near it, and the mask (N,) of the shifts that count (module docstring).
+    ``start``: ``(value, gradient)`` of ``fld`` at ``points`` where the caller has them."""
     d = np.asarray(direction, np.float64)
     both = _value_and_gradient(fld)
-    f0, g = both(points)
+    f0, g = both(points) if start is None else start
     f0 = f0 - iso
     gd = g @ d
     ok = np.abs(gd) >= GRAZING * np.linalg.norm(g, axis=1)
@@ -231,8 +232,10 @@ def measure(resampled, hits, volume, iso: float, tracer: str, references: dict,
         if fld is None or h_vals is None:
             out["hits"][name] = out["shift"][name] = None
             continue
-        out["hits"][name] = _moments(h_vals - fld.value(h_world))
-        s, ok = depth_shift(fld, h_world, direction, iso, value_range=float(hi - lo))
+        at_hits = _value_and_gradient(fld)(h_world)     # the Newton steps start from it
+        out["hits"][name] = _moments(h_vals - at_hits[0])
+        s, ok = depth_shift(fld, h_world, direction, iso, value_range=float(hi - lo),
+                            start=at_hits)
         out["shift"][name] = {"n": int(ok.sum()), "dropped": int((~ok).sum()),
                               "sum_abs": float(np.abs(s[ok]).sum()),
                               "max_abs": float(np.abs(s[ok]).max()) if ok.any() else 0.0}

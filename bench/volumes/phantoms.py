@@ -85,6 +85,12 @@ class PhantomField:
         """Analytic gradient d f / d world (z, y, x) at points (N, 3): shape (N, 3), float64."""
         return self.phantom.canonical_gradient(self.canonical(points)) * self.scale
 
+    def value_and_gradient(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """``(value(points), gradient(points))`` in one pass where the phantom shares the work
+        (:meth:`Phantom.canonical_value_and_gradient`); the same numbers as the two calls."""
+        v, g = self.phantom.canonical_value_and_gradient(self.canonical(points))
+        return v, g * self.scale
+
     def __repr__(self) -> str:
         return f"PhantomField({self.phantom.name!r}, shape={self.shape})"
 
@@ -101,6 +107,13 @@ class NegatedField:
 
     def gradient(self, points):
         return -self.fld.gradient(points)
+
+    def value_and_gradient(self, points):
+        joint = getattr(self.fld, "value_and_gradient", None)
+        if joint is None:
+            return self.value(points), self.gradient(points)
+        v, g = joint(points)
+        return -v, -g
 
     def __repr__(self) -> str:
         return f"NegatedField({self.fld!r})"
@@ -132,6 +145,11 @@ class Phantom:
         """World units per index step along (z, y, x): ``spacing / min(spacing)``."""
         s = np.asarray(self.spacing, dtype=np.float64)
         return s / s.min()
+
+    def canonical_value_and_gradient(self, q) -> tuple[np.ndarray, np.ndarray]:
+        """``(canonical_value(q), canonical_gradient(q))``; a phantom whose value and gradient
+        share their intermediate terms computes them once (the same numbers)."""
+        return self.canonical_value(q), self.canonical_gradient(q)
 
     def shape_or_default(self, shape=None) -> tuple[int, int, int]:
         if shape is None:
@@ -290,8 +308,8 @@ def _sigma(t):
     return 0.5 * (1.0 + th), 0.5 * (1.0 - th * th)
 
 
-def _ellipsoid_depth(q, semi_axes, mean_radius, eps=1e-6):
-    """Signed-distance-like depth of an ellipsoid and its gradient.
+def _ellipsoid_depth(q, semi_axes, mean_radius, eps=1e-6, grad=True):
+    """Signed-distance-like depth of an ellipsoid and its gradient (None unless ``grad``).
 
     D(q) = m (rho - 1), rho = sqrt(sum (q_i / a_i)^2 + eps^2), m the mean radius: negative
     inside, ~ the distance (within the ratio of the semi-axes) near the surface; smooth
@@ -299,7 +317,8 @@ def _ellipsoid_depth(q, semi_axes, mean_radius, eps=1e-6):
     """
     a = np.asarray(semi_axes, dtype=np.float64)
     rho = np.sqrt(np.sum((q / a) ** 2, axis=-1) + eps * eps)
-    return mean_radius * (rho - 1.0), mean_radius * q / (a * a) / rho[..., None]
+    return mean_radius * (rho - 1.0), \
+        (mean_radius * q / (a * a) / rho[..., None] if grad else None)
 
 
 class Skull(Phantom):
@@ -354,42 +373,55 @@ class Skull(Phantom):
              ((-5.0, 22.62, 9.0), (4.0, 6.0, 4.5)),      # left orbit
              ((-27.06, -3.0, 0.0), (5.0, 5.5, 4.5)))     # foramen magnum
 
-    def _bump(self, q):
+    def _bump(self, q, grad=True):
         b = np.zeros(q.shape[:-1])
-        gb = np.zeros(q.shape)
+        gb = np.zeros(q.shape) if grad else None
         for amp, direction, wavelength, phase in self.bumps:
             k = 2.0 * math.pi / wavelength * np.asarray(direction)
             arg = q @ k + phase
             b += amp * np.sin(arg)
-            gb += (amp * np.cos(arg))[..., None] * k
+            if grad:
+                gb += (amp * np.cos(arg))[..., None] * k
         return b, gb
 
-    def _parts(self, q):
-        """The smooth indicators and their gradients: (s_o, s_i, [s_k]) each with grad."""
+    def _parts(self, q, grad=True):
+        """The smooth indicators and their gradients: (s_o, s_i, [s_k]) each with grad (None
+        unless ``grad``: the values are the same either way, the gradients cost as much
+        again)."""
         w = self.width
         ao = np.asarray(self.outer_axes)
         ai = ao - self.thickness
-        do, gdo = _ellipsoid_depth(q, ao, float(np.exp(np.mean(np.log(ao)))))
-        b, gb = self._bump(q)
-        do, gdo = do - b, gdo - gb
-        di, gdi = _ellipsoid_depth(q, ai, float(np.exp(np.mean(np.log(ai)))))
+        do, gdo = _ellipsoid_depth(q, ao, float(np.exp(np.mean(np.log(ao)))), grad=grad)
+        b, gb = self._bump(q, grad)
+        do, gdo = do - b, (gdo - gb if grad else None)
+        di, gdi = _ellipsoid_depth(q, ai, float(np.exp(np.mean(np.log(ai)))), grad=grad)
         out = []
         for d, gd in [(do, gdo), (di, gdi)] + [
-                _ellipsoid_depth(q - np.asarray(c), ax, float(np.mean(ax)))
+                _ellipsoid_depth(q - np.asarray(c), ax, float(np.mean(ax)), grad=grad)
                 for c, ax in self.holes]:
             s, ds = _sigma(-d / w)
-            out.append((s, (-ds / w)[..., None] * gd))
+            out.append((s, (-ds / w)[..., None] * gd if grad else None))
         return out[0], out[1], out[2:]
 
     def canonical_value(self, q):
-        (so, _), (si, _), holes = self._parts(q)
+        return self._value_of(self._parts(q, grad=False))
+
+    def canonical_gradient(self, q):
+        return self._gradient_of(self._parts(q))
+
+    def canonical_value_and_gradient(self, q):
+        parts = self._parts(q)
+        return self._value_of(parts), self._gradient_of(parts)
+
+    def _value_of(self, parts):
+        (so, _), (si, _), holes = parts
         h = np.ones_like(so)
         for sk, _ in holes:
             h = h * (1.0 - sk)
         return so * (self.bone * (1.0 - si) * h + self.brain * si) + self.air * (1.0 - so)
 
-    def canonical_gradient(self, q):
-        (so, gso), (si, gsi), holes = self._parts(q)
+    def _gradient_of(self, parts):
+        (so, gso), (si, gsi), holes = parts
         h = np.ones_like(so)
         for sk, _ in holes:
             h = h * (1.0 - sk)

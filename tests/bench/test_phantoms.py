@@ -275,3 +275,28 @@ def test_field_accepts_leading_dimensions():
     assert fld.value(pts).shape == (4, 5)
     assert fld.gradient(pts).shape == (4, 5, 3)
     np.testing.assert_allclose(fld.value(pts).ravel(), fld.value(pts.reshape(-1, 3)))
+
+
+@pytest.mark.parametrize("name", sorted(PHANTOMS))
+def test_value_and_gradient_in_one_pass_are_the_two_calls(name):
+    """PhantomField.value_and_gradient (one pass where the phantom shares its terms, as the
+    skull does) gives exactly value() and gradient(); negated, exactly their negatives."""
+    from isobench.bench.volumes.phantoms import NegatedField
+    ph = get_phantom(name)
+    fld = ph.field()
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-2, np.asarray(ph.default_shape) + 1, (500, 3))
+    v, g = fld.value_and_gradient(pts)
+    assert np.array_equal(v, fld.value(pts)) and np.array_equal(g, fld.gradient(pts))
+    nv, ng = NegatedField(fld).value_and_gradient(pts)
+    assert np.array_equal(nv, -v) and np.array_equal(ng, -g)
+
+
+def test_skull_value_without_gradients_is_the_value_with_them():
+    """The skull's value-only path (no gradient terms) equals the value assembled from the
+    parts with their gradients, bit for bit, on and off the bone."""
+    sk = get_phantom("skull")
+    q = np.random.default_rng(4).uniform(-34, 34, (2000, 3))
+    with_grad = sk._value_of(sk._parts(q, grad=True))
+    assert np.array_equal(sk.canonical_value(q), with_grad)
+    assert with_grad.min() < 100 and with_grad.max() > 2500      # air and bone both sampled
