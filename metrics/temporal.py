@@ -97,58 +97,52 @@ def _reconstruct(mask, depth, normals_world, row, col, pixel_size, taps=TAPS):
     interpolated (every tap a hit within the image, depth slope bounded by ``DEPTH_SLOPE``).
 
     Per point, with ``r0 = floor(row)``, ``c0 = floor(col)`` and the weights ``w_r``, ``w_c``
-    at ``row - r0`` and ``col - c0`` (Catmull-Rom ``[1 t t^2 t^3] M_C``, or linear
-    ``[1 - t, t]``): ``d = sum_ab w_r[a] w_c[b] depth[r0 + lo + a, c0 + lo + b]`` (``lo`` -1
-    for 4 taps, 0 for 2), the normal the same sum
-    of ``normals_world`` divided by its length; the point counts where its taps lie in the
-    image, all are hits, their depths span at most ``DEPTH_SLOPE (taps - 1) pixel_size`` and
-    the summed normal is not zero; elsewhere ``d`` is NaN. One numba pass over the points
-    (:func:`_reconstruct_kernel`; the numpy form of the same sums, kept in the tests, agrees
-    to rounding)."""
+    of :func:`_weights` at ``row - r0`` and ``col - c0``: ``d = sum_ab w_r[a] w_c[b]
+    depth[r0 + lo + a, c0 + lo + b]`` (``lo`` -1 for 4 taps, 0 for 2, the sum in row-major
+    tap order), the normal the same sum of ``normals_world`` divided by its length; the point
+    counts where its taps lie in the image, all are hits, their depths span at most
+    ``DEPTH_SLOPE (taps - 1) pixel_size`` and the summed normal is not zero; elsewhere ``d``
+    is NaN. The weights in numpy, the sums over the taps in one numba pass over the points
+    (:func:`_tap_sums`: the same operations in the same order as numpy's, so the same
+    numbers; the tests keep the all-numpy form)."""
     if taps not in (2, 4):
         raise InputError(f"taps: expected 2 or 4, got {taps!r}")
-    return _reconstruct_kernel(np.ascontiguousarray(mask, np.bool_),
-                               np.ascontiguousarray(depth, np.float64),
-                               np.ascontiguousarray(normals_world, np.float64),
-                               np.ascontiguousarray(row, np.float64),
-                               np.ascontiguousarray(col, np.float64), int(taps),
-                               float(DEPTH_SLOPE * (taps - 1) * pixel_size), _M_C)
-
-
-_M_C = np.ascontiguousarray(M_C, np.float64)
-
-
-@nb.njit(cache=True, nogil=True)
-def _tap_weights(t, taps, mc, out):
-    if taps == 2:
-        out[0] = 1.0 - t
-        out[1] = t
-        return
-    t2 = t * t
-    t3 = t ** 3
-    for j in range(4):
-        out[j] = mc[0, j] + t * mc[1, j] + t2 * mc[2, j] + t3 * mc[3, j]
-
-
-@nb.njit(cache=True, nogil=True)
-def _reconstruct_kernel(mask, depth, normals, row, col, taps, slope_limit, mc):
     h, w = mask.shape
     lo = -1 if taps == 4 else 0
-    n_pts = row.shape[0]
+    r0 = np.floor(row).astype(np.int64)
+    c0 = np.floor(col).astype(np.int64)
+    ok = (r0 + lo >= 0) & (c0 + lo >= 0) & (r0 + lo + taps <= h) & (c0 + lo + taps <= w)
+    r0, c0 = np.where(ok, r0, -lo), np.where(ok, c0, -lo)
+    wr, wc = _weights(row - r0, taps), _weights(col - c0, taps)
+    d, n, ok = _tap_sums(np.ascontiguousarray(mask, np.bool_),
+                         np.ascontiguousarray(depth, np.float64),
+                         np.ascontiguousarray(normals_world, np.float64), r0 + lo, c0 + lo,
+                         np.ascontiguousarray(wr), np.ascontiguousarray(wc), ok,
+                         float(DEPTH_SLOPE * (taps - 1) * pixel_size))
+    return np.where(ok, d, np.nan), n, ok
+
+
+def _weights(t, taps):
+    """(N, taps) interpolation weights at fractions t: Catmull-Rom ``[1 t t^2 t^3] M_C`` or
+    linear."""
+    if taps == 2:
+        return np.stack([1.0 - t, t], axis=1)
+    return np.stack([np.ones_like(t), t, t * t, t ** 3], axis=1) @ M_C
+
+
+@nb.njit(cache=True, nogil=True)
+def _tap_sums(mask, depth, normals, r_first, c_first, wr, wc, ok_in, slope_limit):
+    """Per point p: ``sum_ab wr[p, a] wc[p, b] X[r_first[p] + a, c_first[p] + b]`` of the
+    depth and of the normals (taps summed a-major), the normal divided by its length, and
+    ``ok_in[p]`` and-ed with: every tap a hit, the taps' depth span <= ``slope_limit``, a
+    non-zero normal sum (:func:`_reconstruct`)."""
+    taps = wr.shape[1]
+    n_pts = wr.shape[0]
     d_out = np.empty(n_pts)
     n_out = np.empty((n_pts, 3))
     ok_out = np.empty(n_pts, np.bool_)
-    wr = np.empty(4)
-    wc = np.empty(4)
     for p in range(n_pts):
-        r0 = int(np.floor(row[p]))
-        c0 = int(np.floor(col[p]))
-        ok = r0 + lo >= 0 and c0 + lo >= 0 and r0 + lo + taps <= h and c0 + lo + taps <= w
-        if not ok:
-            r0 = -lo
-            c0 = -lo
-        _tap_weights(row[p] - r0, taps, mc, wr)
-        _tap_weights(col[p] - c0, taps, mc, wc)
+        ok = ok_in[p]
         d = 0.0
         n0 = 0.0
         n1 = 0.0
@@ -156,17 +150,17 @@ def _reconstruct_kernel(mask, depth, normals, row, col, taps, slope_limit, mc):
         dmin = np.inf
         dmax = -np.inf
         for a in range(taps):
+            r = r_first[p] + a
             for b in range(taps):
-                r = r0 + lo + a
-                c = c0 + lo + b
+                c = c_first[p] + b
                 if not mask[r, c]:
                     ok = False
-                wt = wr[a] * wc[b]
+                wt = wr[p, a] * wc[p, b]
                 z = depth[r, c]
-                d += wt * z
-                n0 += wt * normals[r, c, 0]
-                n1 += wt * normals[r, c, 1]
-                n2 += wt * normals[r, c, 2]
+                d = d + wt * z
+                n0 = n0 + wt * normals[r, c, 0]
+                n1 = n1 + wt * normals[r, c, 1]
+                n2 = n2 + wt * normals[r, c, 2]
                 dmin = min(dmin, z)
                 dmax = max(dmax, z)
         if not (dmax - dmin <= slope_limit):
@@ -178,7 +172,7 @@ def _reconstruct_kernel(mask, depth, normals, row, col, taps, slope_limit, mc):
         n_out[p, 0] = n0 / scale
         n_out[p, 1] = n1 / scale
         n_out[p, 2] = n2 / scale
-        d_out[p] = d if ok else np.nan
+        d_out[p] = d
         ok_out[p] = ok
     return d_out, n_out, ok_out
 

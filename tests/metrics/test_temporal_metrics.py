@@ -179,8 +179,8 @@ def _reconstruct_numpy(mask, depth, normals_world, row, col, pixel_size, taps):
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_numba_reconstruction_equals_the_numpy_definition(taps, seed):
     """On random frames (holes in the mask, depth steps, points inside, at and beyond the
-    image's edges) the kernel's depths and normals equal the numpy definition's to 1e-12
-    (relative), and the same points count."""
+    image's edges) the kernel's depths and normals equal the numpy definition's exactly (the
+    same operations in the same order), and the same points count."""
     from isobench.metrics.temporal import _reconstruct
     rng = np.random.default_rng(seed)
     h, w, n_pts = 23, 31, 4000
@@ -199,8 +199,7 @@ def test_numba_reconstruction_equals_the_numpy_definition(taps, seed):
     assert ok.dtype == bool and np.array_equal(ok, ok0)
     assert 0 < ok.sum() < n_pts                            # both kinds of points occur
     assert np.array_equal(np.isnan(d), np.isnan(d0))
-    np.testing.assert_allclose(d[ok], d0[ok], rtol=1e-12, atol=0)
-    np.testing.assert_allclose(n, n0, rtol=1e-12, atol=1e-15)
+    assert np.array_equal(d[ok], d0[ok]) and np.array_equal(n, n0)
 
 
 def test_reconstruction_rejects_other_tap_counts():
