@@ -207,12 +207,29 @@ def measure(resampled, hits, volume, iso: float, tracer: str, references: dict,
     ``references`` maps ``"scheme"`` and ``"truth"`` to a Field or None. Returns
     ``{"vertices": {ref: moments}, "hits": {ref: moments}, "shift": {ref: {...}},
     "hit_residual_max": float | None}``; a reference that is None, or a tracer without a
-    registered interpolant (hits only), gives None.
+    registered interpolant (hits only), gives None. The same as
+    ``sample_moments(t_samples(resampled, hits, ...), volume, iso, references)``: T's side
+    first (while T holds the render's values), the fields' side whenever (the study does it
+    while scoring, beside another method's scoring).
     """
+    _check_references(references)
+    return sample_moments(t_samples(resampled, hits, volume, tracer, vertex_n, hit_n, seed,
+                                    inset), volume, iso, references)
+
+
+def _check_references(references) -> None:
     for name in references:
         if name not in REFERENCES:
             raise InputError(f"references: expected keys among {', '.join(REFERENCES)}, "
                              f"got {name!r}")
+
+
+def t_samples(resampled, hits, volume, tracer: str, vertex_n: int = VERTEX_SAMPLES,
+              hit_n: int = HIT_SAMPLES, seed: int = SEED, inset: float = INSET) -> dict:
+    """What :func:`measure` needs of T (module docstring: the sample points): the hit points
+    ``h_world`` (N, 3) and the view ``direction``, the tracer's interpolant there ``h_vals``
+    (None without a registered one), the vertex points ``v_world`` (M, 3) and T's values
+    there ``v_vals``; plain arrays (picklable), taken while T holds the render's values."""
     scale = np.asarray(volume.world_scale, np.float64)
     t = np.asarray(resampled.values)
     h_world, direction = hit_samples(resampled, hits, scale, hit_n, seed, inset)
@@ -222,6 +239,15 @@ def measure(resampled, hits, volume, iso: float, tracer: str, references: dict,
     v_vals = np.asarray(t[t_idx[:, 0], t_idx[:, 1], t_idx[:, 2]], np.float64)
     interp = tracer_points(tracer)
     h_vals = None if interp is None else interp(t, h_t)[0]
+    return {"h_world": h_world, "direction": direction, "h_vals": h_vals,
+            "v_world": v_world, "v_vals": v_vals}
+
+
+def sample_moments(samples: dict, volume, iso: float, references: dict) -> dict:
+    """:func:`measure`'s moments from T's side :func:`t_samples` and the ``references``."""
+    _check_references(references)
+    h_world, direction = samples["h_world"], samples["direction"]
+    h_vals, v_world, v_vals = samples["h_vals"], samples["v_world"], samples["v_vals"]
     lo, hi = volume.value_range
     out = {"vertices": {}, "hits": {}, "shift": {}, "hit_residual_max": None}
     if h_vals is not None and len(h_vals):
@@ -311,3 +337,23 @@ def measure_render(render, volume, iso: float, resampler: str, tracer: str, trut
         return None
     refs = {"scheme": scheme_field(volume, resampler, params), "truth": truth}
     return measure(render.resampled, render.hits, volume, iso, tracer, refs, **kwargs)
+
+
+def render_samples(render, volume, tracer: str, **kwargs) -> dict | None:
+    """:func:`t_samples` of a :class:`methods.render.Render` (before the next render), None
+    for a render without T; :func:`samples_moments` finishes what :func:`measure_render`
+    does."""
+    if render.resampled is None:
+        return None
+    return t_samples(render.resampled, render.hits, volume, tracer, **kwargs)
+
+
+def samples_moments(samples: list, volume, iso: float, resampler: str, truth=None,
+                    params: dict | None = None) -> list:
+    """:func:`measure_render`'s moments of every frame from its :func:`render_samples`
+    (None stays None), against S's own interpolant of ``resampler`` (made once) and
+    ``truth``."""
+    if all(s is None for s in samples):
+        return list(samples)
+    refs = {"scheme": scheme_field(volume, resampler, params), "truth": truth}
+    return [None if s is None else sample_moments(s, volume, iso, refs) for s in samples]

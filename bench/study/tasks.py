@@ -6,12 +6,15 @@
 1. :func:`task_reference` (per scene): the reference mesh, traced over the scene's camera path;
    writes the reference frames and pictures to the cache, returns their path.
 2. :func:`task_frames` (per scene x method x batch of frames x pass): the method's renders of
-   those frames (hit buffers, linear RGB, per-stage timings, peak memory) and, in pass 0, each
-   frame's resampling error (:func:`metrics.resampling_error.measure`, measured after the timed
-   render).
-3. :func:`task_finish` (per scene x method): the metrics over all frames
+   those frames (hit buffers, linear RGB, per-stage timings, peak memory) and, in pass 0, what
+   each frame's resampling error needs of T (:func:`metrics.resampling_error.t_samples`, taken
+   after the timed render, while T holds its values).
+3. :func:`task_finish` (per scene x method): the resampling error's field side
+   (:func:`metrics.resampling_error.samples_moments`), the metrics over all frames
    (:func:`bench.study.scoring.score_frames`) and the pictures (:mod:`bench.study.pictures`);
-   returns the record (:data:`reports.schema.RECORD_FIELDS`).
+   returns the record (:data:`reports.schema.RECORD_FIELDS`). The scoring tasks measure no
+   method's time, so the in-process executor runs them side by side
+   (:meth:`bench.study.executors.Executor.map_untimed`).
 
 The mesh competitor (``marching-cubes/embree@factor=F``) reuses the reference's machinery:
 :meth:`metrics.reference.ReferenceMesh.build` on S itself (F = 1) or on S upsampled F times with
@@ -368,14 +371,13 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
                **params)
         tested = skipped = 0
         out["resampling"] = [] if repeat == 0 else None
-        truth = scene_field(scene) if repeat == 0 else None
         for v in views:
             with _PeakMemory() as pm:
                 r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
                            scene.solver, scene.skip, scene.precision, material,
                            gradient=method.gradient, **params)
             if repeat == 0:
-                out["resampling"].append(_resampling_error(r, vol, scene, method, truth))
+                out["resampling"].append(_resampling_samples(r, vol, method))
             _add_frame(out, r.timings, pm.peak_mb, r.hits, r.rgb)
             tested += r.hits.stats["cells_tested"]
             skipped += r.hits.stats["cells_skipped"]
@@ -407,12 +409,13 @@ def _external_frames(out: dict, scene: Scene, method: MethodSpec, vol, views, ma
                         has_rgb=run.has_rgb, channels=run.channels)
 
 
-def _resampling_error(r, vol, scene: Scene, method: MethodSpec, truth) -> dict:
-    from isobench.metrics.resampling_error import measure_render
-    moments = measure_render(r, vol, scene.iso, method.resample, method.trace, truth,
-                             dict(method.params))
+def _resampling_samples(r, vol, method: MethodSpec) -> dict | None:
+    """T's side of the frame's resampling error (:func:`metrics.resampling_error.
+    render_samples`; the fields' side is taken while scoring, :func:`task_finish`)."""
+    from isobench.metrics.resampling_error import render_samples
+    samples = render_samples(r, vol, method.trace)
     r.resampled = None                  # T's buffer is reused by the next frame
-    return moments
+    return samples
 
 
 def _add_frame(out: dict, stages: dict, peak_mb: float, hits: HitBuffer, rgb) -> None:
@@ -457,6 +460,17 @@ def _append(out, hits, rgb):
 
 
 # -- scoring a method ----------------------------------------------------------------------
+
+def _resampling_moments(scene: Scene, method: MethodSpec, vol, samples: list) -> list:
+    """The frames' resampling-error moments (:func:`metrics.resampling_error.measure`) from
+    the T samples their renders kept, against S's own interpolant of the method's resampler
+    and the scene's reference field."""
+    if not samples:
+        return []
+    from isobench.metrics.resampling_error import samples_moments
+    return samples_moments(samples, vol, scene.iso, method.resample, scene_field(scene),
+                           dict(method.params))
+
 
 def _resolved_params(scene: Scene, method: MethodSpec, vol) -> dict:
     p = {"factor": float(method.factor), "solver": scene.solver,
@@ -507,7 +521,8 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
         rh = HitBuffer(ref["mask"][t], ref["depth"][t], ref["normal"][t])
         frames.append(Frame(v, hits, cat["rgb"][t], rh, ref["rgb"][t], L[t], ref["L"][t],
                             S[t], ref["sobel"][t], ImagePlane.of(vol, v)))
-    errors = [e for b in batches for e in (b.get("resampling") or [])]
+    errors = _resampling_moments(scene, method, vol, [e for b in batches
+                                                     for e in (b.get("resampling") or [])])
     known = {"flicker_free_reference": _from_json_float(meta["flicker_free"]),
              "delta_e_map": de}
     metrics, details = score_frames(frames, (errors, float(np.ptp(vol.value_range)))

@@ -228,3 +228,28 @@ def test_vertex_samples_are_the_distinct_corners_in_row_order():
     corners = np.array([[a, b, c] for a in (0, 1) for b in (0, 1) for c in (0, 1)])
     want = np.unique((base[:, None, :] + corners[None]).reshape(-1, 3), axis=0)
     assert np.array_equal(got, want)
+
+
+def test_t_side_then_field_side_is_measure():
+    """measure() in two steps (T's samples while T holds the render's values, the fields'
+    moments later: what the study does) gives exactly measure()'s moments, for a phantom's
+    analytic truth and S's own interpolant of each scheme."""
+    from isobench.bench.volumes.phantoms import get_phantom
+    from isobench.methods.render import render
+    from isobench.methods.view import View
+    from isobench.metrics.resampling_error import (
+        measure_render,
+        render_samples,
+        samples_moments,
+    )
+    ph = get_phantom("torus")
+    vol = ph.volume((24, 24, 24))
+    truth = ph.field(vol.shape)
+    for scheme, trace in (("trilinear", "trilinear"), ("catmull-rom", "tricubic")):
+        r = render(vol, ph.default_iso, View(20, 30, 0, 40, 40), scheme, trace)
+        whole = measure_render(r, vol, ph.default_iso, scheme, trace, truth)
+        samples = render_samples(r, vol, trace)
+        [split] = samples_moments([samples], vol, ph.default_iso, scheme, truth)
+        assert split == whole
+        assert whole["hits"]["truth"]["n"] > 100 and whole["vertices"]["scheme"]["n"] > 100
+    assert samples_moments([None], vol, ph.default_iso, "trilinear", truth) == [None]
