@@ -23,7 +23,10 @@ from the Catmull-Rom gradient at the vertices, no Newton polishing, traced with 
 same views and scored with the same metrics.
 
 *Timings* are :func:`methods.render.render`'s stages, measured after a warm-up render (an
-8 x 8 image with the same kernels) so no numba JIT load is counted, over ``scene.repeats``
+8 x 8 image with the same kernels; once per process and method: a later pass or frame batch
+in the same process finds the kernels loaded, :func:`_needs_warmup`; the warm-up resamples a
+dense T whole, as long as a frame takes) so no numba JIT load is counted, over
+``scene.repeats``
 passes: every frame is rendered that many times, each pass its own task, and the runner
 interleaves the passes (pass 0 of every method, then pass 1 of every method, ...), so that a
 slow spell of the shared machine falls on every method alike and each method's spread spans
@@ -329,6 +332,23 @@ def _warm_mesh(vol, factor: int) -> None:
         catmull_rom_fine_sampler(vol, factor)(np.arange(2))
 
 
+#: The (scene, method) pairs whose kernels this process has loaded (:func:`_needs_warmup`).
+_WARMED: set = set()
+
+
+def _needs_warmup(scene: Scene, method: MethodSpec) -> bool:
+    """Whether this process has yet to warm up ``method``'s kernels on ``scene``'s volume
+    (True once per pair and process; the next call says False): a render of the same method,
+    volume and scene options loads the same numba kernels, so a later pass need not load
+    them again."""
+    key = (scene.name, scene.volume, tuple(scene.shape or ()), scene.decimate, scene.invert,
+           scene.solver, scene.precision, scene.skip, method.label, method.gradient)
+    if key in _WARMED:
+        return False
+    _WARMED.add(key)
+    return True
+
+
 def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
                 ref_path: str, repeat: int = 0) -> dict:
     """Stage 2: pass ``repeat`` (0 .. scene.repeats - 1, :mod:`bench.study.spread`) over
@@ -365,10 +385,11 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
                        max(pm.peak_mb, build_peak), hits, rgb)
     else:
         params = _method_params(scene, method)
-        warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
-        render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
-               scene.solver, scene.skip, scene.precision, material, gradient=method.gradient,
-               **params)
+        if _needs_warmup(scene, method):
+            warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
+            render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
+                   scene.solver, scene.skip, scene.precision, material,
+                   gradient=method.gradient, **params)
         tested = skipped = 0
         out["resampling"] = [] if repeat == 0 else None
         for v in views:

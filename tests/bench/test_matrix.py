@@ -2,6 +2,7 @@
 bad input; and the scene parser, the executors and the task interface."""
 
 import csv
+import dataclasses
 import json
 import pickle
 
@@ -334,3 +335,15 @@ def _write(tmp_path, text):
     p = tmp_path / "scene.toml"
     p.write_text(text)
     return p
+
+
+def test_warm_up_once_per_process_and_method(tmp_path):
+    """The warm-up render loads a method's kernels once per process: the first pass of a
+    method on a scene warms up, a later pass (or frame batch) of the same pair does not,
+    another method or scene does."""
+    from isobench.bench.study.tasks import _needs_warmup
+    a = load_scenes(_write(tmp_path, TINY))[0]
+    b = dataclasses.replace(a, name="tiny-torus-b")
+    m0, m1 = a.methods[0], a.methods[1]
+    assert _needs_warmup(a, m0) and not _needs_warmup(a, m0)
+    assert _needs_warmup(a, m1) and _needs_warmup(b, m0) and not _needs_warmup(b, m0)
