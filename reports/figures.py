@@ -85,6 +85,16 @@ def _marker(name, cache={}):  # noqa: B006
     return cache[name]
 
 
+def prime_styles(records: list[dict]) -> None:
+    """Give every resampler and tracer of ``records`` its colour and marker now, in the
+    records' order (those outside :data:`RESAMPLER_COLOURS` and :data:`TRACER_MARKERS` take
+    the next of :data:`EXTRA_COLOURS` / :data:`EXTRA_MARKERS`), so that every chart of a
+    report, whichever process draws it (:mod:`reports.figure_pool`), shows a method alike."""
+    for r in records:
+        _colour(r["resample"])
+        _marker(r["trace"])
+
+
 def dominates(a, b) -> bool:
     """Whether point ``a`` dominates point ``b`` beyond the timing spread; points are
     ``(time, t_min, t_max, error, item)``.

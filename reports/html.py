@@ -56,6 +56,7 @@ import re
 from pathlib import Path
 
 from isobench.reports.adaptive import adaptive_section
+from isobench.reports.figure_pool import FigurePool
 from isobench.reports.figures import (
     METRIC_LABELS,
     ON_FRONT,
@@ -64,6 +65,7 @@ from isobench.reports.figures import (
     colorbar_figure,
     front_status,
     pareto_figure,
+    prime_styles,
     resampling_figure,
     trade_figure,
 )
@@ -225,13 +227,27 @@ def _short_list(keys) -> str:
     return ", ".join(METRIC_SHORT.get(k, k) for k in keys) or "none"
 
 
-def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path) -> dict:
+def _pareto_job(pool: FigurePool, scene: dict, records: list[dict], out_dir: Path):
+    """The scene's speed / accuracy chart, submitted to ``pool`` (None without records)."""
+    if not records:
+        return None
+    path = out_dir / "figures" / f"pareto-{slug(scene['name'])}.svg"
+    return pool.submit(pareto_figure, records, path,
+                       title=f"{scene['name']}: time per frame against error")
+
+
+def _relative(job, out_dir: Path) -> str | None:
+    """The path a submitted chart wrote (waiting for it), relative to ``out_dir``."""
+    path = None if job is None else job.result()
+    return Path(path).relative_to(out_dir).as_posix() if path else None
+
+
+def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path,
+                   pareto_job=None) -> dict:
     name = scene["name"]
     s = slug(name)
     a = (assets or {}).get("scenes", {}).get(name, {})
     fig_dir = out_dir / "figures"
-    pareto = pareto_figure(records, fig_dir / f"pareto-{s}.svg",
-                           title=f"{name}: time per frame against error") if records else None
     resampling = resampling_figure(records, fig_dir / f"resampling-{s}.svg",
                                    title=f"{name}: the resampling error against the T factor")
     scales = a.get("scales", {})
@@ -302,7 +318,7 @@ def _scene_context(scene: dict, records: list[dict], assets: dict, out_dir: Path
                        ", ".join(ref["shares_interpolant_with"])))
     return {"name": name, "slug": s, "description": scene["description"], "params": params,
             "reference_words": f"Reference: {ref['built_from']}.",
-            "pareto": Path(pareto).relative_to(out_dir).as_posix() if pareto else None,
+            "pareto": _relative(pareto_job, out_dir),
             "resampling": Path(resampling).relative_to(out_dir).as_posix() if resampling
             else None,
             "metric_cols": [(k, METRIC_SHORT.get(k, k), METRIC_FIELDS[k]) for k in metric_cols],
@@ -398,11 +414,16 @@ def render_report(results: dict, assets: dict, out_dir, history: dict | None = N
                              trim_blocks=True, lstrip_blocks=True,
                              undefined=jinja2.StrictUndefined)
     by_scene = records_by_scene(results)
-    scenes = []
-    for k, sc in enumerate(results["scenes"]):
-        say(f"the charts and tables of {sc['name']} (scene {k + 1}/{len(results['scenes'])}: "
-            f"speed-error fronts, figures)")
-        scenes.append(_scene_context(sc, by_scene.get(sc["name"], []), assets, out_dir))
+    prime_styles(results["records"])
+    with FigurePool() as pool:     # the helper draws the fronts while this process the rest
+        jobs = [_pareto_job(pool, sc, by_scene.get(sc["name"], []), out_dir)
+                for sc in results["scenes"]]
+        scenes = []
+        for k, (sc, job) in enumerate(zip(results["scenes"], jobs)):
+            say(f"the charts and tables of {sc['name']} (scene {k + 1}/"
+                f"{len(results['scenes'])}: speed-error fronts, figures)")
+            scenes.append(_scene_context(sc, by_scene.get(sc["name"], []), assets, out_dir,
+                                         job))
     cat = results["catalog"]
     env_ = results["environment"]
     run = results["run"]
