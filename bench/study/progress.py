@@ -7,9 +7,9 @@ and no silence of more than a few seconds (issue 16, item 7; issue 14, item 4).
    pass or a later one): their mean seconds per frame times the task's frames;
 2. a later pass whose group has none done yet: this run's first pass of that method times the
    median ratio later pass / first pass over the methods that have both, before any the
-   task's prior ratio ``1 / first_pass`` (a ray-cast method's first pass also measures the
-   resampling error and loads the kernels: :data:`FIRST_PASS` times a later one, measured;
-   the mesh is built anew in every pass: 1);
+   task's prior ratio ``1 / first_pass`` (a ray-cast method's first pass also loads the
+   kernels and takes T's samples of the resampling error: :data:`FIRST_PASS` times a later
+   one, measured; the mesh is built anew in every pass: 1);
 3. the last run on this machine: the seconds per frame of the group remembered in
    :func:`costs_path` (``task_costs.json`` in the user's cache), times this run's median ratio
    measured / remembered over the groups done so far (the machine's load today);
@@ -52,20 +52,23 @@ COSTS_FILE = "task_costs.json"
 #: machine under its usual load (a starting point only: the run replaces them by what it
 #: measures). Per frame of a ray-cast method: FRAME_S_FIXED + the resampler's seconds per
 #: voxel of T (sparse T touches part of it) + TRACE_S_PER_PIXEL per pixel; the first pass
-#: costs FIRST_PASS times a later one (it also measures the resampling error and loads the
-#: kernels: the median over the methods of a default run of marschner-lobb and skull was
-#: about 4, from 1.6 for catmull-rom/tricubic at factor 1 to 10 for Hardy).
+#: costs FIRST_PASS times a later one (it also warms up, loading the kernels, and takes T's
+#: samples of the resampling error, whose field side is scored: in the default run of
+#: marschner-lobb, skull and cthead the median ratio later / first pass over the methods was
+#: 0.48, from 0.11 to 1.2). A scoring task (the metrics, the resampling error's fields, the
+#: pictures) took a median 1.46 s for 6 frames of 256 x 256 there (two side by side, under a
+#: load of 3).
 RESAMPLE_S_PER_VOXEL = {"trilinear": 50e-9, "catmull-rom": 60e-9, "hardy": 1.5e-6}
 RESAMPLE_S_DEFAULT = 100e-9
 TRACE_S_PER_PIXEL = 1.5e-6
 FRAME_S_FIXED = 0.1
-FIRST_PASS = 4.0
+FIRST_PASS = 2.0
 #: The mesh competitor's build (marching cubes, normals, Embree) per voxel of the meshed grid;
 #: the reference's (with its Newton polish and cap) per voxel of its fine grid.
 MESH_S_PER_VOXEL = 5e-6
 REFERENCE_S_PER_VOXEL = 1.0e-6
-FINISH_S_PER_PIXEL = 15e-6
-FINISH_S_FIXED = 0.4
+FINISH_S_PER_PIXEL = 3.5e-6
+FINISH_S_FIXED = 0.1
 TASK_S_FIXED = 0.1
 
 
