@@ -342,8 +342,9 @@ def test_warm_up_once_per_process_and_method(tmp_path):
     method on a scene warms up, a later pass (or frame batch) of the same pair does not,
     another method or scene does."""
     from isobench.bench.study.tasks import _needs_warmup
-    a = load_scenes(_write(tmp_path, TINY))[0]
-    b = dataclasses.replace(a, name="tiny-torus-b")
+    tiny = load_scenes(_write(tmp_path, TINY))[0]      # names no other test's scene has:
+    a = dataclasses.replace(tiny, name=f"warm-a-{tmp_path.name}")   # one process runs them all
+    b = dataclasses.replace(tiny, name=f"warm-b-{tmp_path.name}")
     m0, m1 = a.methods[0], a.methods[1]
     assert _needs_warmup(a, m0) and not _needs_warmup(a, m0)
     assert _needs_warmup(a, m1) and _needs_warmup(b, m0) and not _needs_warmup(b, m0)
