@@ -15,8 +15,9 @@ and no silence of more than a few seconds (issue 16, item 7; issue 14, item 4).
    measured / remembered over the groups done so far (the machine's load today);
 4. the prior model :func:`prior_seconds` (volume, T and image sizes, a per-resampler rate),
    times this run's median ratio measured / prior over the tasks of the same kind done so far
-   (none done yet: the prior itself; a ratio over other kinds misleads, since the first
-   passes cost several times the later ones).
+   (fewer than :data:`MIN_PRIOR_TASKS` done: the prior itself, since the first render of a
+   process also loads its kernels and one task alone misleads; a ratio over other kinds
+   misleads too, since the first passes cost several times the later ones).
 
 The ETA is the sum of the remaining tasks' expected costs less the time already spent since the
 last task finished (never below zero). A task's measured cost is the time between its end and
@@ -58,18 +59,23 @@ COSTS_FILE = "task_costs.json"
 #: 0.48, from 0.11 to 1.2). A scoring task (the metrics, the resampling error's fields, the
 #: pictures) took a median 1.46 s for 6 frames of 256 x 256 there (two side by side, under a
 #: load of 3).
-RESAMPLE_S_PER_VOXEL = {"trilinear": 50e-9, "catmull-rom": 60e-9, "hardy": 1.5e-6}
-RESAMPLE_S_DEFAULT = 100e-9
-TRACE_S_PER_PIXEL = 1.5e-6
-FRAME_S_FIXED = 0.1
+#: The render rates were re-measured (x 1/4) on the default run after the caster's and the
+#: study's speed-ups (the sum of the render tasks' costs was 0.21-0.26 of the earlier prior's).
+RESAMPLE_S_PER_VOXEL = {"trilinear": 12e-9, "catmull-rom": 15e-9, "hardy": 0.38e-6}
+RESAMPLE_S_DEFAULT = 25e-9
+TRACE_S_PER_PIXEL = 0.4e-6
+FRAME_S_FIXED = 0.025
 FIRST_PASS = 2.0
 #: The mesh competitor's build (marching cubes, normals, Embree) per voxel of the meshed grid;
 #: the reference's (with its Newton polish and cap) per voxel of its fine grid.
-MESH_S_PER_VOXEL = 5e-6
-REFERENCE_S_PER_VOXEL = 1.0e-6
+MESH_S_PER_VOXEL = 1.25e-6
+REFERENCE_S_PER_VOXEL = 0.5e-6
 FINISH_S_PER_PIXEL = 3.5e-6
 FINISH_S_FIXED = 0.1
 TASK_S_FIXED = 0.1
+#: Tasks of a kind done before the prior is scaled by what they took (the first render of a
+#: process also loads its kernels: one task alone misleads).
+MIN_PRIOR_TASKS = 3
 
 
 @dataclass(frozen=True)
@@ -182,9 +188,11 @@ class CostModel:
                               for g in per if g.endswith("|later")
                               and g.replace("|later", "|first") in per)
         hist = _median_ratio((per[g], self.remembered[g]) for g in per if g in self.remembered)
-        prior = {k: _median_ratio((s, self.tasks[i].prior) for i, s in self.measured.items()
-                                  if self.tasks[i].kind == k)
-                 for k in ("reference", "frames", "finish")}
+        prior = {}
+        for k in ("reference", "frames", "finish"):
+            pairs = [(s, self.tasks[i].prior) for i, s in self.measured.items()
+                     if self.tasks[i].kind == k]
+            prior[k] = _median_ratio(pairs) if len(pairs) >= MIN_PRIOR_TASKS else None
         out = []
         for i, t in enumerate(self.tasks):
             if i in self.measured:

@@ -53,15 +53,25 @@ def test_a_later_pass_before_any_is_measured_is_the_first_over_its_prior_ratio()
     assert m.expected()[1] == pytest.approx(2.0)
 
 
-def test_prior_is_per_kind_once_a_task_of_that_kind_is_done():
-    tasks = [_task(kind="reference", method="", frames=1, prior=10.0),
-             _task(kind="reference", method="", frames=1, prior=20.0, scene="t@8x8"),
-             _task(prior=1.0), _task(prior=2.0, method="z")]
+def test_prior_is_per_kind_once_enough_tasks_of_that_kind_are_done():
+    """The prior of a kind is scaled by the median ratio measured / prior of that kind's
+    tasks once MIN_PRIOR_TASKS (3) of them are done; before, it is the prior itself (a first
+    render also loads its kernels: one task alone misleads)."""
+    from isobench.bench.study.progress import MIN_PRIOR_TASKS
+    assert MIN_PRIOR_TASKS == 3
+    refs = [_task(kind="reference", method="", frames=1, prior=p, scene=f"r{i}@8x8")
+            for i, p in enumerate((10.0, 20.0, 40.0, 8.0))]
+    tasks = refs + [_task(prior=1.0), _task(prior=2.0, method="z")]
     m = CostModel(tasks)
-    m.done(0, 5.0)            # references take half their prior
-    m.done(2, 3.0)            # frames three times theirs
+    m.done(0, 5.0)            # the references: half, a quarter and half their prior
+    m.done(1, 5.0)
     e = m.expected()
-    assert e[1] == pytest.approx(10.0) and e[3] == pytest.approx(6.0)
+    assert e[2] == pytest.approx(40.0)      # two done: not yet scaled
+    m.done(2, 20.0)
+    m.done(4, 3.0)            # one render three times its prior
+    e = m.expected()
+    assert e[3] == pytest.approx(4.0)       # median of 0.5, 0.25, 0.5
+    assert e[5] == pytest.approx(2.0)       # one render done: the prior itself
 
 
 def test_costs_file_round_trip_and_bad_file(tmp_path):
