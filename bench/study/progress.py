@@ -69,7 +69,7 @@ FIRST_PASS = 2.0
 #: The mesh competitor's build (marching cubes, normals, Embree) per voxel of the meshed grid;
 #: the reference's (with its Newton polish and cap) per voxel of its fine grid.
 MESH_S_PER_VOXEL = 1.25e-6
-REFERENCE_S_PER_VOXEL = 0.5e-6
+REFERENCE_S_PER_VOXEL = 1.0e-6
 FINISH_S_PER_PIXEL = 3.5e-6
 FINISH_S_FIXED = 0.1
 TASK_S_FIXED = 0.1
