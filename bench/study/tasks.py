@@ -6,12 +6,15 @@
 1. :func:`task_reference` (per scene): the reference mesh, traced over the scene's camera path;
    writes the reference frames and pictures to the cache, returns their path.
 2. :func:`task_frames` (per scene x method x batch of frames x pass): the method's renders of
-   those frames (hit buffers, linear RGB, per-stage timings, peak memory) and, in pass 0, each
-   frame's resampling error (:func:`metrics.resampling_error.measure`, measured after the timed
-   render).
-3. :func:`task_finish` (per scene x method): the metrics over all frames
+   those frames (hit buffers, linear RGB, per-stage timings, peak memory) and, in pass 0, what
+   each frame's resampling error needs of T (:func:`metrics.resampling_error.t_samples`, taken
+   after the timed render, while T holds its values).
+3. :func:`task_finish` (per scene x method): the resampling error's field side
+   (:func:`metrics.resampling_error.samples_moments`), the metrics over all frames
    (:func:`bench.study.scoring.score_frames`) and the pictures (:mod:`bench.study.pictures`);
-   returns the record (:data:`reports.schema.RECORD_FIELDS`).
+   returns the record (:data:`reports.schema.RECORD_FIELDS`). The scoring tasks measure no
+   method's time, so the in-process executor runs them side by side
+   (:meth:`bench.study.executors.Executor.map_untimed`).
 
 The mesh competitor (``marching-cubes/embree@factor=F``) reuses the reference's machinery:
 :meth:`metrics.reference.ReferenceMesh.build` on S itself (F = 1) or on S upsampled F times with
@@ -20,7 +23,10 @@ from the Catmull-Rom gradient at the vertices, no Newton polishing, traced with 
 same views and scored with the same metrics.
 
 *Timings* are :func:`methods.render.render`'s stages, measured after a warm-up render (an
-8 x 8 image with the same kernels) so no numba JIT load is counted, over ``scene.repeats``
+8 x 8 image with the same kernels; once per process and method: a later pass or frame batch
+in the same process finds the kernels loaded, :func:`_needs_warmup`; the warm-up resamples a
+dense T whole, as long as a frame takes) so no numba JIT load is counted, over
+``scene.repeats``
 passes: every frame is rendered that many times, each pass its own task, and the runner
 interleaves the passes (pass 0 of every method, then pass 1 of every method, ...), so that a
 slow spell of the shared machine falls on every method alike and each method's spread spans
@@ -188,9 +194,9 @@ def reference_mesh(path, vol, iso: float, kind: str, ref_factor: int, field, ful
     return mesh, False
 
 
-def _lightness(rgb):
-    from isobench.metrics.image import lightness
-    return lightness(rgb)
+def _lab(rgb):
+    from isobench.metrics.image import rgb_to_lab
+    return rgb_to_lab(rgb)
 
 
 def task_reference(scene: Scene, cache_root: str) -> dict:
@@ -210,7 +216,10 @@ def task_reference(scene: Scene, cache_root: str) -> dict:
     trace_s = [h.stats["trace_s"] for h in hits]
     rgb = np.stack([shade(h) for h in hits])
     mask = np.stack([h.mask for h in hits])
-    L = _lightness(rgb)
+    depth = np.stack([h.depth for h in hits])
+    normal = np.stack([h.normal for h in hits])
+    lab = _lab(rgb)
+    L = lab[..., 0]
     sob = sobel(L)
     vals = sob[0][eroded(mask[0])]           # the metric's pixels: no silhouettes
     vmax = _assets.nice_ceiling(float(np.percentile(vals, 98)) if vals.size else 1.0)
@@ -220,16 +229,37 @@ def task_reference(scene: Scene, cache_root: str) -> dict:
     scales["sobel_diff"] = {"cmap": "berlin", "vmin": -vmax / 2, "vmax": vmax / 2,
                             "label": "Sobel(method) - Sobel(reference)"}
     folder.mkdir(parents=True, exist_ok=True)
-    _save_npz(folder / "frames.npz", mask=mask, depth=np.stack([h.depth for h in hits]),
-              normal=np.stack([h.normal for h in hits]), rgb=rgb, L=L, sobel=sob)
+    _save_npz(folder / "frames.npz", mask=mask, depth=depth, normal=normal, rgb=rgb, L=L,
+              lab=lab, sobel=sob)
     _assets.write_image(folder / "reference.png", rgb[0])
     _assets.write_map(folder / "reference_sobel.png", sob[0], scales["sobel"], mask[0])
     _assets.write_gif(folder / "reference_anim.gif", [_srgb8(x) for x in rgb])
     stats = {"triangles": int(len(mesh.triangles)), "build_s": float(mesh.build_s),
              "mesh_cached": bool(mesh_cached), "trace_s": float(np.mean(trace_s)),
-             "scales": scales}
+             "scales": scales,
+             "flicker_free": _json_float(_reference_flicker_free(scene, mask, depth, normal))}
     write_json_entry(meta_path, stats)        # last: the folder's entry is complete
     return {"path": str(folder), "stats": stats}
+
+
+def _reference_flicker_free(scene: Scene, mask, depth, normal):
+    """The reference's own :func:`metrics.temporal.flicker_free` over the scene's path (every
+    method's record reports it: computed once per scene, from the arrays that
+    ``frames.npz`` keeps)."""
+    from isobench.methods.view import ImagePlane
+    from isobench.metrics import metric
+    vol = scene_volume(scene)
+    planes = [ImagePlane.of(vol, v) for v in scene_views(scene)]
+    return metric("flicker_free")(mask, depth, normal, planes)
+
+
+def _json_float(x):
+    """A float (or None) as JSON keeps it: a non-finite one as its ``repr`` string."""
+    return x if x is None or np.isfinite(x) else repr(float(x))
+
+
+def _from_json_float(x):
+    return None if x is None else float(x)
 
 
 def reference_cached(folder) -> dict | None:
@@ -237,7 +267,8 @@ def reference_cached(folder) -> dict | None:
     (:func:`bench.study.cache.read_entry`; a bad one is removed), else None."""
     folder = Path(folder)
     meta = read_json_entry(folder / "meta.json")
-    if meta is None or read_npz_entry(folder / "frames.npz") is None:
+    if meta is None or "flicker_free" not in meta or \
+            read_npz_entry(folder / "frames.npz") is None:
         return None
     return meta
 
@@ -301,6 +332,23 @@ def _warm_mesh(vol, factor: int) -> None:
         catmull_rom_fine_sampler(vol, factor)(np.arange(2))
 
 
+#: The (scene, method) pairs whose kernels this process has loaded (:func:`_needs_warmup`).
+_WARMED: set = set()
+
+
+def _needs_warmup(scene: Scene, method: MethodSpec) -> bool:
+    """Whether this process has yet to warm up ``method``'s kernels on ``scene``'s volume
+    (True once per pair and process; the next call says False): a render of the same method,
+    volume and scene options loads the same numba kernels, so a later pass need not load
+    them again."""
+    key = (scene.name, scene.volume, tuple(scene.shape or ()), scene.decimate, scene.invert,
+           scene.solver, scene.precision, scene.skip, method.label, method.gradient)
+    if key in _WARMED:
+        return False
+    _WARMED.add(key)
+    return True
+
+
 def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
                 ref_path: str, repeat: int = 0) -> dict:
     """Stage 2: pass ``repeat`` (0 .. scene.repeats - 1, :mod:`bench.study.spread`) over
@@ -337,20 +385,20 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
                        max(pm.peak_mb, build_peak), hits, rgb)
     else:
         params = _method_params(scene, method)
-        warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
-        render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
-               scene.solver, scene.skip, scene.precision, material, gradient=method.gradient,
-               **params)
+        if _needs_warmup(scene, method):
+            warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
+            render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
+                   scene.solver, scene.skip, scene.precision, material,
+                   gradient=method.gradient, **params)
         tested = skipped = 0
         out["resampling"] = [] if repeat == 0 else None
-        truth = scene_field(scene) if repeat == 0 else None
         for v in views:
             with _PeakMemory() as pm:
                 r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
                            scene.solver, scene.skip, scene.precision, material,
                            gradient=method.gradient, keep_t=True, **params)
             if repeat == 0:
-                out["resampling"].append(_resampling_error(r, vol, scene, method, truth))
+                out["resampling"].append(_resampling_samples(r, vol, method))
             _add_frame(out, r.timings, pm.peak_mb, r.hits, r.rgb)
             tested += r.hits.stats["cells_tested"]
             skipped += r.hits.stats["cells_skipped"]
@@ -382,12 +430,13 @@ def _external_frames(out: dict, scene: Scene, method: MethodSpec, vol, views, ma
                         has_rgb=run.has_rgb, channels=run.channels)
 
 
-def _resampling_error(r, vol, scene: Scene, method: MethodSpec, truth) -> dict:
-    from isobench.metrics.resampling_error import measure_render
-    moments = measure_render(r, vol, scene.iso, method.resample, method.trace, truth,
-                             dict(method.params))
+def _resampling_samples(r, vol, method: MethodSpec) -> dict | None:
+    """T's side of the frame's resampling error (:func:`metrics.resampling_error.
+    render_samples`; the fields' side is taken while scoring, :func:`task_finish`)."""
+    from isobench.metrics.resampling_error import render_samples
+    samples = render_samples(r, vol, method.trace)
     r.resampled = None                  # T's buffer is reused by the next frame
-    return moments
+    return samples
 
 
 def _add_frame(out: dict, stages: dict, peak_mb: float, hits: HitBuffer, rgb) -> None:
@@ -433,6 +482,17 @@ def _append(out, hits, rgb):
 
 # -- scoring a method ----------------------------------------------------------------------
 
+def _resampling_moments(scene: Scene, method: MethodSpec, vol, samples: list) -> list:
+    """The frames' resampling-error moments (:func:`metrics.resampling_error.measure`) from
+    the T samples their renders kept, against S's own interpolant of the method's resampler
+    and the scene's reference field."""
+    if not samples:
+        return []
+    from isobench.metrics.resampling_error import samples_moments
+    return samples_moments(samples, vol, scene.iso, method.resample, scene_field(scene),
+                           dict(method.params))
+
+
 def _resolved_params(scene: Scene, method: MethodSpec, vol) -> dict:
     p = {"factor": float(method.factor), "solver": scene.solver,
          "precision": scene.precision, "skip": scene.skip}
@@ -456,12 +516,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
                 record_dir: str) -> dict:
     """Stage 3: metrics over all frames and the pictures (into ``record_dir``); returns the
     record (without its cache ``key``)."""
-    import colour
-
     from isobench.bench.study.scoring import METRIC_KEYS, Frame, score_frames
     from isobench.bench.study.truth import judged_by_own_interpolant
     from isobench.methods.view import ImagePlane
-    from isobench.metrics.image import lightness, rgb_to_lab, sobel
+    from isobench.metrics.image import delta_e_map, rgb_to_lab, sobel
 
     vol = scene_volume(scene)
     ref = _reference_frames(ref_path)
@@ -474,17 +532,22 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     cat = {k: np.concatenate([b[k] for b in batches]) for k in ("mask", "depth", "normal",
                                                                    "rgb")}
     views = scene_views(scene)
-    L = lightness(cat["rgb"])
+    lab = rgb_to_lab(cat["rgb"])
+    L = lab[..., 0]                                  # metrics.image.lightness
     S = sobel(L)
+    de = delta_e_map(cat["rgb"], ref["rgb"], lab, ref["lab"])
     frames = []
     for t, v in enumerate(views):
         hits = HitBuffer(cat["mask"][t], cat["depth"][t], cat["normal"][t])
         rh = HitBuffer(ref["mask"][t], ref["depth"][t], ref["normal"][t])
         frames.append(Frame(v, hits, cat["rgb"][t], rh, ref["rgb"][t], L[t], ref["L"][t],
                             S[t], ref["sobel"][t], ImagePlane.of(vol, v)))
-    errors = [e for b in batches for e in (b.get("resampling") or [])]
+    errors = _resampling_moments(scene, method, vol, [e for b in batches
+                                                     for e in (b.get("resampling") or [])])
+    known = {"flicker_free_reference": _from_json_float(meta["flicker_free"]),
+             "delta_e_map": de}
     metrics, details = score_frames(frames, (errors, float(np.ptp(vol.value_range)))
-                                    if errors else None)
+                                    if errors else None, known)
     metrics = {k: (metrics[k] if k in scene.metrics else None) for k in METRIC_KEYS}
     if method.kind == "external":
         from isobench.bench.study.external import not_measured
@@ -502,22 +565,14 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
     # pictures
     folder = Path(record_dir)
     folder.mkdir(parents=True, exist_ok=True)
-    m0, r0 = cat["mask"][0], ref["mask"][0]
-    either = cat["mask"] | ref["mask"]
-    de = np.asarray(colour.delta_E(rgb_to_lab(cat["rgb"]), rgb_to_lab(ref["rgb"]),
-                                   method="CIE 2000"))
     _assets.write_image(folder / "image.png", cat["rgb"][0])
-    _assets.write_map(folder / "sobel.png", S[0], scales["sobel"], m0)
-    _assets.write_map(folder / "sobel_diff.png", S[0] - ref["sobel"][0], scales["sobel_diff"],
-                      m0 | r0)
-    _assets.write_map(folder / "delta_e.png", de[0], scales["delta_e"], either[0])
+    _assets.write_map(folder / "sobel.png", S[0], scales["sobel"], cat["mask"][0])
     _assets.write_gif(folder / "anim.gif", [_srgb8(x) for x in cat["rgb"]])
+    # the difference maps are drawn from these, on the scene's scales, into the output
+    # folder (bench.study.report_assets.scene_scaled_maps)
     _save_npz(folder / "maps.npz", **_assets.map_arrays(
         S[0] - ref["sobel"][0], de[0], np.where(cat["mask"] & ref["mask"], L - ref["L"], 0.0),
         cat["mask"], ref["mask"]))
-    _assets.write_gif(folder / "error.gif", [_assets.error_map(L[t], ref["L"][t],
-                                                               cat["mask"][t], ref["mask"][t])
-                                             for t in range(len(views))])
     return {"scene": scene.name, "label": method.label, "resample": method.resample,
             "trace": method.trace, "kind": method.kind, "series": list(method.series),
             "params": _resolved_params(scene, method, vol), "frames": len(views),
@@ -525,8 +580,10 @@ def task_finish(scene: Scene, method: MethodSpec, batches: list[dict], ref_path:
             "judged_by_own_interpolant": judged_by_own_interpolant(scene, method)}
 
 
-RECORD_ASSETS = ("image.png", "sobel.png", "sobel_diff.png", "delta_e.png", "anim.gif",
-                 "error.gif")
+RECORD_ASSETS = ("image.png", "sobel.png", "anim.gif")
+#: The pictures drawn from a record's ``maps.npz`` on its scene's scales into the output folder
+#: (:func:`bench.study.pictures.draw_difference_maps`), not kept in the cache.
+DIFFERENCE_MAPS = ("sobel_diff.png", "delta_e.png", "error.gif")
 #: The arrays a record keeps for the report's per-scene difference maps
 #: (:func:`bench.study.pictures.draw_difference_maps`).
 RECORD_ARRAYS = ("maps.npz",)
