@@ -312,6 +312,9 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     pj, pi = lazy.pixel_columns(jrow, nj), lazy.pixel_columns(icol, ni)
     res = Resampled(None, grid, job.spec.name, time.perf_counter() - t0, job.background, plan,
                     volume.shape, None, job.value_range)
+    row_bytes = ni * nk * np.dtype(job.dtype).itemsize
+    bands = (lazy.bands(nj, row_bytes, module.LO, module.N_TAPS)
+             if job.spec.bands and not keep_t else [(0, nj - 1, 0, nj)])
 
     def resample_more(v0, v1):
         def run(vfrom, vto):
@@ -332,9 +335,6 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
                         rays=rays, band=(v0, v1), rows=rows)
         return run
 
-    row_bytes = ni * nk * np.dtype(job.dtype).itemsize
-    bands = (lazy.bands(nj, row_bytes, module.LO, module.N_TAPS)
-             if job.spec.bands and not keep_t else [(0, nj - 1, 0, nj)])
     hits = HitBuffer.empty(len(jrow), len(icol))
     hits.cells_tested = np.zeros(hits.shape, np.int32)
     hits.cells_skipped = np.zeros(hits.shape, np.int32)
@@ -352,7 +352,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
                                    initial_window)
             band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),
                                      cast_window(v0, v1, rows))
-            lazy.merge_rows(hits, band, rows)
+            lazy.copy_hits(hits, rows, band)
             lazy.add_stats(totals, band.stats)
     hits.stats = lazy.final_stats(totals, hits, len(bands))
     hits.stats["plan_vertices"] = plan.vertices

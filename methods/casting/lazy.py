@@ -41,10 +41,10 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from isobench.methods import tgrid
 from isobench.methods.casting.sparse import SparsePlan, _vertex_ranges
 from isobench.methods.hits import HitBuffer
 from isobench.methods.parallel import run_rows
-from isobench.methods.tgrid import BAND_BYTES
 
 #: cells in a column's first window; later windows double
 INITIAL_WINDOW = 32
@@ -114,13 +114,15 @@ class Windows:
         return 0 if self.done is None else int(np.maximum(self.done - vstart, 0).sum())
 
 
-def _merge(into: HitBuffer, new: HitBuffer, pixels: np.ndarray) -> None:
-    """Copy the ``pixels`` (bool, image shape) of ``new`` into ``into``."""
-    into.mask[pixels] = new.mask[pixels]
-    into.depth[pixels] = new.depth[pixels]
-    into.normal[pixels] = new.normal[pixels]
-    into.cells_tested[pixels] = new.cells_tested[pixels]
-    into.cells_skipped[pixels] = new.cells_skipped[pixels]
+#: the per-pixel arrays of a hit buffer
+HIT_FIELDS = ("mask", "depth", "normal", "cells_tested", "cells_skipped")
+
+
+def copy_hits(into: HitBuffer, at, new: HitBuffer, take=slice(None)) -> None:
+    """``into[at] = new[take]`` for every per-pixel array (:data:`HIT_FIELDS`): ``at`` and
+    ``take`` index the image (a bool mask of pixels, or a slice of rows)."""
+    for name in HIT_FIELDS:
+        getattr(into, name)[at] = getattr(new, name)[take]
 
 
 def bands(nj: int, row_bytes: int, lo_off: int, n_taps: int,
@@ -130,7 +132,7 @@ def bands(nj: int, row_bytes: int, lo_off: int, n_taps: int,
     lo_off + n_taps - 1``) read, with ``(v1 - v0) row_bytes`` within ``budget`` (default
     :data:`methods.tgrid.BAND_BYTES`) where a band of one cell row allows it. ``nj``: T's
     vertex rows; ``row_bytes``: the bytes of one (i, k) plane of T."""
-    budget = BAND_BYTES if budget is None else budget
+    budget = tgrid.BAND_BYTES if budget is None else budget
     per_band = max(int(budget // max(int(row_bytes), 1)) - (n_taps - 1), 1)
     out = []
     for c0 in range(0, nj - 1, per_band):
@@ -144,15 +146,6 @@ def band_rows(pj: np.ndarray, c0: int, c1: int) -> slice | None:
     cell row, :func:`pixel_columns`; it grows with the row), or None."""
     inside = np.flatnonzero((pj >= c0) & (pj < c1))
     return None if inside.size == 0 else slice(int(inside[0]), int(inside[-1]) + 1)
-
-
-def merge_rows(into: HitBuffer, band: HitBuffer, rows: slice) -> None:
-    """Copy a band's hit buffer (image ``rows``) into the image's."""
-    into.mask[rows] = band.mask
-    into.depth[rows] = band.depth
-    into.normal[rows] = band.normal
-    into.cells_tested[rows] = band.cells_tested
-    into.cells_skipped[rows] = band.cells_skipped
 
 
 def add_stats(totals: dict, stats: dict) -> None:
@@ -197,7 +190,7 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
         if hits is None:
             hits = new
         else:
-            _merge(hits, new, cast_here)
+            copy_hits(hits, cast_here, new, cast_here)
         pending = cast_here & ~new.mask
         columns = np.zeros(active.shape, bool)
         columns[np.broadcast_to(rows, pending.shape)[pending],

@@ -9,7 +9,8 @@ from scipy import ndimage
 
 from isobench.bench.study.spread import bit_identical
 from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
-from isobench.methods.casting import lazy, sparse
+from isobench.methods import tgrid
+from isobench.methods.casting import sparse
 from isobench.methods.casting.lazy import band_rows, bands
 from isobench.methods.render import render, resample_and_cast
 from isobench.methods.shading import shade
@@ -44,7 +45,7 @@ def test_band_rows_are_the_image_rows_in_the_cells():
 
 
 def _banded(monkeypatch, vol, iso, view, resampler, tracer, budget, **kw):
-    monkeypatch.setattr(lazy, "BAND_BYTES", budget)
+    monkeypatch.setattr(tgrid, "BAND_BYTES", budget)
     res, hits = resample_and_cast(vol, view, iso, resampler, tracer, **kw)
     return res, hits
 
@@ -135,7 +136,7 @@ def test_keep_t_gives_one_band_and_the_same_image(monkeypatch):
     from isobench.metrics.resampling_error import measure_render
     ph = get_phantom("skull")
     vol, view = ph.volume(), View(30, 20, 0, 48, 48)
-    monkeypatch.setattr(lazy, "BAND_BYTES", 2**17)
+    monkeypatch.setattr(tgrid, "BAND_BYTES", 2**17)
     banded = render(vol, ph.default_iso, view)
     kept = render(vol, ph.default_iso, view, keep_t=True)
     assert banded.hits.stats["bands"] >= 3 and kept.hits.stats["bands"] == 1
