@@ -94,10 +94,9 @@ from isobench.methods.tracers.trilinear import dweights as _dweights_l
 from isobench.methods.tracers.trilinear import segment as _segment_l
 from isobench.methods.tracers.trilinear import weights as _weights_l
 from {module} import BRICK
+from isobench.methods.casting.box import box_interval as _box_interval
 from isobench.methods.resamplers.shared import clampi
 from {solver_module} import {solver_attr} as _solve
-
-BOX_EPS = 1e-6
 
 
 @nb.njit(cache=True, inline="always")
@@ -121,30 +120,6 @@ def _plane2(t, kk, jidx, iidx, wj, wi):
             s += wi[b] * t[jidx[a], iidx[b], kk]
         acc += wj[a] * s
     return acc
-
-
-@nb.njit(cache=True)
-def _box_interval(a, s_shape, jf, fi):
-    k_in = -np.inf
-    k_out = np.inf
-    axis = -1
-    for d in range(3):
-        base = a[d, 1] * jf + a[d, 2] * fi + a[d, 3]
-        slope = a[d, 0]
-        hi = s_shape[d] - 1.0
-        if slope == 0.0:
-            if base < -BOX_EPS or base > hi + BOX_EPS:
-                return 1.0, 0.0, -1
-            continue
-        k0 = (0.0 - base) / slope
-        k1 = (hi - base) / slope
-        if k0 > k1:
-            k0, k1 = k1, k0
-        if k0 > k_in:
-            k_in = k0
-            axis = d
-        k_out = min(k_out, k1)
-    return k_in, k_out, axis
 
 
 @nb.njit(cache=True, inline="always")

@@ -69,10 +69,9 @@ from {module} import LO, N_TAPS
 from {module} import dweights as _dweights
 from {module} import segment as _segment
 from {module} import weights as _weights
+from isobench.methods.casting.box import box_interval as _box_interval
 from isobench.methods.resamplers.shared import clampi
 from {solver_module} import {solver_attr} as _solve
-
-BOX_EPS = 1e-6
 
 
 @nb.njit(cache=True)
@@ -84,32 +83,6 @@ def _plane(t, kk, jidx, iidx, wj, wi):
             s += wi[b] * t[jidx[a], iidx[b], kk]
         acc += wj[a] * s
     return acc
-
-
-@nb.njit(cache=True)
-def _box_interval(a, s_shape, jf, fi):
-    # The k interval of the ray (jf, fi) inside S's box [0, n-1]^3, and the S axis of the face
-    # it enters through (-1 if it starts inside, i.e. at T's first plane).
-    k_in = -np.inf
-    k_out = np.inf
-    axis = -1
-    for d in range(3):
-        base = a[d, 1] * jf + a[d, 2] * fi + a[d, 3]
-        slope = a[d, 0]
-        hi = s_shape[d] - 1.0
-        if slope == 0.0:
-            if base < -BOX_EPS or base > hi + BOX_EPS:
-                return 1.0, 0.0, -1
-            continue
-        k0 = (0.0 - base) / slope
-        k1 = (hi - base) / slope
-        if k0 > k1:
-            k0, k1 = k1, k0
-        if k0 > k_in:
-            k_in = k0
-            axis = d
-        k_out = min(k_out, k1)
-    return k_in, k_out, axis
 
 
 @nb.njit(cache=True)
@@ -272,6 +245,7 @@ PROFILE_SNAP = 64.0 * 2.0**-52
 
 _KERNELS: dict = {}
 _DEPENDENCIES = ("isobench.methods.resamplers.shared", "isobench.methods.catmull_rom",
+                 "isobench.methods.casting.box",
                  "isobench.methods.resamplers.bspline",      # the bspline3 tracer's weights
                  "isobench.methods.casting.bounds",
                  "isobench.methods.casting.roots")     # the float32 solvers call robust_in
