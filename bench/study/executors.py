@@ -89,17 +89,29 @@ class InProcessExecutor(Executor):
         if workers <= 1:
             return self.map(fn, args_list, on_done)
         pool = cf.ThreadPoolExecutor(workers, thread_name_prefix="isobench-task")
-        futures = {pool.submit(fn, *args): i for i, args in enumerate(args_list)}
-        out = [None] * len(futures)
         try:
-            for fut in cf.as_completed(futures):
-                i = futures[fut]
-                out[i] = fut.result()
-                if on_done is not None:
-                    on_done(i, out[i])
+            return _run_on(pool, fn, args_list, on_done)
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
-        return out
+
+
+def _run_on(pool, fn, args_list, on_done=None) -> list:
+    """Every task ``fn(*args)`` on a ``concurrent.futures`` pool: the results in the tasks'
+    order, ``on_done(i, result)`` as each ends; an exception cancels the tasks not started
+    and propagates."""
+    futures = {pool.submit(fn, *args): i for i, args in enumerate(args_list)}
+    out = [None] * len(futures)
+    try:
+        for fut in cf.as_completed(futures):
+            i = futures[fut]
+            out[i] = fut.result()
+            if on_done is not None:
+                on_done(i, out[i])
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
+    return out
 
 
 class ProcessExecutor(Executor):
@@ -128,20 +140,7 @@ class ProcessExecutor(Executor):
         return self._pool
 
     def map(self, fn, args_list, on_done=None):
-        pool = self._get_pool()
-        futures = {pool.submit(fn, *args): i for i, args in enumerate(args_list)}
-        out = [None] * len(futures)
-        try:
-            for fut in cf.as_completed(futures):
-                i = futures[fut]
-                out[i] = fut.result()
-                if on_done is not None:
-                    on_done(i, out[i])
-        except BaseException:
-            for fut in futures:
-                fut.cancel()
-            raise
-        return out
+        return _run_on(self._get_pool(), fn, args_list, on_done)
 
     def describe(self) -> str:
         return f"{self.name} ({self.workers} workers x {self.threads} threads)"
