@@ -18,6 +18,7 @@ import numpy as np
 
 from isobench.methods.catmull_rom import dweights, weights
 from isobench.methods.parallel import run_rows
+from isobench.methods.resamplers.hardy import gather_stencil
 from isobench.methods.resamplers.shared import cell_and_fraction, clampi
 
 
@@ -88,14 +89,7 @@ def _hardy_points(n0, n1, src, pts, ainv, sites, ws, r2, out_val, out_grad):
         z0, w = cell_and_fraction(pts[n, 0], nz)
         y0, v = cell_and_fraction(pts[n, 1], ny)
         x0, u = cell_and_fraction(pts[n, 2], nx)
-        m = 0
-        for a in range(4):
-            za = clampi(z0 - 1 + a, nz)
-            for b in range(4):
-                yb = clampi(y0 - 1 + b, ny)
-                for c in range(4):
-                    stencil[m] = src[za, yb, clampi(x0 - 1 + c, nx)]
-                    m += 1
+        gather_stencil(src, z0, y0, x0, stencil)
         for i in range(64):
             acc = 0.0
             for j in range(64):

@@ -86,21 +86,28 @@ def hardy_inverse(world_scale=(1.0, 1.0, 1.0), r2: float | None = None):
     return _inverse(ws, r2)
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def gather_stencil(src, z0, y0, x0, out):
+    """The 64 values of S cell (z0, y0, x0)'s stencil into ``out``, indices clamped to S, in
+    the order of :func:`stencil_sites`."""
+    nz, ny, nx = src.shape
+    m = 0
+    for a in range(4):
+        za = clampi(z0 - 1 + a, nz)
+        for b in range(4):
+            yb = clampi(y0 - 1 + b, ny)
+            for c in range(4):
+                out[m] = src[za, yb, clampi(x0 - 1 + c, nx)]
+                m += 1
+
+
 @nb.njit(cache=True, nogil=True)
 def _gather_stencils(r0, r1, src, z_lo, out):
-    nz, ny, nx = src.shape
+    ny, nx = src.shape[1], src.shape[2]
     for zc in range(r0, r1):
-        z0 = z_lo + zc
         for y0 in range(ny - 1):
             for x0 in range(nx - 1):
-                m = 0
-                for a in range(4):
-                    za = clampi(z0 - 1 + a, nz)
-                    for b in range(4):
-                        yb = clampi(y0 - 1 + b, ny)
-                        for c in range(4):
-                            out[zc, y0, x0, m] = src[za, yb, clampi(x0 - 1 + c, nx)]
-                            m += 1
+                gather_stencil(src, z_lo + zc, y0, x0, out[zc, y0, x0])
 
 
 @nb.njit(cache=True, nogil=True)
