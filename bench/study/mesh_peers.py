@@ -1,7 +1,10 @@
 """The mesh pipelines a user would pick instead of the paper's method, written the plain way.
 
 * :func:`skimage_mesh`: ``skimage.measure.marching_cubes`` (Lewiner et al. 2003) of S at the
-  isovalue with S's spacing, its own vertex normals;
+  isovalue with S's spacing, its own vertex normals; with ``factor`` F > 1, of S upsampled F
+  times with the Catmull-Rom interpolant (:func:`metrics.reference.catmull_rom_fine_sampler`,
+  every fine z index) at spacing ``world_scale / F``, again with its own normals (the study's
+  ``marching-cubes/embree@factor=F`` row, :mod:`bench.study.tasks`);
 * :func:`vtk_flying_edges_mesh`: VTK's ``vtkFlyingEdges3D`` (Schroeder et al. 2015) with its
   own normals (``ComputeNormalsOn``), where VTK is installed (the ``bench`` extra);
 
@@ -9,8 +12,11 @@ each traced with Embree (embreex, ``EmbreeScene`` + ``TriangleMesh``: one BVH bu
 ``run`` per view) by :class:`PlainMesh`: depth is Embree's ``tfar`` (float32) along the pixel rays
 of :class:`methods.view.ImagePlane`, the normal the barycentric blend of the three vertex
 normals, normalised, in eye space, facing the viewer (the conventions of :mod:`methods.hits`).
-Nothing here polishes depth or borrows a field's gradient: that is the reference renderer's
-job (:mod:`metrics.reference`), not what a user's mesh would have.
+Nothing here polishes depth, borrows a field's gradient or pads S to close the surface: that is
+the reference renderer's job (:mod:`metrics.reference`), not what a user's mesh would have. So
+where the isosurface meets one of S's faces the mesh is open (no caps): where the caster and
+the reference, which close the solid with the background value, see the face, a ray goes on
+through the opening and meets the surface's far side from within, or nothing.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from isobench.methods.errors import InputError
 from isobench.methods.hits import HitBuffer
 from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
@@ -84,14 +91,39 @@ def _finish(volume, verts, faces, normals, t0, label) -> PlainMesh:
     return mesh
 
 
-def skimage_mesh(volume: Volume, iso: float) -> PlainMesh:
-    """``skimage.measure.marching_cubes`` of S (its own normals), ready to trace."""
+def skimage_mesh(volume: Volume, iso: float, factor: int = 1) -> PlainMesh:
+    """``skimage.measure.marching_cubes`` (Lewiner et al. 2003) at level ``iso`` with its own
+    vertex normals, ready to trace: of S (``factor`` 1, spacing ``world_scale``), or of S
+    upsampled ``factor`` times with the Catmull-Rom interpolant (``factor`` > 1:
+    :func:`metrics.reference.catmull_rom_fine_sampler` over every fine z index, fine index
+    ``m`` = world ``m * world_scale / factor``, spacing ``world_scale / factor``). The values
+    are meshed as float32 (what ``marching_cubes`` converts them to). ``build_s`` counts the
+    upsampling, the meshing and the Embree commit."""
     from skimage.measure import marching_cubes
+    f = _check_factor(factor)
     t0 = time.perf_counter()
-    verts, faces, normals, _ = marching_cubes(np.asarray(volume.values, np.float32),
-                                              level=float(iso),
-                                              spacing=tuple(volume.world_scale))
-    return _finish(volume, verts, faces, normals, t0, "skimage marching_cubes + embree")
+    if f == 1:
+        values = np.asarray(volume.values, np.float32)
+    else:
+        from isobench.metrics.reference import catmull_rom_fine_sampler, fine_shape
+        fine_z = np.arange(fine_shape(volume, f)[0])
+        values = catmull_rom_fine_sampler(volume, f)(fine_z).astype(np.float32)
+    verts, faces, normals, _ = marching_cubes(values, level=float(iso),
+                                              spacing=tuple(np.asarray(volume.world_scale,
+                                                                       np.float64) / f))
+    label = "skimage marching_cubes + embree" if f == 1 else \
+        f"skimage marching_cubes of S upsampled x{f} (Catmull-Rom) + embree"
+    return _finish(volume, verts, faces, normals, t0, label)
+
+
+def _check_factor(factor) -> int:
+    try:
+        ok = not isinstance(factor, bool) and int(factor) == factor >= 1
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise InputError(f"factor: expected a positive integer, got {factor!r}")
+    return int(factor)
 
 
 def vtk_flying_edges_mesh(volume: Volume, iso: float) -> PlainMesh:

@@ -16,11 +16,15 @@
    method's time, so the in-process executor runs them side by side
    (:meth:`bench.study.executors.Executor.map_untimed`).
 
-The mesh competitor (``marching-cubes/embree@factor=F``) reuses the reference's machinery:
-:meth:`metrics.reference.ReferenceMesh.build` on S itself (F = 1) or on S upsampled F times with
-the Catmull-Rom interpolant (:func:`metrics.reference.catmull_rom_fine_sampler`), vertex normals
-from the Catmull-Rom gradient at the vertices, no Newton polishing, traced with Embree on the
-same views and scored with the same metrics.
+The mesh competitor (``marching-cubes/embree@factor=F``) is the plain pipeline a user writes
+(:func:`bench.study.mesh_peers.skimage_mesh`): ``skimage.measure.marching_cubes`` of S itself
+(F = 1) or of S upsampled F times with the Catmull-Rom interpolant
+(:func:`metrics.reference.catmull_rom_fine_sampler`), with marching cubes' own vertex normals,
+traced with Embree (:class:`bench.study.mesh_peers.PlainMesh`) on the same views and scored
+with the same metrics. It has none of the reference's machinery (no padding with the
+background, so no caps where the surface meets S's faces; no borrowed gradient; no Newton
+polish). Its build (upsampling, meshing, Embree commit) is ``build_s``, amortised over the
+scene's frames as each frame's ``resample_s``.
 
 *Timings* are :func:`methods.render.render`'s stages, measured after a warm-up render (an
 8 x 8 image with the same kernels; once per process and method: a later pass or frame batch
@@ -311,25 +315,23 @@ def _method_params(scene: Scene, method: MethodSpec) -> dict:
 
 
 def _build_mesh(scene: Scene, method: MethodSpec, vol):
-    from isobench.methods.field import CatmullRomField
-    from isobench.metrics.reference import ReferenceMesh, catmull_rom_fine_sampler
-    f = int(method.factor)
-    if f == 1:
-        def sampler(zi):
-            return np.asarray(vol.values[zi], np.float64)
-    else:
-        sampler = catmull_rom_fine_sampler(vol, f)
-    return ReferenceMesh.build(CatmullRomField(vol), vol, scene.iso, f, sampler=sampler,
-                               newton_steps=0)
+    """The mesh row's mesh (module docstring): :func:`bench.study.mesh_peers.skimage_mesh`."""
+    from isobench.bench.study.mesh_peers import skimage_mesh
+    return skimage_mesh(vol, scene.iso, int(method.factor))
 
 
 def _warm_mesh(vol, factor: int) -> None:
-    """Load the numba kernels the mesh build uses (so no JIT load is timed)."""
-    from isobench.methods.field import CatmullRomField
+    """Load what the mesh build uses so that no JIT compile or first import is timed: the
+    Catmull-Rom upsampler's numba kernel (factor > 1), scikit-image's marching cubes and
+    embreex (a 2 x 2 x 2 cube meshed and committed)."""
+    from isobench.bench.study.mesh_peers import skimage_mesh
+    from isobench.methods.volume import Volume
     from isobench.metrics.reference import catmull_rom_fine_sampler
-    CatmullRomField(vol).gradient(np.zeros((1, 3)))
     if factor > 1:
         catmull_rom_fine_sampler(vol, factor)(np.arange(2))
+    cube = np.zeros((2, 2, 2))
+    cube[0, 0, 0] = 1.0
+    skimage_mesh(Volume(cube), 0.5)
 
 
 #: The (scene, method) pairs whose kernels this process has loaded (:func:`_needs_warmup`).
@@ -376,7 +378,7 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
         for v in views:
             with _PeakMemory() as pm:
                 t0 = time.perf_counter()
-                hits = mesh.trace(v, newton_steps=0)
+                hits = mesh.trace(v)
                 t1 = time.perf_counter()
                 rgb = shade(hits, material)
                 t2 = time.perf_counter()
@@ -506,9 +508,9 @@ def _resolved_params(scene: Scene, method: MethodSpec, vol) -> dict:
         p.update(method.tracer.resolve_params(traced, vol.world_scale))
         p["gradient"] = method.gradient
     else:
-        p.update(solver=None, precision="float64", skip=None,
+        p.update(solver=None, precision="float32", skip=None,
                  upsample="none" if method.factor == 1 else "catmull-rom",
-                 normals="catmull-rom gradient at the vertices")
+                 normals="marching cubes' own (skimage.measure.marching_cubes)")
     return p
 
 
