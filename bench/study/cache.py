@@ -7,8 +7,10 @@ shares, so a ``score --cache-dir OUT/.cache`` reuses the run's reference); the
 reference frames under that plus the camera path and image size; a finished record (and its
 pictures) under that plus the method and its parameters and the metrics. The *code version* is
 a hash of the source of ``methods/``, ``metrics/`` and the parts of ``bench/`` that shape
-results, so any code change recomputes. A volume's identity is the phantom's name and shape,
-or the SHA-256 of the file's bytes.
+results (:func:`code_files`), so any code change recomputes. The mesh row's record also keys on
+the versions of the libraries that make its mesh and trace it (:data:`MESH_LIBRARIES`: a user's
+mesh is scikit-image's, :mod:`bench.study.mesh_peers`). A volume's identity is the phantom's
+name and shape, or the SHA-256 of the file's bytes.
 
 *Verified entries.* Every entry the runner reads back (a record's ``record.json``, the reference
 mesh ``.npz``, the reference frames' ``meta.json`` and ``frames.npz``) is written with a sidecar
@@ -41,6 +43,9 @@ from isobench.bench.study.scenes import MethodSpec, Scene
 _CODE_DIRS = ("methods", "metrics", "bench/study", "bench/volumes")
 _CODE_FILES = ("bench/imageio.py",)
 ROOT = Path(__file__).resolve().parents[2]
+#: The distributions whose code makes the mesh row's result (``marching-cubes/embree@factor=F``):
+#: part of its record key (:func:`record_key`).
+MESH_LIBRARIES = ("scikit-image", "embreex")
 
 
 # -- identities and cache keys ------------------------------------------------------------
@@ -62,23 +67,27 @@ def plugin_sources() -> list[Path]:
     return sorted(files)
 
 
+def code_files() -> list[Path]:
+    """The package's own source files that shape results, sorted: every ``.py`` under
+    :data:`_CODE_DIRS` and the files of :data:`_CODE_FILES` that exist."""
+    return sorted(p for p in [*(p for d in _CODE_DIRS for p in (ROOT / d).rglob("*.py")),
+                              *(ROOT / f for f in _CODE_FILES)] if p.exists())
+
+
 @functools.lru_cache(maxsize=1)
 def code_version() -> str:
     """SHA-256 (first 16 hex digits) of the package version and the source files that shape
-    results: every ``.py`` under :data:`_CODE_DIRS` and :data:`_CODE_FILES`, and the source of
-    every installed plugin (:func:`plugin_sources`), so that editing a plugin recomputes."""
+    results: :func:`code_files`, and the source of every installed plugin
+    (:func:`plugin_sources`), so that editing a plugin recomputes."""
     from importlib.metadata import PackageNotFoundError, version
     h = hashlib.sha256()
     try:
         h.update(version("isobench").encode())
     except PackageNotFoundError:
         h.update(b"unknown")
-    files = sorted([*(p for d in _CODE_DIRS for p in (ROOT / d).rglob("*.py")),
-                    *(ROOT / f for f in _CODE_FILES)])
-    for p in files:
-        if p.exists():
-            h.update(str(p.relative_to(ROOT)).encode())
-            h.update(p.read_bytes())
+    for p in code_files():
+        h.update(str(p.relative_to(ROOT)).encode())
+        h.update(p.read_bytes())
     for p in plugin_sources():
         h.update(p.name.encode())
         h.update(p.read_bytes())
@@ -141,10 +150,27 @@ def refframes_key(scene: Scene) -> str:
     return _digest("refframes", mesh_key(scene), scene.camera(), list(scene.size))
 
 
+@functools.lru_cache(maxsize=1)
+def mesh_library_versions() -> tuple[str, ...]:
+    """``NAME==VERSION`` of each of :data:`MESH_LIBRARIES` (``NAME==unknown`` where not
+    installed)."""
+    from importlib.metadata import PackageNotFoundError, version
+    out = []
+    for name in MESH_LIBRARIES:
+        try:
+            out.append(f"{name}=={version(name)}")
+        except PackageNotFoundError:
+            out.append(f"{name}==unknown")
+    return tuple(out)
+
+
 def record_key(scene: Scene, method: MethodSpec) -> str:
+    """A record's cache key: its reference frames' key, the method and the scene's options,
+    and for the mesh row :func:`mesh_library_versions`."""
+    libraries = list(mesh_library_versions()) if method.kind == "mesh" else []
     return _digest("record", refframes_key(scene), scene.name, method.label, method.identity(),
                    scene.solver, scene.precision, scene.skip, list(scene.metrics),
-                   scene.repeats)
+                   scene.repeats, *([libraries] if libraries else []))
 
 
 class Cache:

@@ -96,3 +96,22 @@ def test_factor_is_checked():
     for bad in (0, 1.5, True, "2"):
         with pytest.raises(InputError, match="factor"):
             skimage_mesh(scene_volume(scene), scene.iso, bad)
+
+
+def test_a_record_of_the_old_mesh_pipeline_is_not_reused():
+    """The record key holds the code version, a hash of every source file that shapes results:
+    the mesh row's (tasks, mesh_peers) and the reference renderer's that it used to borrow;
+    and, for the mesh row only, the versions of the libraries that make a user's mesh."""
+    import embreex  # noqa: F401 - installed: its version is known
+    import skimage
+
+    from isobench.bench.study import cache
+    names = {p.relative_to(cache.ROOT).as_posix() for p in cache.code_files()}
+    assert {"bench/study/tasks.py", "bench/study/mesh_peers.py",
+            "metrics/reference.py"} <= names
+    versions = cache.mesh_library_versions()
+    assert versions[0] == f"scikit-image=={skimage.__version__}"
+    assert versions[1].startswith("embreex==") and "unknown" not in versions[1]
+    scene = scene_from_dict(SCENE)
+    keys = {cache.record_key(scene, m) for m in scene.methods}
+    assert len(keys) == len(scene.methods) == 2
