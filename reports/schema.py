@@ -35,7 +35,9 @@ field                meaning
 A *method* is a resampler and a tracer with their parameters, named by its ``label``:
 ``"RESAMPLE/TRACE"`` plus ``@key=value,...`` for parameters that differ from the scene's defaults
 (e.g. ``"catmull-rom/tricubic@factor=3"``, ``"hardy/tricubic@r2=2"``). The competitor *mesh*
-method, marching cubes of S traced with Embree, is ``"marching-cubes/embree@factor=F"``. A
+method, the plain pipeline a user writes (scikit-image's marching cubes of S, or of S upsampled
+F times with Catmull-Rom, with its own normals and no caps at S's faces, traced with Embree), is
+``"marching-cubes/embree@factor=F"``. A
 label is unique within its scene, so (scene, label) identifies a record; (scene, resample,
 trace) does too for the main matrix (``"matrix" in series``).
 
@@ -116,11 +118,11 @@ TIMING_FIELDS: dict[str, str] = {
     "resample_s": "resampling S into T, per frame (mesh: the one-off mesh build divided by the "
                   "number of frames, i.e. amortised over the animation)",
     "bounds_s": "cell and column intervals (Bernstein bounds), per frame (mesh: 0)",
-    "trace_s": "ray casting, per frame (mesh: Embree tracing and hit recomputation)",
+    "trace_s": "ray casting, per frame (mesh: Embree tracing and the normals' interpolation)",
     "shade_s": "shading, per frame",
     "total_s": "resample_s + bounds_s + trace_s + shade_s as measured around the whole frame: "
                "the time per frame of the Pareto charts",
-    "build_s": "one-off preparation that does not depend on the view (mesh: sampling, marching "
+    "build_s": "one-off preparation that does not depend on the view (mesh: upsampling, marching "
                "cubes and the Embree BVH); 0 for ray-cast methods, which resample per view",
     "peak_mem_mb": "largest over frames and repeats of the peak of memory allocated through "
                    "Python's allocators (tracemalloc: numpy arrays and Python objects, not "

@@ -54,11 +54,13 @@ PAPER = {"citation": "E. LaMar, B. Hamann, K. I. Joy. High-quality rendering of 
          "title": "High-quality rendering of smooth isosurfaces"}
 COMPETITORS = {
     MESH_LABEL: {
-        "description": "marching cubes (scikit-image, Lewiner et al. 2003) of S itself "
-                       "(factor 1) or of S upsampled by the factor with the Catmull-Rom "
-                       "interpolant, vertex normals from the Catmull-Rom gradient, traced "
-                       "with Embree: the mesh a user would otherwise build once and render "
-                       "from any view",
+        "description": "the plain pipeline a user writes: marching cubes (scikit-image, "
+                       "Lewiner et al. 2003) of S itself (factor 1) or of S upsampled by the "
+                       "factor with the Catmull-Rom interpolant, with its own vertex normals, "
+                       "traced with Embree: the mesh a user would otherwise build once and "
+                       "render from any view. No caps where the surface meets S's faces (a "
+                       "ray into such a cut sees through the opening), no borrowed gradient, "
+                       "no depth polish",
         "citation": "Lorensen & Cline 1987; Lewiner et al. 2003 (skimage.measure."
                     "marching_cubes); Wald et al. 2014 (Embree)"}}
 

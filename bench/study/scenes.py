@@ -68,8 +68,12 @@ A *method string* is ``"RESAMPLE/TRACE"`` (registered names, see ``isobench meth
 optional parameters ``"RESAMPLE/TRACE@factor=3,NAME=V"`` (the T factor, ``gradient=central``
 for the normals and the resampler's declared parameters, ``isobench methods``);
 ``"marching-cubes/embree@factor=F"``
-is the competitor a user would otherwise pick (marching cubes of S, or of S upsampled F times
-with Catmull-Rom, traced with Embree); ``"mesh"`` is that competitor at every factor of
+is the competitor a user would otherwise pick, the plain pipeline a user writes
+(:func:`bench.study.mesh_peers.skimage_mesh`): scikit-image's marching cubes of S (F = 1), or of
+S upsampled F times with Catmull-Rom (F > 1), with its own vertex normals, traced with Embree.
+It is a user's mesh, not the reference's: no padding, so no caps where the surface meets S's
+faces (a ray into such a cut sees through the opening, where the methods and the reference see
+the face), no borrowed gradient, no depth polish. ``"mesh"`` is that competitor at every factor of
 ``sweeps.mesh`` (1 and 2 by default); ``"all"`` is every registered resampler x tracer plus
 ``"mesh"``. A TOML file holds one scene (top-level keys) or several (``[[scene]]`` tables).
 Built-in scenes are the files in ``bench/scenes/`` (``marschner-lobb``, ``skull`` and ``cthead``

@@ -8,10 +8,13 @@ record's flag.
 A method's interpolants (:func:`method_interpolants`): the ``interpolant`` its resampler's and its
 tracer's specs declare (:mod:`methods.registry`; trilinear resampler and tracer: ``trilinear``;
 Catmull-Rom resampler and tricubic tracer: ``catmull-rom``, the tricubic tracer being the
-Catmull-Rom spline through T; Hardy: ``hardy``), and for the marching-cubes competitor the
-interpolant it meshes (factor 1: S's samples, piecewise ``trilinear``; factor > 1: S upsampled with
-``catmull-rom``). A reference's interpolant (:data:`REFERENCE_INTERPOLANT`): ``catmull-rom`` for the
-Catmull-Rom reference, ``quintic-bspline`` for the decimated and neutral ones (not a method under
+Catmull-Rom spline through T; Hardy: ``hardy``), and for the marching-cubes competitor (the plain
+pipeline, :func:`bench.study.mesh_peers.skimage_mesh`) the interpolant it meshes: factor 1, S's
+samples, whose vertices marching cubes puts on S's cell edges by linear interpolation, where
+S's ``trilinear`` interpolant is linear; factor > 1, S upsampled with the ``catmull-rom`` spline
+(its fine samples are that spline's values, interpolated linearly along the fine edges). A
+reference's interpolant (:data:`REFERENCE_INTERPOLANT`): ``catmull-rom`` for the Catmull-Rom
+reference, ``quintic-bspline`` for the decimated and neutral ones (not a method under
 test), none for an analytic field.
 """
 
