@@ -133,7 +133,9 @@ class ResamplerSpec(_DeclaresParams):
     ``bands``: ``function`` also takes ``row0`` and ``rows`` and then computes only T's rows
     ``row0 .. row0 + rows - 1`` along j, into an array of that band's shape, each value T's
     bit for bit (lazy T computes T band by band, :mod:`methods.casting.lazy`; a resampler
-    without it gets one band, all of T). ``direct``: the spec makes no T but renders straight
+    without it gets one band, all of T); a resampler with ``bands`` but no ``s_bound`` is
+    computed lazily over S's box (:func:`methods.casting.sparse.box_plan`), one without either
+    densely. ``direct``: the spec makes no T but renders straight
     from S, ``function(volume, iso, view,
     tracer, factor, solver, skip, material, gradient) -> methods.render.Render`` (its
     ``resampled`` None: no resampling error); ``tracers``: the tracers it pairs with (empty:
@@ -347,7 +349,7 @@ def _register_builtins() -> None:
         "LaMar, Hamann & Joy 1999, Sec. 4; Hardy 1971",
         (Param("r2", f"{resamplers}.hardy:default_r2", positive_number,
                "Hardy's R^2 in squared S voxel units (default: Franke's rule)", (0.25, 2.5)),),
-        field=f"{fields}:HardyField"))
+        field=f"{fields}:HardyField", bands=True))
     register_resampler(ResamplerSpec(
         "lanczos3", f"{resamplers}.lanczos:resample_lanczos3",
         "Lanczos-3 windowed sinc, 6 taps per axis (216-point stencil), weights normalised",

@@ -107,27 +107,32 @@ class _ResampleJob:
 
     @classmethod
     def of(cls, volume, view, method, factor, precision, background, sparse_for, params,
-           banded: bool = False):
-        """``banded``: T will be computed in bands where the pair has a sparse plan (lazy T)
-        and the resampler computes bands (:attr:`~methods.registry.ResamplerSpec.bands`),
-        which the memory check counts (:func:`methods.tgrid.make_tgrid`)."""
+           lazy: bool = False, banded: bool = False):
+        """``lazy``: for lazy T, which takes the box plan where the pair declares no bound
+        (:func:`methods.casting.sparse.box_plan`); ``banded``: T will then be computed in
+        bands where the resampler computes bands
+        (:attr:`~methods.registry.ResamplerSpec.bands`), which the memory check counts
+        (:func:`methods.tgrid.make_tgrid`)."""
         spec = registry.get_resampler(method)
         if spec.direct:
             raise InputError(f"resampler {spec.name!r}: renders directly from S and makes no T")
         params = spec.check_params(params)
         dtype = _dtype(precision)
-        note = None
+        note = tracer = None
         if sparse_for is not None:
-            note = sparse.why_dense(spec, registry.get_tracer(sparse_for[1]))
+            tracer = registry.get_tracer(sparse_for[1])
+            note = sparse.why_dense(spec, tracer, lazy)
+        box = note is not None and lazy and sparse.box_applies(spec, tracer)
+        planned = sparse_for is not None and (note is None or box)
         grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize,
-                          banded=banded and spec.bands and sparse_for is not None
-                          and note is None)
+                          banded=banded and lazy and spec.bands and planned)
         background = volume.value_range[0] if background is None else float(background)
         sparse_plan = None
-        if sparse_for is not None and note is None:
-            iso, tracer = sparse_for
-            sparse_plan = sparse.plan(volume, grid, spec, registry.get_tracer(tracer),
-                                      float(iso), background)
+        if box:
+            sparse_plan = sparse.box_plan(volume, grid, tracer)
+        elif planned:
+            sparse_plan = sparse.plan(volume, grid, spec, tracer, float(sparse_for[0]),
+                                      background)
         return cls(volume, spec, params, dtype, grid, background, sparse_plan, note)
 
     def run(self, ranges=None, into: np.ndarray | None = None,
@@ -276,7 +281,8 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     hits.stats = {"cells_tested": int(tested.sum()), "cells_skipped": int(skipped.sum()),
                   "columns_skipped": int(((tested == 0) & (skipped > 0)).sum()),
                   "pixels_hit": int(mask.sum()),
-                  "sparse": "on" if plan is not None else (resampled.sparse_note or "off"),
+                  "sparse": ("on" if plan is not None and plan.bounded
+                             else resampled.sparse_note or "off"),
                   "bounds_s": (t_ranges - t0) + (t1 - t_caps),
                   "trace_s": (t_caps - t_ranges) + (t2 - t1), **extra_stats}
     return hits
@@ -290,8 +296,11 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
                       **params) -> tuple[Resampled, HitBuffer]:
     """Lazy T: resample and cast window by window, front to back, only the cells the rays
     reach up to their first hit (:mod:`methods.casting.lazy`); the hit buffer is
-    :func:`cast`'s of :func:`resample` with ``sparse_for=(iso, tracer)``, bit for bit. Where
-    the pair has no sparse plan, that is what it does. T is computed in bands of rows
+    :func:`cast`'s of :func:`resample` with ``sparse_for=(iso, tracer)``, bit for bit. A
+    pair that declares no bound takes the box plan (:func:`methods.casting.sparse.box_plan`):
+    the same image as dense T (mask, depth and normals bit for bit; the counters count the
+    box's cells), with T computed only up to the rays' first hits. A tracer that prefilters T
+    has no plan, and then this is :func:`render` of dense T. T is computed in bands of rows
     (:func:`methods.casting.lazy.bands`, within :data:`methods.tgrid.BAND_BYTES`), one after
     the other in the same buffer; with more than one band ``Resampled.values`` is then None
     (T is never whole). ``keep_t``: one band, all of T, kept in ``Resampled.values`` (for a
@@ -300,7 +309,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     ``bands``; ``Resampled.seconds`` is the plan and every pass's resampling."""
     t0 = time.perf_counter()
     job = _ResampleJob.of(volume, view, method, factor, precision, background, (iso, tracer),
-                          params, banded=not keep_t)
+                          params, lazy=True, banded=not keep_t)
     plan, grid = job.plan, job.grid
     if plan is None:
         res = Resampled(job.run(), grid, job.spec.name, time.perf_counter() - t0,
@@ -311,7 +320,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     jrow, icol = grid.pixel_t_coords()
     pj, pi = lazy.pixel_columns(jrow, nj), lazy.pixel_columns(icol, ni)
     res = Resampled(None, grid, job.spec.name, time.perf_counter() - t0, job.background, plan,
-                    volume.shape, None, job.value_range)
+                    volume.shape, job.note, job.value_range)
     row_bytes = ni * nk * np.dtype(job.dtype).itemsize
     bands = (lazy.bands(nj, row_bytes, module.LO, module.N_TAPS)
              if job.spec.bands and not keep_t else [(0, nj - 1, 0, nj)])

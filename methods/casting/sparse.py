@@ -29,7 +29,12 @@ the k range the stencils of those cells read. T, the intervals and the caster to
 else; T's other entries are left unwritten (``np.empty``: the memory is never touched).
 
 No guessing: a resampler without an S-side bound, or a tracer without an overshoot factor,
-gets no plan (:func:`why_dense` says why, once per pair, as a :class:`PluginWarning`).
+gets no plan (:func:`why_dense` says why, once per pair, as a :class:`PluginWarning`). Lazy T
+(:mod:`methods.casting.lazy`) then uses the *box plan* (:func:`box_plan`, where the resampler
+declares ``bands``, :func:`box_applies`): every S cell of the
+padded grid counts as active, so the plan is the T cells that can meet S's box, and lazy T
+computes them front to back only as far as the rays reach. That needs no bound: it skips no
+empty space in front of a ray's first hit, only what lies behind it and outside the box.
 """
 
 from __future__ import annotations
@@ -61,6 +66,8 @@ class SparsePlan:
     active_s_cells: int
     radius: int
     tracer_module: str
+    #: False for the box plan (:func:`box_plan`): no S-side bound chose the cells
+    bounded: bool = True
 
     @property
     def cells(self) -> int:
@@ -74,22 +81,34 @@ class SparsePlan:
         """The plan of T's vertex rows ``v0 .. v1-1`` along j and their cell rows (views)."""
         return SparsePlan(self.cell_start[v0:v1 - 1], self.cell_stop[v0:v1 - 1],
                           self.vert_start[v0:v1], self.vert_stop[v0:v1], self.active_s_cells,
-                          self.radius, self.tracer_module)
+                          self.radius, self.tracer_module, self.bounded)
 
 
-def why_dense(resampler: ResamplerSpec, tracer: TracerSpec) -> str | None:
-    """Why this pair cannot resample sparsely (None: it can); warns once per pair."""
+def box_applies(resampler: ResamplerSpec, tracer: TracerSpec) -> bool:
+    """Whether lazy T can use the box plan (:func:`box_plan`) for this pair: the tracer traces
+    T's own values (a prefilter reads whole rows of T) and the resampler declares ``bands``
+    (:class:`~methods.registry.ResamplerSpec`: it computes vertex ranges and bands of T; a
+    resampler without a bound that does not say so is resampled densely, as before)."""
+    return tracer.prefilter is None and resampler.bands
+
+
+def why_dense(resampler: ResamplerSpec, tracer: TracerSpec, lazy: bool = False) -> str | None:
+    """Why this pair cannot resample sparsely (None: it can); warns once per pair. ``lazy``:
+    for lazy T, which then takes the box plan where :func:`box_applies`."""
     reason = None
-    if resampler.s_bound is None:
-        reason = f"resampler {resampler.name!r} declares no S-side bound"
-    elif tracer.prefilter is not None:
+    if tracer.prefilter is not None:
         reason = f"tracer {tracer.name!r} prefilters all of T (each value depends on whole rows)"
+    elif resampler.s_bound is None:
+        reason = f"resampler {resampler.name!r} declares no S-side bound"
     elif tracer.overshoot is None:
         reason = f"tracer {tracer.name!r} declares no overshoot factor"
     if reason is not None:
-        reason = f"sparse T off: {reason}; T is resampled densely"
-        if (resampler.name, tracer.name) not in _WARNED:
-            _WARNED.add((resampler.name, tracer.name))
+        box = lazy and box_applies(resampler, tracer)
+        then = ("lazy T computes S's box front to back, as far as the rays reach" if box
+                else "T is resampled densely")
+        reason = f"sparse T off: {reason}; {then}"
+        if (resampler.name, tracer.name, box) not in _WARNED:
+            _WARNED.add((resampler.name, tracer.name, box))
             warnings.warn(reason, PluginWarning, stacklevel=3)
     return reason
 
@@ -325,20 +344,40 @@ def _vertex_ranges(j0, j1, cstart, cstop, lo_off, n_taps, nk, vstart, vstop):
                 vstop[j, i] = min(e, nk)
 
 
+def _radius(tracer, grid) -> int:
+    """r of the module docstring: the S cells a T cell's stencil can reach from its centre's."""
+    h = (tracer.N_TAPS - 1) / 2.0
+    # +1: the resamplers clamp a point on S's upper faces into the last cell
+    return int(math.ceil(h * math.sqrt(3.0) / grid.factor - 1e-12)) + 1
+
+
 def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: float,
          background: float) -> SparsePlan | None:
     """The sparse plan for one view, or None where the pair declares no bound
     (:func:`why_dense`)."""
     if why_dense(resampler, tracer_spec) is not None:
         return None
-    tracer_module = tracer_spec.module
-    tracer = importlib.import_module(tracer_module)
-    h = (tracer.N_TAPS - 1) / 2.0
-    # +1: the resamplers clamp a point on S's upper faces into the last cell
-    r = int(math.ceil(h * math.sqrt(3.0) / grid.factor - 1e-12)) + 1
-    pad = r + 1
-    active = _active_for(volume.values, resampler.s_bound, pad, r, np.float32(background),
+    tracer = importlib.import_module(tracer_spec.module)
+    r = _radius(tracer, grid)
+    active = _active_for(volume.values, resampler.s_bound, r + 1, r, np.float32(background),
                          float(iso), float(tracer_spec.overshoot))
+    return _plan_of(active, r, grid, tracer_spec.module)
+
+
+def box_plan(volume, grid, tracer_spec: TracerSpec) -> SparsePlan:
+    """The plan of a pair without an S-side bound, for lazy T (module docstring): every S cell
+    of the padded grid active, so every T cell whose centre lies within ``r + 1`` S cells of
+    S's, a superset of those that meet S's box (the caster tests no others)."""
+    tracer = importlib.import_module(tracer_spec.module)
+    r = _radius(tracer, grid)
+    active = np.ones(tuple(n - 1 + 2 * (r + 1) for n in volume.shape), np.bool_)
+    return _plan_of(active, r, grid, tracer_spec.module, bounded=False)
+
+
+def _plan_of(active, r, grid, tracer_module: str, bounded: bool = True) -> SparsePlan:
+    """The plan's ranges from the padded grid ``active`` of S cells (pad ``r + 1``)."""
+    tracer = importlib.import_module(tracer_module)
+    pad = r + 1
     nk, nj, ni = grid.shape
     cstart = np.empty((nj - 1, ni - 1), np.int64)
     cstop = np.empty_like(cstart)
@@ -357,4 +396,5 @@ def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: f
     vstart = np.empty((nj, ni), np.int64)
     vstop = np.empty_like(vstart)
     run_rows(_vertex_ranges, nj, cstart, cstop, tracer.LO, tracer.N_TAPS, nk, vstart, vstop)
-    return SparsePlan(cstart, cstop, vstart, vstop, int(active.sum()), r, tracer_module)
+    return SparsePlan(cstart, cstop, vstart, vstop, int(active.sum()), r, tracer_module,
+                      bounded)

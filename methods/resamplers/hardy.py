@@ -16,21 +16,26 @@ from __future__ import annotations
 
 import functools
 import warnings
+import weakref
+import zlib
 
 import numba as nb
 import numpy as np
 
 from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import (
+    band_shape,
     cell_and_fraction,
     clamp_reach,
     clampi,
     logical,
     prepare,
+    vertex_ranges,
 )
 
 COND_WARN = 1e12
-ALPHA_BYTES = 256 * 2**20
+#: the most bytes of coefficients held at once (one slab, :func:`alpha_slabs`)
+ALPHA_BYTES = 512 * 2**20
 
 
 class HardyConditionWarning(UserWarning):
@@ -112,16 +117,18 @@ def _gather_stencils(r0, r1, src, z_lo, out):
 
 @nb.njit(cache=True, nogil=True)
 def _hardy_kernel(j0, j1, src_shape, a, bg, reach, sites, ws, r2, alpha, z_lo, z_hi, first,
-                  out):
+                  kstart, kstop, row0, out):
+    # out's row j is T's row j + row0 (a band); vertices [kstart, kstop) of each row
     nz, ny, nx = src_shape
     rz, ry, rx = reach[0], reach[1], reach[2]
     nj, ni, nk = out.shape
     for j in range(j0, j1):
+        jt = j + row0
         for i in range(ni):
-            for k in range(nk):
-                sz = a[0, 0] * k + a[0, 1] * j + a[0, 2] * i + a[0, 3]
-                sy = a[1, 0] * k + a[1, 1] * j + a[1, 2] * i + a[1, 3]
-                sx = a[2, 0] * k + a[2, 1] * j + a[2, 2] * i + a[2, 3]
+            for k in range(kstart[j, i], kstop[j, i]):
+                sz = a[0, 0] * k + a[0, 1] * jt + a[0, 2] * i + a[0, 3]
+                sy = a[1, 0] * k + a[1, 1] * jt + a[1, 2] * i + a[1, 3]
+                sx = a[2, 0] * k + a[2, 1] * jt + a[2, 2] * i + a[2, 3]
                 if (sz < -rz or sz > nz - 1 + rz or sy < -ry or sy > ny - 1 + ry or sx < -rx
                         or sx > nx - 1 + rx):
                     if first:
@@ -144,15 +151,70 @@ def _hardy_kernel(j0, j1, src_shape, a, bg, reach, sites, ws, r2, alpha, z_lo, z
                 out[j, i, k] = acc
 
 
+def _alpha_slab(src, ainv, z_lo, z_hi):
+    """The coefficients ``alpha = A^-1 f`` (float64, (z, y, x, 64)) of S cells with z in
+    ``[z_lo, z_hi)``: one matrix product over the slab's gathered stencils."""
+    ny, nx = src.shape[1], src.shape[2]
+    stencils = np.empty((z_hi - z_lo, ny - 1, nx - 1, 64))
+    run_rows(_gather_stencils, z_hi - z_lo, src, z_lo, stencils)
+    return (stencils.reshape(-1, 64) @ ainv.T).reshape(stencils.shape)
+
+
+_ALPHA: dict = {}
+
+
+def alpha_slabs(src, ws: tuple, r2: float, ainv):
+    """``(z_lo, z_hi, alpha)`` per slab of S cells, at most :data:`ALPHA_BYTES` each.
+
+    Where all of S fits in one slab its coefficients are kept for the last S, spacing and R^2
+    (they do not depend on the view: the frames and lazy T's passes share them); S is known
+    again by identity (a live weak reference) and a CRC-32 of its bytes, as the sparse plan
+    knows it (:func:`methods.casting.sparse._active_for`). Larger S: computed slab by slab
+    on every call, so that at most one slab is held."""
+    alpha = kept_alpha(src, ws, r2, ainv)
+    if alpha is not None:
+        yield 0, src.shape[0] - 1, alpha
+        return
+    slab = _slab_planes(src.shape)
+    for z_lo in range(0, src.shape[0] - 1, slab):
+        z_hi = min(z_lo + slab, src.shape[0] - 1)
+        yield z_lo, z_hi, _alpha_slab(src, ainv, z_lo, z_hi)
+
+
+def _slab_planes(shape) -> int:
+    nz, ny, nx = shape
+    return max(1, min(nz - 1, ALPHA_BYTES // ((ny - 1) * (nx - 1) * 64 * 8)))
+
+
+def kept_alpha(src, ws: tuple, r2: float, ainv):
+    """The coefficients of all S cells, kept for the last S, spacing and R^2
+    (:func:`alpha_slabs`), or None where they exceed :data:`ALPHA_BYTES`."""
+    if _slab_planes(src.shape) < src.shape[0] - 1:
+        return None
+    key = (ws, r2, src.shape, src.dtype.str, zlib.crc32(src.view(np.uint8).reshape(-1)))
+    kept = _ALPHA.get("last")
+    if kept is not None and kept[0] == key and kept[1]() is src:
+        return kept[2]
+    alpha = _alpha_slab(src, ainv, 0, src.shape[0] - 1)
+    try:
+        _ALPHA["last"] = (key, weakref.ref(src), alpha)
+    except TypeError:                       # an array type without weak references
+        _ALPHA.pop("last", None)
+    return alpha
+
+
 def resample_hardy(values, t_to_s, shape, background=None, dtype=np.float32,
-                   world_scale=(1.0, 1.0, 1.0), r2: float | None = None):
+                   world_scale=(1.0, 1.0, 1.0), r2: float | None = None, ranges=None,
+                   row0=0, rows=None):
     """Resample S at the vertices of T with Hardy's multiquadric (module docstring).
 
-    The coefficients alpha = A^-1 f of every S cell are computed with one matrix product per
-    slab of S cells (at most ``ALPHA_BYTES`` of coefficients at a time). Emits
-    :class:`HardyConditionWarning` when cond(A) exceeds ``COND_WARN``.
+    The coefficients alpha = A^-1 f of every S cell come from :func:`alpha_slabs`. Emits
+    :class:`HardyConditionWarning` when cond(A) exceeds ``COND_WARN``. ``ranges``, ``row0``
+    and ``rows``: as :func:`methods.resamplers.trilinear.resample_trilinear`'s (the sparse
+    plan's vertex ranges, a band of T's rows; a band's values are T's bit for bit).
     """
-    src, a, bg, out = prepare(values, t_to_s, shape, background, dtype)
+    src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
+    kstart, kstop = vertex_ranges(out, ranges)
     ws = tuple(float(x) for x in (world_scale if world_scale is not None else (1, 1, 1)))
     r2 = default_r2(ws) if r2 is None else float(r2)
     ainv, cond = hardy_inverse(ws, r2)
@@ -162,16 +224,9 @@ def resample_hardy(values, t_to_s, shape, background=None, dtype=np.float32,
                       stacklevel=2)
     sites = stencil_sites(ws)
     ws_arr = np.asarray(ws, dtype=np.float64)
-    nz, ny, nx = src.shape
-    per_z = (ny - 1) * (nx - 1) * 64 * 8
-    slab = max(1, min(nz - 1, ALPHA_BYTES // per_z))
     first = True
-    for z_lo in range(0, nz - 1, slab):
-        z_hi = min(z_lo + slab, nz - 1)
-        stencils = np.empty((z_hi - z_lo, ny - 1, nx - 1, 64))
-        run_rows(_gather_stencils, z_hi - z_lo, src, z_lo, stencils)
-        alpha = (stencils.reshape(-1, 64) @ ainv.T).reshape(stencils.shape)
+    for z_lo, z_hi, alpha in alpha_slabs(src, ws, r2, ainv):
         run_rows(_hardy_kernel, out.shape[0], src.shape, a, bg, clamp_reach(a), sites, ws_arr,
-                 r2, alpha, z_lo, z_hi, first, out)
+                 r2, alpha, z_lo, z_hi, first, kstart, kstop, int(row0), out)
         first = False
     return logical(out)
