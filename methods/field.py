@@ -78,6 +78,32 @@ def _catmull_rom_points(n0, n1, src, pts, out_val, out_grad):
         out_grad[n, 2] = gx
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _multiquadric(n, w, v, u, alpha, sites, ws, r2, out_val, out_grad):
+    # the sum and its world gradient at fraction (w, v, u) of a cell with coefficients alpha
+    pz = w * ws[0]
+    py = v * ws[1]
+    px = u * ws[2]
+    val = 0.0
+    gz = 0.0
+    gy = 0.0
+    gx = 0.0
+    for i in range(64):
+        dz = pz - sites[i, 0]
+        dy = py - sites[i, 1]
+        dx = px - sites[i, 2]
+        root = np.sqrt(dz * dz + dy * dy + dx * dx + r2)
+        val += alpha[i] * root
+        q = alpha[i] / root
+        gz += q * dz
+        gy += q * dy
+        gx += q * dx
+    out_val[n] = val
+    out_grad[n, 0] = gz
+    out_grad[n, 1] = gy
+    out_grad[n, 2] = gx
+
+
 @nb.njit(cache=True, nogil=True)
 def _hardy_points(n0, n1, src, pts, ainv, sites, ws, r2, out_val, out_grad):
     """:class:`HardyField` at fractional indices ``pts[n0:n1]``: the cell's 64 clamped stencil
@@ -95,27 +121,18 @@ def _hardy_points(n0, n1, src, pts, ainv, sites, ws, r2, out_val, out_grad):
             for j in range(64):
                 acc += ainv[i, j] * stencil[j]
             alpha[i] = acc
-        pz = w * ws[0]
-        py = v * ws[1]
-        px = u * ws[2]
-        val = 0.0
-        gz = 0.0
-        gy = 0.0
-        gx = 0.0
-        for i in range(64):
-            dz = pz - sites[i, 0]
-            dy = py - sites[i, 1]
-            dx = px - sites[i, 2]
-            root = np.sqrt(dz * dz + dy * dy + dx * dx + r2)
-            val += alpha[i] * root
-            q = alpha[i] / root
-            gz += q * dz
-            gy += q * dy
-            gx += q * dx
-        out_val[n] = val
-        out_grad[n, 0] = gz
-        out_grad[n, 1] = gy
-        out_grad[n, 2] = gx
+        _multiquadric(n, w, v, u, alpha, sites, ws, r2, out_val, out_grad)
+
+
+@nb.njit(cache=True, nogil=True)
+def _hardy_points_kept(n0, n1, shape, pts, alpha, sites, ws, r2, out_val, out_grad):
+    """:func:`_hardy_points` with every cell's coefficients ``alpha`` (z, y, x, 64) given."""
+    nz, ny, nx = shape[0], shape[1], shape[2]
+    for n in range(n0, n1):
+        z0, w = cell_and_fraction(pts[n, 0], nz)
+        y0, v = cell_and_fraction(pts[n, 1], ny)
+        x0, u = cell_and_fraction(pts[n, 2], nx)
+        _multiquadric(n, w, v, u, alpha[z0, y0, x0], sites, ws, r2, out_val, out_grad)
 
 
 class CatmullRomField:
@@ -214,6 +231,9 @@ class HardyField:
     S cell c (fraction w): ``f(p) = sum_m alpha_m sqrt(|w ws - p_m|^2 + R^2)`` with the cell's
     coefficients ``alpha = A^-1 f_stencil`` (64 clamped stencil values), and its gradient
     ``sum_m alpha_m (w ws - p_m) / sqrt(...)``. LaMar et al. (1999), Section 4; Hardy (1971).
+    Where S's coefficients fit :data:`methods.resamplers.hardy.ALPHA_BYTES` they are the
+    resampler's own, kept (:func:`methods.resamplers.hardy.kept_alpha`), so the field at a T
+    vertex is T's value there bit for bit; otherwise each point solves its cell's.
     """
 
     def __init__(self, volume, r2: float | None = None):
@@ -226,12 +246,19 @@ class HardyField:
         self.sites = stencil_sites(ws)
 
     def value_and_gradient(self, points):
+        from isobench.methods.resamplers.hardy import kept_alpha
         idx = np.ascontiguousarray(np.asarray(points, np.float64).reshape(-1, 3) / self.scale)
         val = np.empty(len(idx))
         grad = np.empty((len(idx), 3))
-        run_rows(_hardy_points, len(idx), np.ascontiguousarray(self.values), idx,
-                 np.ascontiguousarray(self.ainv), np.ascontiguousarray(self.sites),
-                 np.ascontiguousarray(self.scale), self.r2, val, grad)
+        src = np.ascontiguousarray(self.values)
+        sites, scale = np.ascontiguousarray(self.sites), np.ascontiguousarray(self.scale)
+        alpha = kept_alpha(src, tuple(float(x) for x in self.scale), self.r2, self.ainv)
+        if alpha is None:               # S's coefficients exceed ALPHA_BYTES: per point
+            run_rows(_hardy_points, len(idx), src, idx, np.ascontiguousarray(self.ainv),
+                     sites, scale, self.r2, val, grad)
+        else:
+            run_rows(_hardy_points_kept, len(idx), np.array(src.shape), idx, alpha, sites,
+                     scale, self.r2, val, grad)
         return val, grad
 
     def value(self, points):
