@@ -124,10 +124,12 @@ TIMING_FIELDS: dict[str, str] = {
                "the time per frame of the Pareto charts",
     "build_s": "one-off preparation that does not depend on the view (mesh: upsampling, marching "
                "cubes and the Embree BVH); 0 for ray-cast methods, which resample per view",
-    "peak_mem_mb": "largest over frames and repeats of the peak of memory allocated through "
-                   "Python's allocators (tracemalloc: numpy arrays and Python objects, not "
-                   "numba's internal temporaries) while the method renders one frame, above the "
-                   "level at its start; MiB (a maximum: no spread)",
+    "peak_mem_mb": "the peak of memory allocated through Python's allocators (tracemalloc: "
+                   "numpy arrays and Python objects, not numba's internal temporaries) while the "
+                   "method renders one frame, above the level at its start, in one more render "
+                   "of each frame batch's first frame that is not timed (tracemalloc slows every "
+                   "allocation; for the mesh its build and that frame's trace), the largest over "
+                   "the batches; MiB (a maximum: no spread)",
     "repeats": "how many times every frame was rendered (and the mesh built): an integer >= 1",
     "loadavg": "the median over the method's render tasks (one per pass and frame batch) of "
                "the machine's 1-minute load average at the task's start (null where "

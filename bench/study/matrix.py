@@ -91,7 +91,8 @@ def environment() -> dict:
         except PackageNotFoundError:
             pkgs[name] = None
     env["packages"] = pkgs
-    env["memory_measure"] = "tracemalloc peak per frame (Python allocators)"
+    env["memory_measure"] = ("tracemalloc peak of one untimed render of each batch's first "
+                             "frame (Python allocators)")
     return env
 
 

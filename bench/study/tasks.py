@@ -38,9 +38,11 @@ the run. Pass 0's images are kept (the others must be bit-identical: their diges
 compared, ``details.repeat_mismatches`` counts those that are not), and each stage is reported
 as the median of its samples with min and max (:mod:`bench.study.spread`).
 *Peak memory*: :mod:`tracemalloc` (Python's allocators: numpy arrays and Python objects, not
-numba's internal temporaries), the peak above the level at the start of each render, the
-largest over frames and repeats. tracemalloc is on only while the method renders (every
-repeat alike).
+numba's internal temporaries), the peak above the level at the start of one more render of
+the batch's first frame in pass 0 (for the mesh, its build and that frame's trace), which is
+not timed: tracemalloc hooks every allocation, and with it on a ray-cast frame took 18-20 ms
+longer and an Embree scene build 20 times as long, so no timed render runs under it. The
+largest over the batches.
 """
 
 from __future__ import annotations
@@ -368,40 +370,49 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
         _external_frames(out, scene, method, vol, views, material)
     elif method.kind == "mesh":
         _warm_mesh(vol, int(method.factor))
-        with _PeakMemory() as pm:
-            mesh = _build_mesh(scene, method, vol)
-        build_peak = pm.peak_mb
+        peak = 0.0
+        if repeat == 0:                 # untimed (module docstring, "Peak memory")
+            with _PeakMemory() as pm:
+                _build_mesh(scene, method, vol).trace(views[0])
+            peak = pm.peak_mb
+        mesh = _build_mesh(scene, method, vol)
         out["build_s"] = float(mesh.build_s)
         out["stats"].update(build_s=float(mesh.build_s), triangles=int(len(mesh.triangles)),
                             vertices=int(len(mesh.vertices)))
         amortised = mesh.build_s / scene.frames
         for v in views:
-            with _PeakMemory() as pm:
-                t0 = time.perf_counter()
-                hits = mesh.trace(v)
-                t1 = time.perf_counter()
-                rgb = shade(hits, material)
-                t2 = time.perf_counter()
+            t0 = time.perf_counter()
+            hits = mesh.trace(v)
+            t1 = time.perf_counter()
+            rgb = shade(hits, material)
+            t2 = time.perf_counter()
             _add_frame(out, {"resample_s": amortised, "bounds_s": 0.0, "trace_s": t1 - t0,
                              "shade_s": t2 - t1, "total_s": amortised + (t2 - t0)},
-                       max(pm.peak_mb, build_peak), hits, rgb)
+                       peak, hits, rgb)
     else:
         params = _method_params(scene, method)
+
+        def frame(v, size=None):
+            if size is not None:
+                v = View(*scene.rotate, width=size, height=size, zoom=scene.zoom)
+            return render(vol, scene.iso, v, method.resample, method.trace, method.factor,
+                          scene.solver, scene.skip, scene.precision, material,
+                          gradient=method.gradient, keep_t=True, **params)
+
         if _needs_warmup(scene, method):
-            warm = View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom)
-            render(vol, scene.iso, warm, method.resample, method.trace, method.factor,
-                   scene.solver, scene.skip, scene.precision, material,
-                   gradient=method.gradient, **params)
+            frame(None, WARMUP_SIZE)
+        peak = 0.0
+        if repeat == 0:                 # untimed (module docstring, "Peak memory")
+            with _PeakMemory() as pm:
+                frame(views[0])
+            peak = pm.peak_mb
         tested = skipped = 0
         out["resampling"] = [] if repeat == 0 else None
         for v in views:
-            with _PeakMemory() as pm:
-                r = render(vol, scene.iso, v, method.resample, method.trace, method.factor,
-                           scene.solver, scene.skip, scene.precision, material,
-                           gradient=method.gradient, keep_t=True, **params)
+            r = frame(v)
             if repeat == 0:
                 out["resampling"].append(_resampling_samples(r, vol, method))
-            _add_frame(out, r.timings, pm.peak_mb, r.hits, r.rgb)
+            _add_frame(out, r.timings, peak, r.hits, r.rgb)
             tested += r.hits.stats["cells_tested"]
             skipped += r.hits.stats["cells_skipped"]
             for k in ("cells_trilinear", "cells_tricubic"):      # the adaptive tracer's
