@@ -125,7 +125,10 @@ class ResamplerSpec(_DeclaresParams):
     **params)`` returns T's values (``ranges``: the sparse plan's vertex ranges or None).
 
     ``s_bound(values) -> (lo, hi)``, float32 arrays of S's cell shape: every value the resampler
-    takes at a point of S cell c lies in ``[lo[c], hi[c]]`` (None: no proven bound).
+    takes at a point of S cell c lies in ``[lo[c], hi[c]]`` (None: no proven bound); a bound
+    whose signature names ``world_scale`` is called ``s_bound(values, world_scale=...,
+    **params)`` with the resampler's resolved parameters
+    (:func:`methods.casting.sparse.s_intervals`).
     ``field(volume, **params)``: S's own interpolant of the scheme as a
     :class:`methods.field.Field` (the resampling error's "vs scheme"; None: not measured).
     ``interpolant``: the name of the interpolant family it evaluates (default: its own name), so

@@ -132,7 +132,7 @@ class _ResampleJob:
             sparse_plan = sparse.box_plan(volume, grid, tracer)
         elif planned:
             sparse_plan = sparse.plan(volume, grid, spec, tracer, float(sparse_for[0]),
-                                      background)
+                                      background, params)
         return cls(volume, spec, params, dtype, grid, background, sparse_plan, note)
 
     def run(self, ranges=None, into: np.ndarray | None = None,

@@ -40,6 +40,7 @@ empty space in front of a ray's first hit, only what lies behind it and outside 
 from __future__ import annotations
 
 import importlib
+import inspect
 import math
 import warnings
 import weakref
@@ -196,18 +197,37 @@ def _window_z_and_test(z0, z1, lo2, hi2, r, pad, s_shape, iso, weight, active, z
 _ACTIVE: dict = {}
 
 
-def _active_for(values, s_bound, pad, r, bg, iso, weight):
-    """:func:`_active_s_cells` of S's intervals (the resampler's ``s_bound``), kept for the
-    last S, isovalue and stencil reach: they do not depend on the view, so the frames of an
-    animation share them. S is known again by identity (a live weak reference to the same
-    array) and by a CRC-32 of its bytes (an array changed in place is not the same S)."""
+def s_intervals(s_bound, values, world_scale=(1.0, 1.0, 1.0), params=None):
+    """The resampler's S-side bound (:attr:`methods.registry.ResamplerSpec.s_bound`) of S:
+    ``s_bound(values)``, or where its signature names ``world_scale``
+    ``s_bound(values, world_scale=..., **params)`` with the resampler's parameters (a bound
+    that depends on the spacing or a parameter, e.g. Hardy's R^2)."""
+    fn = resolve(s_bound)
+    try:
+        takes = "world_scale" in inspect.signature(fn).parameters
+    except (TypeError, ValueError):         # a builtin or C function: values only
+        takes = False
+    if not takes:
+        return fn(values)
+    return fn(values, world_scale=tuple(float(x) for x in world_scale), **dict(params or {}))
+
+
+def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0, 1.0),
+                params=None):
+    """:func:`_active_s_cells` of S's intervals (the resampler's ``s_bound``,
+    :func:`s_intervals`), kept for the last S, isovalue, stencil reach, spacing and
+    parameters: they do not depend on the view, so the frames of an animation share them. S
+    is known again by identity (a live weak reference to the same array) and by a CRC-32 of
+    its bytes (an array changed in place is not the same S)."""
     values = np.ascontiguousarray(values)
+    params = dict(params or {})
     key = (s_bound, pad, r, float(bg), iso, weight, values.shape, values.dtype.str,
+           tuple(float(x) for x in world_scale), tuple(sorted(params.items())),
            zlib.crc32(values.view(np.uint8).reshape(-1)))
     kept = _ACTIVE.get("last")
     if kept is not None and kept[0] == key and kept[1]() is values:
         return kept[2]
-    s_lo, s_hi = resolve(s_bound)(values)
+    s_lo, s_hi = s_intervals(s_bound, values, world_scale, params)
     # cells outside S hold T vertices of the clamped extension (the edge cells' values) or,
     # farther out, the background (methods.resamplers.shared): their interval is the union of both
     active = _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight)
@@ -352,15 +372,18 @@ def _radius(tracer, grid) -> int:
 
 
 def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: float,
-         background: float) -> SparsePlan | None:
+         background: float, params: dict | None = None) -> SparsePlan | None:
     """The sparse plan for one view, or None where the pair declares no bound
-    (:func:`why_dense`)."""
+    (:func:`why_dense`). ``params``: the resampler's given parameters (its S-side bound may
+    depend on them, :func:`s_intervals`; the others take their defaults)."""
     if why_dense(resampler, tracer_spec) is not None:
         return None
     tracer = importlib.import_module(tracer_spec.module)
     r = _radius(tracer, grid)
+    resolved = resampler.resolve_params(dict(params or {}), volume.world_scale)
     active = _active_for(volume.values, resampler.s_bound, r + 1, r, np.float32(background),
-                         float(iso), float(tracer_spec.overshoot))
+                         float(iso), float(tracer_spec.overshoot), volume.world_scale,
+                         resolved)
     return _plan_of(active, r, grid, tracer_spec.module)
 
 
