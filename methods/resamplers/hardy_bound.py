@@ -60,6 +60,8 @@ ROUND_MARGIN = 1e-6
 #: boxes evaluated at once (memory: about 64 * 3 * 8 bytes * a few per box)
 CHUNK = 8192
 MAX_LEVELS = 40
+#: cells per slab of :func:`cell_bounds`' float64 arithmetic
+SLAB_CELLS = 1 << 18
 
 
 def _key(world_scale, r2):
@@ -315,14 +317,25 @@ def _window(a, axis, op):
     return op(op(sl(0), sl(1)), op(sl(2), sl(3)))
 
 
-def stencil_min_max(values):
-    """Per S cell the min and max of its 64-point clamped stencil (float64, cell shape)."""
-    v = np.asarray(values, np.float64)
+def _stencil_extrema(values):
+    """Per S cell the min and max of its 64-point clamped stencil in the values' own floating
+    dtype (exact): running min / max of 4 along each axis in turn."""
+    v = np.asarray(values)
+    if not np.issubdtype(v.dtype, np.floating):
+        v = v.astype(np.float64)
     lo, hi = v, v
     for ax in range(v.ndim):
         lo = _window(lo, ax, np.minimum)
         hi = _window(hi, ax, np.maximum)
     return lo, hi
+
+
+def stencil_min_max(values):
+    """Per S cell the min and max of its 64-point clamped stencil (float64, cell shape): the
+    vertices c-1 .. c+2 of every axis, clamped to S, as
+    :func:`methods.resamplers.hardy.gather_stencil` gathers them."""
+    lo, hi = _stencil_extrema(values)
+    return lo.astype(np.float64), hi.astype(np.float64)
 
 
 def cell_bounds(values, world_scale=(1.0, 1.0, 1.0), r2: float | None = None):
@@ -334,19 +347,27 @@ def cell_bounds(values, world_scale=(1.0, 1.0, 1.0), r2: float | None = None):
     """
     ws, r2 = _key(world_scale, r2)
     lam, s_lo, s_hi = lebesgue_bounds(ws, r2)
-    vmin, vmax = stencil_min_max(values)
-    c = 0.5 * (vmax + vmin)
-    r = 0.5 * (vmax - vmin)
-    a, b = c * s_lo, c * s_hi
-    lo = np.minimum(a, b) - r * lam
-    hi = np.maximum(a, b) + r * lam
     rel = max(ROUND_MARGIN, _rounding(ws, r2))
-    scale = np.maximum(np.maximum(np.abs(lo), np.abs(hi)),
-                       np.maximum(np.abs(vmin), np.abs(vmax)))
-    lo = lo - rel * scale
-    hi = hi + rel * scale
-    lo32 = lo.astype(np.float32)
-    hi32 = hi.astype(np.float32)
-    lo32 = np.where(lo32 > lo, np.nextafter(lo32, np.float32(-np.inf)), lo32)
-    hi32 = np.where(hi32 < hi, np.nextafter(hi32, np.float32(np.inf)), hi32)
+    # the stencil's min / max in the values' own dtype (exact), the arithmetic in float64 a
+    # slab of cells at a time (its temporaries stay small)
+    mins, maxs = _stencil_extrema(values)
+    lo32 = np.empty(mins.shape, np.float32)
+    hi32 = np.empty(mins.shape, np.float32)
+    step = max(1, SLAB_CELLS // max(1, int(np.prod(mins.shape[1:]))))
+    for z in range(0, mins.shape[0], step):
+        vmin = mins[z:z + step].astype(np.float64)
+        vmax = maxs[z:z + step].astype(np.float64)
+        c = 0.5 * (vmax + vmin)
+        r = 0.5 * (vmax - vmin)
+        a, b = c * s_lo, c * s_hi
+        lo = np.minimum(a, b) - r * lam
+        hi = np.maximum(a, b) + r * lam
+        scale = np.maximum(np.maximum(np.abs(lo), np.abs(hi)),
+                           np.maximum(np.abs(vmin), np.abs(vmax)))
+        lo -= rel * scale
+        hi += rel * scale
+        l32 = lo.astype(np.float32)
+        h32 = hi.astype(np.float32)
+        lo32[z:z + step] = np.where(l32 > lo, np.nextafter(l32, np.float32(-np.inf)), l32)
+        hi32[z:z + step] = np.where(h32 < hi, np.nextafter(h32, np.float32(np.inf)), h32)
     return lo32, hi32
