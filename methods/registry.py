@@ -352,6 +352,7 @@ def _register_builtins() -> None:
         "LaMar, Hamann & Joy 1999, Sec. 4; Hardy 1971",
         (Param("r2", f"{resamplers}.hardy:default_r2", positive_number,
                "Hardy's R^2 in squared S voxel units (default: Franke's rule)", (0.25, 2.5)),),
+        s_bound=f"{resamplers}.hardy_bound:cell_bounds",   # c [s_lo, s_hi] +- r Lambda
         field=f"{fields}:HardyField", bands=True))
     register_resampler(ResamplerSpec(
         "lanczos3", f"{resamplers}.lanczos:resample_lanczos3",

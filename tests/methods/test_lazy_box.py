@@ -1,8 +1,10 @@
-"""Lazy T over S's box (methods.casting.sparse.box_plan): a resampler without an S-side bound
-(Hardy) computes T front to back as far as the rays reach, and the image is dense T's bit for
-bit; Hardy's kept coefficients (methods.resamplers.hardy.alpha_slabs) are a fresh
-computation's."""
+"""Lazy T of Hardy's resampler: with its proven S-side bound (methods.resamplers.hardy_bound),
+and over S's box (methods.casting.sparse.box_plan) for a resampler that computes bands but
+declares no bound (here Hardy's function registered without one): T is computed front to back
+as far as the rays reach, and the image is dense T's bit for bit. Hardy's kept coefficients
+(methods.resamplers.hardy.kept_alpha) are a fresh computation's."""
 
+import dataclasses
 import warnings
 
 import numpy as np
@@ -11,7 +13,7 @@ import pytest
 from isobench.bench.stress.scenes import stress_scenes
 from isobench.bench.study.spread import bit_identical
 from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
-from isobench.methods import tgrid
+from isobench.methods import registry, tgrid
 from isobench.methods.casting import sparse
 from isobench.methods.registry import PluginWarning, get_resampler, get_tracer
 from isobench.methods.render import render, resample_and_cast
@@ -20,44 +22,66 @@ from isobench.methods.shading import shade
 from isobench.methods.tgrid import make_tgrid
 from isobench.methods.view import View
 
+UNBOUNDED = "hardy-unbounded"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _unbounded_hardy():
+    registry.register_resampler(dataclasses.replace(get_resampler("hardy"), name=UNBOUNDED,
+                                                    s_bound=None))
+    yield
+    registry.RESAMPLERS.pop(UNBOUNDED)
+
+
 VIEWS = [View(23, 41, 7, 72, 72), View(0, 0, 0, 64, 48), View(-120, 75, 200, 56, 64)]
 
 
-def _dense_and_lazy(vol, iso, view, tracer, **kw):
+def _dense_and_lazy(vol, iso, view, tracer, resampler="hardy", **kw):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PluginWarning)
-        dense = render(vol, iso, view, "hardy", tracer, sparse=False, **kw)
-        lazy = render(vol, iso, view, "hardy", tracer, **kw)
+        dense = render(vol, iso, view, resampler, tracer, sparse=False, **kw)
+        lazy = render(vol, iso, view, resampler, tracer, **kw)
     return dense, lazy
 
 
 @pytest.mark.parametrize("view", VIEWS, ids=["oblique", "axis", "wide"])
 @pytest.mark.parametrize("tracer", ["tricubic", "trilinear"])
+@pytest.mark.parametrize("resampler", ["hardy", UNBOUNDED])
 @pytest.mark.parametrize("name", sorted(PHANTOMS))
-def test_hardy_lazy_over_the_box_is_dense_bit_for_bit(name, tracer, view):
+def test_hardy_lazy_is_dense_bit_for_bit(name, resampler, tracer, view):
     ph = get_phantom(name)
-    dense, lazy = _dense_and_lazy(ph.volume(), ph.default_iso, view, tracer)
+    dense, lazy = _dense_and_lazy(ph.volume(), ph.default_iso, view, tracer, resampler)
     assert dense.hits.mask.any() and dense.hits.stats["sparse"] == "off"
-    assert lazy.hits.stats["lazy_passes"] >= 1 and "S's box" in lazy.hits.stats["sparse"]
+    assert lazy.hits.stats["lazy_passes"] >= 1
+    if resampler == UNBOUNDED:
+        assert "S's box" in lazy.hits.stats["sparse"]
+    else:
+        assert lazy.hits.stats["sparse"] == "on"
     assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
 
 
+@pytest.mark.parametrize("resampler", ["hardy", UNBOUNDED])
 @pytest.mark.parametrize("scene", stress_scenes(), ids=lambda s: s.name)
-def test_hardy_lazy_over_the_box_is_dense_on_the_stress_scenes(scene):
+def test_hardy_lazy_is_dense_on_the_stress_scenes(scene, resampler):
     vol, _ = scene.build()
-    dense, lazy = _dense_and_lazy(vol, scene.iso, View(*scene.rotate, 40, 40), "tricubic")
+    dense, lazy = _dense_and_lazy(vol, scene.iso, View(*scene.rotate, 40, 40), "tricubic",
+                                  resampler)
     assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
 
 
-def test_the_box_plan_stops_at_the_first_hits():
+def test_the_bound_resamples_less_than_the_box_and_the_box_less_than_t():
     # the skull seen obliquely: the rays end on the bone, so T behind it is never computed
+    # (the box plan), and the bound also leaves out the empty space in front of it
     ph = get_phantom("skull")
-    dense, lazy = _dense_and_lazy(ph.volume(), ph.default_iso, View(30, 20, 0, 96, 96),
-                                  "tricubic")
-    assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
-    # measured: about a third of T
-    assert lazy.hits.stats["vertices_resampled"] < 0.6 * np.prod(dense.grid.shape)
-    assert lazy.hits.stats["plan_vertices"] <= np.prod(dense.grid.shape)
+    view = View(30, 20, 0, 96, 96)
+    dense, box = _dense_and_lazy(ph.volume(), ph.default_iso, view, "tricubic", UNBOUNDED)
+    _, bounded = _dense_and_lazy(ph.volume(), ph.default_iso, view, "tricubic")
+    assert bit_identical(dense.hits, dense.rgb, box.hits, box.rgb)
+    assert bit_identical(dense.hits, dense.rgb, bounded.hits, bounded.rgb)
+    # measured: the box about a third of T, the bound about a third of the box
+    assert box.hits.stats["vertices_resampled"] < 0.6 * np.prod(dense.grid.shape)
+    assert box.hits.stats["plan_vertices"] <= np.prod(dense.grid.shape)
+    assert bounded.hits.stats["vertices_resampled"] < 0.7 * box.hits.stats["vertices_resampled"]
 
 
 def test_the_box_plan_holds_every_cell_that_meets_s_box():
@@ -87,9 +111,11 @@ def test_the_box_plan_holds_every_cell_that_meets_s_box():
 
 
 def test_pairs_that_take_the_box_plan():
-    hardy_spec = get_resampler("hardy")
-    assert sparse.box_applies(hardy_spec, get_tracer("tricubic"))
-    assert not sparse.box_applies(hardy_spec, get_tracer("bspline3"))     # prefilters T
+    unbounded = get_resampler(UNBOUNDED)
+    assert sparse.box_applies(unbounded, get_tracer("tricubic"))
+    assert not sparse.box_applies(unbounded, get_tracer("bspline3"))      # prefilters T
+    no_bands = dataclasses.replace(unbounded, bands=False)
+    assert not sparse.box_applies(no_bands, get_tracer("tricubic"))
 
 
 @pytest.mark.parametrize("budget", [2**16, 2**19])
@@ -100,9 +126,10 @@ def test_hardy_in_bands_is_dense_bit_for_bit(monkeypatch, budget):
     monkeypatch.setattr(tgrid, "BAND_BYTES", budget)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PluginWarning)
-        res, hits = resample_and_cast(vol, view, ph.default_iso, "hardy", "tricubic")
-    assert hits.stats["bands"] >= 3 and res.values is None
-    assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
+        for resampler in ("hardy", UNBOUNDED):
+            res, hits = resample_and_cast(vol, view, ph.default_iso, resampler, "tricubic")
+            assert hits.stats["bands"] >= 3 and res.values is None
+            assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
 
 
 def test_a_band_of_hardy_t_and_its_vertex_ranges_hold_t_s_values():

@@ -4,6 +4,7 @@ vertices."""
 import numpy as np
 import pytest
 
+from isobench.bench.study.spread import bit_identical
 from isobench.bench.volumes.phantoms import get_phantom
 from isobench.methods.casting import sparse as sparse_module
 from isobench.methods.registry import PluginWarning
@@ -43,11 +44,29 @@ def test_sparse_models_a_fraction_of_t_on_the_skull():
     assert res.plan.cells < res.plan.vertices
 
 
-def test_hardy_stays_dense(monkeypatch):
+def test_a_resampler_without_a_bound_stays_dense(monkeypatch):
+    import dataclasses
+
+    from isobench.methods import registry
     monkeypatch.setattr(sparse_module, "_WARNED", set())    # earlier tests may have said it
+    spec = dataclasses.replace(registry.get_resampler("hardy"), name="hardy-no-bound",
+                               s_bound=None)
     ph = get_phantom("sphere")
     with pytest.warns(PluginWarning, match="no S-side bound") as record:
-        res = resample(ph.volume(), View(10, 0, 0), "hardy", 1.0, sparse_for=(0.0, "tricubic"))
-        resample(ph.volume(), View(20, 0, 0), "hardy", 1.0, sparse_for=(0.0, "tricubic"))
-    assert res.plan is None and "hardy" in res.sparse_note
+        res = resample(ph.volume(), View(10, 0, 0), spec, 1.0, sparse_for=(0.0, "tricubic"))
+        resample(ph.volume(), View(20, 0, 0), spec, 1.0, sparse_for=(0.0, "tricubic"))
+    assert res.plan is None and "hardy-no-bound" in res.sparse_note
     assert len(record) == 1                          # said once, not per view
+
+
+@pytest.mark.parametrize("r2", [None, 0.25, 2.5])
+def test_hardy_sparse_is_dense_bit_for_bit(r2):
+    # Hardy's S-side bound (methods.resamplers.hardy_bound) depends on the spacing and R^2
+    ph = get_phantom("skull")
+    vol, view = ph.volume(), View(30, 20, 0, 64, 64)
+    kw = {} if r2 is None else {"r2": r2}
+    dense = render(vol, ph.default_iso, view, "hardy", "tricubic", sparse=False, **kw)
+    sparse = render(vol, ph.default_iso, view, "hardy", "tricubic", lazy_t=False, **kw)
+    assert sparse.resampled.plan is not None and sparse.hits.stats["sparse"] == "on"
+    assert sparse.resampled.plan.vertices < 0.5 * np.prod(sparse.grid.shape)
+    assert bit_identical(dense.hits, dense.rgb, sparse.hits, sparse.rgb)
