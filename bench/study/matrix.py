@@ -172,7 +172,12 @@ def _batches(n: int, size: int | None) -> list[tuple[int, ...]]:
 def task_infos(need_ref: dict, frame_tasks: list, todo: list) -> list:
     """The :class:`bench.study.progress.TaskInfo` of every task of a run, in the order they
     are submitted: the references, the renders (passes interleaved), the scoring."""
-    from isobench.bench.study.progress import FIRST_PASS, TaskInfo, prior_seconds
+    from isobench.bench.study.progress import (
+        FIRST_PASS,
+        MESH_FIRST_PASS,
+        TaskInfo,
+        prior_seconds,
+    )
 
     def where(sc):
         w, h = sc.size
@@ -186,6 +191,7 @@ def task_infos(need_ref: dict, frame_tasks: list, todo: list) -> list:
                             prior_seconds("reference", vox, px, sc.frames,
                                           ref_factor=sc.ref_factor),
                             f"building the reference of {sc.name}"))
+    first_pass = {"raycast": FIRST_PASS, "mesh": MESH_FIRST_PASS}
     for sc, m, batch, rep in frame_tasks:
         key, vox, px = where(sc)
         part = "" if len(batch) == sc.frames else f", frames {batch[0]}-{batch[-1]}"
@@ -194,7 +200,7 @@ def task_infos(need_ref: dict, frame_tasks: list, todo: list) -> list:
                                           factor=m.factor, mesh=m.kind == "mesh",
                                           later_pass=rep > 0),
                             f"rendering {m.label} on {sc.name} (pass {rep + 1}/{sc.repeats}"
-                            f"{part})", FIRST_PASS if m.kind == "raycast" else 1.0))
+                            f"{part})", first_pass.get(m.kind, 1.0)))
     for sc, m, _, _ in todo:
         key, vox, px = where(sc)
         out.append(TaskInfo("finish", key, m.label, False, sc.frames,

@@ -60,17 +60,24 @@ COSTS_FILE = "task_costs.json"
 #: pictures) took a median 1.46 s for 6 frames of 256 x 256 there (two side by side, under a
 #: load of 3).
 #: The render rates were re-measured (x 1/4) on the default run after the caster's and the
-#: study's speed-ups (the sum of the render tasks' costs was 0.21-0.26 of the earlier prior's).
-RESAMPLE_S_PER_VOXEL = {"trilinear": 12e-9, "catmull-rom": 15e-9, "hardy": 0.38e-6}
+#: study's speed-ups (the sum of the render tasks' costs was 0.21-0.26 of the earlier prior's),
+#: and again (issue 14, session 6) after Hardy's S-side bound, the plain mesh row and the timed
+#: renders without tracemalloc: measured / prior was then a median 0.21-0.25 for Hardy's
+#: tasks, 0.73-0.88 for the others', 0.29 for the mesh's later passes, 0.36 for the references
+#: and 0.62 for the scorings; the rates below are those scaled by it.
+RESAMPLE_S_PER_VOXEL = {"trilinear": 10e-9, "catmull-rom": 12e-9, "hardy": 0.09e-6}
 RESAMPLE_S_DEFAULT = 25e-9
-TRACE_S_PER_PIXEL = 0.4e-6
-FRAME_S_FIXED = 0.025
+TRACE_S_PER_PIXEL = 0.32e-6
+FRAME_S_FIXED = 0.02
 FIRST_PASS = 2.0
-#: The mesh competitor's build (marching cubes, normals, Embree) per voxel of the meshed grid;
-#: the reference's (with its Newton polish and cap) per voxel of its fine grid.
-MESH_S_PER_VOXEL = 1.25e-6
-REFERENCE_S_PER_VOXEL = 1.0e-6
-FINISH_S_PER_PIXEL = 3.5e-6
+#: The mesh competitor's build (scikit-image's marching cubes, Embree) per voxel of the meshed
+#: grid; the reference's (with its Newton polish and cap) per voxel of its fine grid. The mesh's
+#: first pass also builds it once more, untimed, under tracemalloc (the peak memory, which
+#: slows Embree's build 20 times): MESH_FIRST_PASS times a later pass (measured 5.6).
+MESH_S_PER_VOXEL = 0.36e-6
+MESH_FIRST_PASS = 5.0
+REFERENCE_S_PER_VOXEL = 0.36e-6
+FINISH_S_PER_PIXEL = 2.2e-6
 FINISH_S_FIXED = 0.1
 TASK_S_FIXED = 0.1
 #: Tasks of a kind done before the prior is scaled by what they took (the first render of a
@@ -116,7 +123,8 @@ def prior_seconds(kind: str, s_voxels: int, pixels: int, frames: int, *, resampl
     t_voxels = s_voxels * float(factor) ** 3
     first = 1.0 if later_pass else FIRST_PASS
     if mesh:
-        return TASK_S_FIXED + MESH_S_PER_VOXEL * t_voxels + TRACE_S_PER_PIXEL * pixels * frames
+        return TASK_S_FIXED + (1.0 if later_pass else MESH_FIRST_PASS) * (
+            MESH_S_PER_VOXEL * t_voxels + TRACE_S_PER_PIXEL * pixels * frames)
     rate = RESAMPLE_S_PER_VOXEL.get(resample, RESAMPLE_S_DEFAULT)
     return TASK_S_FIXED + first * frames * (FRAME_S_FIXED + rate * t_voxels +
                                             TRACE_S_PER_PIXEL * pixels)
