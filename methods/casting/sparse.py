@@ -43,14 +43,13 @@ import importlib
 import inspect
 import math
 import warnings
-import weakref
-import zlib
 from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
 
 from isobench.methods.parallel import run_rows
+from isobench.methods.per_volume import PerVolume
 from isobench.methods.registry import PluginWarning, ResamplerSpec, TracerSpec, resolve
 
 _WARNED: set = set()
@@ -194,9 +193,6 @@ def _window_z_and_test(z0, z1, lo2, hi2, r, pad, s_shape, iso, weight, active, z
                 active[q, y, x] = act or (near and top >= iso)
 
 
-_ACTIVE: dict = {}
-
-
 def s_intervals(s_bound, values, world_scale=(1.0, 1.0, 1.0), params=None):
     """The resampler's S-side bound (:attr:`methods.registry.ResamplerSpec.s_bound`) of S:
     ``s_bound(values)``, or where its signature names ``world_scale``
@@ -212,30 +208,29 @@ def s_intervals(s_bound, values, world_scale=(1.0, 1.0, 1.0), params=None):
     return fn(values, world_scale=tuple(float(x) for x in world_scale), **dict(params or {}))
 
 
+#: the S side of the last plans (:func:`_active_for`)
+_ACTIVE = PerVolume(entries=8, max_bytes=2**30)
+
+
 def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0, 1.0),
                 params=None):
     """:func:`_active_s_cells` of S's intervals (the resampler's ``s_bound``,
-    :func:`s_intervals`), kept for the last S, isovalue, stencil reach, spacing and
-    parameters: they do not depend on the view, so the frames of an animation share them. S
-    is known again by identity (a live weak reference to the same array) and by a CRC-32 of
-    its bytes (an array changed in place is not the same S)."""
+    :func:`s_intervals`), kept per S, isovalue, stencil reach, spacing and parameters
+    (:class:`methods.per_volume.PerVolume`): they do not depend on the view, so the frames of
+    an animation share them."""
     values = np.ascontiguousarray(values)
     params = dict(params or {})
-    key = (s_bound, pad, r, float(bg), iso, weight, values.shape, values.dtype.str,
-           tuple(float(x) for x in world_scale), tuple(sorted(params.items())),
-           zlib.crc32(values.view(np.uint8).reshape(-1)))
-    kept = _ACTIVE.get("last")
-    if kept is not None and kept[0] == key and kept[1]() is values:
-        return kept[2]
-    s_lo, s_hi = s_intervals(s_bound, values, world_scale, params)
-    # cells outside S hold T vertices of the clamped extension (the edge cells' values) or,
-    # farther out, the background (methods.resamplers.shared): their interval is the union of both
-    active = _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight)
-    try:
-        _ACTIVE["last"] = (key, weakref.ref(values), active)
-    except TypeError:                       # an array type without weak references
-        _ACTIVE.pop("last", None)
-    return active
+    key = (s_bound, pad, r, float(bg), iso, weight, tuple(float(x) for x in world_scale),
+           tuple(sorted(params.items())))
+
+    def compute():
+        s_lo, s_hi = s_intervals(s_bound, values, world_scale, params)
+        # cells outside S hold T vertices of the clamped extension (the edge cells' values)
+        # or, farther out, the background (methods.resamplers.shared): their interval is the
+        # union of both
+        return _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight)
+
+    return _ACTIVE.get(values, key, compute)
 
 
 def forget() -> None:

@@ -16,13 +16,12 @@ from __future__ import annotations
 
 import functools
 import warnings
-import weakref
-import zlib
 
 import numba as nb
 import numpy as np
 
 from isobench.methods.parallel import run_rows
+from isobench.methods.per_volume import PerVolume
 from isobench.methods.resamplers.shared import (
     band_shape,
     cell_and_fraction,
@@ -167,17 +166,17 @@ def _alpha_slab(src, ainv, z_lo, z_hi):
     return (stencils.reshape(-1, 64) @ ainv.T).reshape(stencils.shape)
 
 
-_ALPHA: dict = {}
+#: the kept coefficients (:func:`kept_alpha`): a few S, spacings and R^2 (a study sweeps R^2)
+_ALPHA = PerVolume(entries=4, max_bytes=2**30)
 
 
 def alpha_slabs(src, ws: tuple, r2: float, ainv):
     """``(z_lo, z_hi, alpha)`` per slab of S cells, at most :data:`ALPHA_BYTES` each.
 
-    Where all of S fits in one slab its coefficients are kept for the last S, spacing and R^2
-    (they do not depend on the view: the frames and lazy T's passes share them); S is known
-    again by identity (a live weak reference) and a CRC-32 of its bytes, as the sparse plan
-    knows it (:func:`methods.casting.sparse._active_for`). Larger S: computed slab by slab
-    on every call, so that at most one slab is held."""
+    Where all of S fits in one slab its coefficients are kept per S, spacing and R^2
+    (:func:`kept_alpha`: they do not depend on the view, so the frames and lazy T's passes
+    share them). Larger S: computed slab by slab on every call, so that at most one slab is
+    held."""
     alpha = kept_alpha(src, ws, r2, ainv)
     if alpha is not None:
         yield 0, src.shape[0] - 1, alpha
@@ -194,20 +193,11 @@ def _slab_planes(shape) -> int:
 
 
 def kept_alpha(src, ws: tuple, r2: float, ainv):
-    """The coefficients of all S cells, kept for the last S, spacing and R^2
-    (:func:`alpha_slabs`), or None where they exceed :data:`ALPHA_BYTES`."""
+    """The coefficients of all S cells, kept per S, spacing and R^2
+    (:class:`methods.per_volume.PerVolume`), or None where they exceed :data:`ALPHA_BYTES`."""
     if _slab_planes(src.shape) < src.shape[0] - 1:
         return None
-    key = (ws, r2, src.shape, src.dtype.str, zlib.crc32(src.view(np.uint8).reshape(-1)))
-    kept = _ALPHA.get("last")
-    if kept is not None and kept[0] == key and kept[1]() is src:
-        return kept[2]
-    alpha = _alpha_slab(src, ainv, 0, src.shape[0] - 1)
-    try:
-        _ALPHA["last"] = (key, weakref.ref(src), alpha)
-    except TypeError:                       # an array type without weak references
-        _ALPHA.pop("last", None)
-    return alpha
+    return _ALPHA.get(src, (ws, r2), lambda: _alpha_slab(src, ainv, 0, src.shape[0] - 1))
 
 
 def resample_hardy(values, t_to_s, shape, background=None, dtype=np.float32,

@@ -15,6 +15,7 @@ from isobench.bench.study.spread import bit_identical
 from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
 from isobench.methods import registry, tgrid
 from isobench.methods.casting import sparse
+from isobench.methods.per_volume import PerVolume
 from isobench.methods.registry import PluginWarning, get_resampler, get_tracer
 from isobench.methods.render import render, resample_and_cast
 from isobench.methods.resamplers import hardy
@@ -158,7 +159,7 @@ def test_kept_coefficients_are_a_fresh_computation_and_follow_s(monkeypatch):
     ws = tuple(float(x) for x in vol.world_scale)
     r2 = hardy.default_r2(ws)
     ainv = hardy.hardy_inverse(ws, r2)[0]
-    monkeypatch.setattr(hardy, "_ALPHA", {})
+    monkeypatch.setattr(hardy, "_ALPHA", PerVolume(4, 2**30))
     src = np.ascontiguousarray(vol.values)
     (_, _, kept), = hardy.alpha_slabs(src, ws, r2, ainv)
     # by definition: alpha = A^-1 f of each cell's 64 clamped stencil values
@@ -178,7 +179,7 @@ def test_kept_coefficients_are_a_fresh_computation_and_follow_s(monkeypatch):
                                atol=1e-12)
     monkeypatch.setattr(hardy, "ALPHA_BYTES", whole)
     # S changed in place: the kept coefficients are not reused
-    assert src is vol.values and hardy._ALPHA["last"][1]() is src
+    assert src is vol.values and len(hardy._ALPHA) == 1
     src[:, :, : vol.shape[2] // 2] = vol.value_range[0]
     fresh = hardy._alpha_slab(src, ainv, 0, vol.shape[0] - 1)
     (_, _, again), = hardy.alpha_slabs(src, ws, r2, ainv)

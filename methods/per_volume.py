@@ -1,0 +1,69 @@
+"""What is computed from S alone and no view, kept for the next frames: :class:`PerVolume`.
+
+The S side of the sparse plan (:mod:`methods.casting.sparse`) and Hardy's coefficients
+(:mod:`methods.resamplers.hardy`) depend on S and a few settings but not on the view, so every
+frame of an animation, and every pass over it, can share them. A run renders several methods
+of one volume in turn (the study interleaves its passes, ``bench.study.tasks``), so a few
+entries are kept, not only the last.
+
+S is known again by identity (a live weak reference to the very array) and by a CRC-32 of its
+bytes: an array changed in place is not the same S.
+"""
+
+from __future__ import annotations
+
+import weakref
+import zlib
+from collections import OrderedDict
+
+import numpy as np
+
+
+def _nbytes(result) -> int:
+    if isinstance(result, (tuple, list)):
+        return sum(_nbytes(r) for r in result)
+    return int(getattr(result, "nbytes", 0))
+
+
+class PerVolume:
+    """Results of ``compute()`` per (S, ``key``), the ``entries`` most recently used, within
+    ``max_bytes`` (the newest is kept whatever its size)."""
+
+    def __init__(self, entries: int, max_bytes: int):
+        self.entries, self.max_bytes = int(entries), int(max_bytes)
+        self._items: OrderedDict = OrderedDict()
+
+    def get(self, values: np.ndarray, key, compute):
+        """The kept result for S ``values`` (C-contiguous) and ``key``, or ``compute()``'s,
+        then kept. An array type without weak references is never kept."""
+        full = (key, values.shape, values.dtype.str,
+                zlib.crc32(values.view(np.uint8).reshape(-1)))
+        item = self._items.get(full)
+        if item is not None and item[0]() is values:
+            self._items.move_to_end(full)
+            return item[1]
+        result = compute()
+        try:
+            ref = weakref.ref(values)
+        except TypeError:
+            return result
+        self._items[full] = (ref, result)
+        self._items.move_to_end(full)
+        self._evict()
+        return result
+
+    def _evict(self) -> None:
+        for k in [k for k, (ref, _) in self._items.items() if ref() is None]:
+            del self._items[k]              # that S is gone
+
+        def total():
+            return sum(_nbytes(r) for _, r in self._items.values())
+        while len(self._items) > 1 and (len(self._items) > self.entries
+                                        or total() > self.max_bytes):
+            self._items.popitem(last=False)
+
+    def clear(self) -> None:
+        self._items.clear()
+
+    def __len__(self) -> int:
+        return len(self._items)
