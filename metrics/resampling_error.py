@@ -29,7 +29,7 @@ Definitions. For a render with resampler R at T factor F and tracer P:
     decide the drawn surface), up to ``vertex_samples`` of them (uniform without replacement,
     fixed ``seed``). Why these and not all of T: a sparse T (:mod:`methods.casting.sparse`, the
     default) holds only vertices near the isosurface, and which ones depends on the
-    resampler's bounds (Hardy's T is dense); the cells of the hits are held by every T and are
+    resampler's bounds; the cells of the hits are held by every T and are
     the same kind of set for every method, so the numbers compare.
 
 * errors ``e = g(x) - f(x)``: RMS and max of ``|e|`` per sample set and reference; the
