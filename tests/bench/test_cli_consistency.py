@@ -53,7 +53,9 @@ def test_score_builds_then_reuses_the_reference(tmp_path):
     first = _isobench(*argv, env=_env(tmp_path))
     assert "isobench score: building the reference of sphere (analytic" in first.stderr
     assert "~" in first.stderr.split("building the reference")[1].splitlines()[0]
-    assert "estimated at 1 us per voxel" in first.stderr        # nothing remembered yet
+    from isobench.bench.study.progress import REFERENCE_S_PER_VOXEL
+    # nothing remembered yet: the prior rate
+    assert f"estimated at {REFERENCE_S_PER_VOXEL * 1e6:g} us per voxel" in first.stderr
     assert list((tmp_path / "cache" / "reference").glob("*.npz"))
     second = _isobench(*argv, env=_env(tmp_path))
     assert "building the reference" not in second.stderr
