@@ -209,8 +209,9 @@ def s_intervals(s_bound, values, world_scale=(1.0, 1.0, 1.0), params=None):
     return fn(values, world_scale=tuple(float(x) for x in world_scale), **dict(params or {}))
 
 
-#: the S side of the last plans (:func:`_active_for`)
-_ACTIVE = PerVolume(entries=8, max_bytes=2**30)
+#: the S side of the last plans (:func:`_active_for`): a byte per padded S cell, so many fit
+#: (the default run's three scenes x methods x R^2 sweeps need about 20)
+_ACTIVE = PerVolume(entries=32, max_bytes=2**30)
 
 
 def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0, 1.0),

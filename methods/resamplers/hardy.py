@@ -166,8 +166,9 @@ def _alpha_slab(src, ainv, z_lo, z_hi):
     return (stencils.reshape(-1, 64) @ ainv.T).reshape(stencils.shape)
 
 
-#: the kept coefficients (:func:`kept_alpha`): a few S, spacings and R^2 (a study sweeps R^2)
-_ALPHA = PerVolume(entries=4, max_bytes=2**30)
+#: the kept coefficients (:func:`kept_alpha`): a few S, spacings and R^2 (the default run's
+#: three scenes and R^2 sweeps make 7, 0.9 GB; fewer entries recompute them in every pass)
+_ALPHA = PerVolume(entries=8, max_bytes=3 * 2**30 // 2)
 
 
 def alpha_slabs(src, ws: tuple, r2: float, ainv):
