@@ -197,11 +197,13 @@ def trilinear_points(values: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, n
 
 def catmull_rom_points(values: np.ndarray, idx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Tensor Catmull-Rom interpolant of ``values`` at fractional indices (N, 3): values and
-    gradient d/d index (clamped borders; the kernel of :class:`methods.field.CatmullRomField`)."""
+    gradient d/d index (clamped borders; the kernel of :class:`methods.field.CatmullRomField`).
+    ``values`` may be a strided view (T's (k, j, i) view of its ray-major array): the kernel
+    reads it in place, where a contiguous copy of T took longer than the points."""
     idx = np.ascontiguousarray(np.asarray(idx, np.float64).reshape(-1, 3))
     val = np.empty(len(idx))
     grad = np.empty((len(idx), 3))
-    run_rows(_catmull_rom_points, len(idx), np.ascontiguousarray(values), idx, val, grad)
+    run_rows(_catmull_rom_points, len(idx), np.asarray(values), idx, val, grad)
     return val, grad
 
 

@@ -59,3 +59,4 @@ def test_the_byte_cap_keeps_at_least_the_newest_and_dead_volumes_go():
     c = np.arange(3.0)
     kept.get(c, "k", compute("c"))
     assert calls == ["a", "b", "huge", "c"]
+
