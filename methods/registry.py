@@ -65,6 +65,18 @@ def positive_number(value, name: str) -> float:
     return v
 
 
+def positive_integer(value, name: str) -> int:
+    """``value`` as an int >= 1 (an integral float too; not a bool), or InputError naming
+    ``name``."""
+    try:
+        ok = not isinstance(value, bool) and int(value) == value >= 1
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise InputError(f"{name}: expected a positive integer, got {value!r}")
+    return int(value)
+
+
 def unit_interval(value, name: str) -> float:
     """A :attr:`Param.check`: ``value`` as a float in [0, 1], or InputError naming ``name``."""
     try:

@@ -84,6 +84,7 @@ import numpy as np
 
 from isobench.methods.errors import InputError
 from isobench.methods.hits import HitBuffer
+from isobench.methods.registry import positive_integer
 from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
 from isobench.metrics import DEFAULT_REF_FACTOR, REFERENCE_KINDS  # noqa: F401 - re-exported
@@ -95,16 +96,6 @@ DEFAULT_NEWTON_STEPS = 2
 def fine_shape(volume: Volume, ref_factor: int) -> tuple[int, int, int]:
     """Shape of the fine grid: ``(n - 1) ref_factor + 1`` samples per axis."""
     return tuple((n - 1) * ref_factor + 1 for n in volume.shape)
-
-
-def _check_ref_factor(ref_factor) -> int:
-    try:
-        ok = not isinstance(ref_factor, bool) and int(ref_factor) == ref_factor >= 1
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
-        raise InputError(f"ref_factor: expected a positive integer, got {ref_factor!r}")
-    return int(ref_factor)
 
 
 def sample_field_slab(fld, z_indices: np.ndarray, shape_yx: tuple[int, int],
@@ -177,7 +168,7 @@ class ReferenceMesh:
         """
         from skimage.measure import marching_cubes
 
-        ref_factor = _check_ref_factor(ref_factor)
+        ref_factor = positive_integer(ref_factor, "ref_factor")
         iso = float(iso)
         if not np.isfinite(iso):
             raise InputError(f"iso: expected a finite number, got {iso!r}")
@@ -259,8 +250,8 @@ class ReferenceMesh:
         cap = np.zeros(len(vertices), bool) if cap is None else np.asarray(cap, bool)
         mesh = cls(vertices, np.ascontiguousarray(triangles, np.int32),
                    np.asarray(normals, np.float64), volume, float(iso),
-                   _check_ref_factor(ref_factor), fld, int(newton_steps), cap, float(build_s),
-                   stats=dict(stats or {}))
+                   positive_integer(ref_factor, "ref_factor"), fld, int(newton_steps), cap,
+                   float(build_s), stats=dict(stats or {}))
         mesh._scene = mesh._make_scene()
         return mesh
 
@@ -399,7 +390,7 @@ def reference_field(kind: str, volume: Volume, fld=None, full=None, decimate: in
 def _check_full(volume: Volume, full, decimate) -> np.ndarray:
     if full is None:
         raise InputError("reference 'decimated': expected the full-resolution data")
-    d = _check_ref_factor(decimate)
+    d = positive_integer(decimate, "ref_factor")
     want = fine_shape(volume, d)
     full = np.asarray(full)
     if full.shape != want:
@@ -440,7 +431,7 @@ def reference_for(volume: Volume, iso: float, fld=None, ref_factor: int = DEFAUL
     if kind is None:
         kind = "analytic" if fld is not None else ("decimated" if full is not None
                                                     else "neutral")
-    ref_factor = _check_ref_factor(ref_factor)
+    ref_factor = positive_integer(ref_factor, "ref_factor")
     field = reference_field(kind, volume, fld, full, decimate)
     if kind == "decimated":
         full = _check_full(volume, full, decimate)

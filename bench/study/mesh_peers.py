@@ -26,8 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from isobench.methods.errors import InputError
 from isobench.methods.hits import HitBuffer
+from isobench.methods.registry import positive_integer
 from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
 
@@ -100,7 +100,7 @@ def skimage_mesh(volume: Volume, iso: float, factor: int = 1) -> PlainMesh:
     are meshed as float32 (what ``marching_cubes`` converts them to). ``build_s`` counts the
     upsampling, the meshing and the Embree commit."""
     from skimage.measure import marching_cubes
-    f = _check_factor(factor)
+    f = positive_integer(factor, "factor")
     t0 = time.perf_counter()
     if f == 1:
         values = np.asarray(volume.values, np.float32)
@@ -114,16 +114,6 @@ def skimage_mesh(volume: Volume, iso: float, factor: int = 1) -> PlainMesh:
     label = "skimage marching_cubes + embree" if f == 1 else \
         f"skimage marching_cubes of S upsampled x{f} (Catmull-Rom) + embree"
     return _finish(volume, verts, faces, normals, t0, label)
-
-
-def _check_factor(factor) -> int:
-    try:
-        ok = not isinstance(factor, bool) and int(factor) == factor >= 1
-    except (TypeError, ValueError):
-        ok = False
-    if not ok:
-        raise InputError(f"factor: expected a positive integer, got {factor!r}")
-    return int(factor)
 
 
 def vtk_flying_edges_mesh(volume: Volume, iso: float) -> PlainMesh:
