@@ -392,15 +392,13 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
     else:
         params = _method_params(scene, method)
 
-        def frame(v, size=None):
-            if size is not None:
-                v = View(*scene.rotate, width=size, height=size, zoom=scene.zoom)
+        def frame(v):
             return render(vol, scene.iso, v, method.resample, method.trace, method.factor,
                           scene.solver, scene.skip, scene.precision, material,
                           gradient=method.gradient, keep_t=True, **params)
 
         if _needs_warmup(scene, method):
-            frame(None, WARMUP_SIZE)
+            frame(View(*scene.rotate, width=WARMUP_SIZE, height=WARMUP_SIZE, zoom=scene.zoom))
         peak = 0.0
         if repeat == 0:                 # untimed (module docstring, "Peak memory")
             with _PeakMemory() as pm:
