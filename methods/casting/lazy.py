@@ -19,9 +19,16 @@ nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells
    as soon as the window holds the ray's entry cell;
 4. the columns that hold a pixel without a hit whose window ends before ``cell_stop`` double
    their window, and steps 2-4 repeat for them alone (the other columns get an empty range).
+   A ray without a hit walked every cell of its window (the walk ends only at a hit, the
+   window's end or S's box), so the next pass *resumes* it: its column's cells
+   ``[end_before, end)`` only, its counters added to the earlier passes'. Its cap, if any,
+   lies at its entry cell, which the pass whose window first held it tested (the caster tests
+   a cap only inside the range). Only the pixels still without a hit take the pass's result
+   (another pixel of the same column keeps its hit).
 
-So the image is the dense one bit for bit (tested: :mod:`tests.methods.test_lazy`), and T holds
-only the vertices some ray's walk reads, plus at most as many again from the last doubling.
+So the image is the dense one bit for bit (tested: :mod:`tests.methods.test_lazy`), every
+cell a ray walks is walked and bounded once, and T holds only the vertices some ray's walk
+reads, plus at most as many again from the last doubling.
 
 *Bands.* A page holds 1024 float32 along one row of T, so a row with any vertex costs at
 least a page, and the pages touched grow with T (1.7 GB for Marschner-Lobb 256^3 at 1024^2).
@@ -61,8 +68,9 @@ def pixel_columns(index: np.ndarray, n_vertices: int) -> np.ndarray:
 
 
 class Windows:
-    """Per column of T cells the window ``[start, end)`` of cells computed so far, and per row
-    of T vertices the range ``[vert_start, done)`` of vertices resampled so far."""
+    """Per column of T cells the window ``[start, end)`` of cells computed so far, of which the
+    rays have walked ``[start, walked)`` (module doc, step 4), and per row of T vertices the
+    range ``[vert_start, done)`` of vertices resampled so far."""
 
     def __init__(self, plan: SparsePlan, lo_off: int, n_taps: int, nk: int,
                  seen: np.ndarray, initial: int = INITIAL_WINDOW):
@@ -71,6 +79,7 @@ class Windows:
         self.lo_off, self.n_taps, self.nk = int(lo_off), int(n_taps), int(nk)
         live = seen & (self.stop > self.start)
         self.end = np.where(live, np.minimum(self.start + int(initial), self.stop), self.start)
+        self.walked = self.start
         self.done: np.ndarray | None = None
         self.passes = 0
 
@@ -99,6 +108,7 @@ class Windows:
         ``stop``; returns the columns that grew."""
         grow = columns & (self.end < self.stop)
         length = np.maximum(self.end - self.start, 1)
+        self.walked = np.where(grow, self.end, self.walked)
         self.end = np.where(grow, np.minimum(self.start + 2 * length, self.stop), self.end)
         return grow
 
@@ -123,6 +133,20 @@ def copy_hits(into: HitBuffer, at, new: HitBuffer, take=slice(None)) -> None:
     ``take`` index the image (a bool mask of pixels, or a slice of rows)."""
     for name in HIT_FIELDS:
         getattr(into, name)[at] = getattr(new, name)[take]
+
+
+#: the per-pixel counters of a hit buffer, which a resumed walk adds to
+COUNTERS = ("cells_tested", "cells_skipped")
+
+
+def resume_hits(into: HitBuffer, at: np.ndarray, new: HitBuffer) -> None:
+    """The pixels ``at`` (bool) resumed by ``new`` (module doc, step 4): its hit, and the
+    cells it walked added to the counters of the earlier passes."""
+    for name in HIT_FIELDS:
+        if name in COUNTERS:
+            getattr(into, name)[at] += getattr(new, name)[at]
+        else:
+            getattr(into, name)[at] = getattr(new, name)[at]
 
 
 def bands(nj: int, row_bytes: int, lo_off: int, n_taps: int,
@@ -183,15 +207,17 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
         resample(*windows.new_vertices())
         windows.passes += 1
         cast_here = active[rows, cols] & inside
-        # after the first pass only the image rows and columns with a pixel to cast
-        rays = None if hits is None else (cast_here.any(axis=1), cast_here.any(axis=0))
-        new = cast(windows.start, np.where(active, windows.end, windows.start), rays)
+        # after the first pass only the image rows and columns with a pixel to resume
+        todo = cast_here if hits is None else cast_here & ~hits.mask
+        rays = None if hits is None else (todo.any(axis=1), todo.any(axis=0))
+        new = cast(np.where(active, windows.walked, windows.start),
+                   np.where(active, windows.end, windows.start), rays)
         add_stats(totals, new.stats)
         if hits is None:
             hits = new
         else:
-            copy_hits(hits, cast_here, new, cast_here)
-        pending = cast_here & ~new.mask
+            resume_hits(hits, todo, new)
+        pending = todo & ~new.mask
         columns = np.zeros(active.shape, bool)
         columns[np.broadcast_to(rows, pending.shape)[pending],
                 np.broadcast_to(cols, pending.shape)[pending]] = True
