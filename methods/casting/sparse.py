@@ -217,7 +217,8 @@ _ACTIVE = PerVolume(entries=32, max_bytes=2**30)
 def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0, 1.0),
                 params=None):
     """:func:`_active_s_cells` of S's intervals (the resampler's ``s_bound``,
-    :func:`s_intervals`), kept per S, isovalue, stencil reach, spacing and parameters
+    :func:`s_intervals`) and its blocks (:func:`coarse_active`), kept per S, isovalue, stencil
+    reach, spacing and parameters
     (:class:`methods.per_volume.PerVolume`): they do not depend on the view, so the frames of
     an animation share them."""
     values = np.ascontiguousarray(values)
@@ -230,7 +231,8 @@ def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0,
         # cells outside S hold T vertices of the clamped extension (the edge cells' values)
         # or, farther out, the background (methods.resamplers.shared): their interval is the
         # union of both
-        return _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight)
+        active = _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight)
+        return active, coarse_active(active)
 
     return _ACTIVE.get(values, key, compute)
 
@@ -277,6 +279,31 @@ def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight, chunk=ACTIVE_CHUNK):
     return active
 
 
+#: blocks of 2**BLOCK_SHIFT S cells a side (:func:`coarse_active`): the plan's scan crosses an
+#: inactive block in one step (16 cells: the fastest of 4-64 on Marschner-Lobb 256^3)
+BLOCK_SHIFT = 4
+
+
+@nb.njit(cache=True, nogil=True)
+def _coarse_rows(z0, z1, active, coarse):
+    nz, ny, nx = active.shape
+    for bz in range(z0, z1):
+        for z in range(bz << BLOCK_SHIFT, min((bz + 1) << BLOCK_SHIFT, nz)):
+            for y in range(ny):
+                for x in range(nx):
+                    if active[z, y, x]:
+                        coarse[bz, y >> BLOCK_SHIFT, x >> BLOCK_SHIFT] = True
+
+
+def coarse_active(active: np.ndarray) -> np.ndarray:
+    """Per block of (2**:data:`BLOCK_SHIFT`)^3 cells of the padded grid ``active`` (the last
+    ones along an axis may be partial): whether any of its cells is active."""
+    size = 1 << BLOCK_SHIFT
+    coarse = np.zeros(tuple(-(-n // size) for n in active.shape), np.bool_)
+    run_rows(_coarse_rows, coarse.shape[0], active, coarse)
+    return coarse
+
+
 @nb.njit(cache=True)
 def _active_cell(active, r, a, k, j, i):
     # whether T cell (k, j, i) may hold the surface: its centre's S cell is active
@@ -290,6 +317,23 @@ def _active_cell(active, r, a, k, j, i):
             or cx >= active.shape[2]:
         return False
     return active[cz, cy, cx]
+
+
+#: k steps left between a centre and its block's faces when the scan skips the block (the
+#: centres' float64 rounding is ~1e-13 of a step)
+SKIP_MARGIN = 1e-3
+
+
+@nb.njit(cache=True, inline="always")
+def _block_steps(p, d, c, r):
+    # how many steps of d (the scan's direction) from p, whose padded cell index is c, stay in
+    # c's block (the centres' [lo, lo + size) along this axis), as a real number
+    lo = ((c >> BLOCK_SHIFT) << BLOCK_SHIFT) - r
+    if d > 0.0:
+        return (lo + (1 << BLOCK_SHIFT) - p) / d
+    if d < 0.0:
+        return (p - lo) / -d
+    return 1e18
 
 
 def _k_windows(shape, r, a, nk, nj, ni):
@@ -318,27 +362,54 @@ def _k_windows(shape, r, a, nk, nj, ni):
 
 
 @nb.njit(cache=True, nogil=True)
-def _cell_ranges(j0, j1, active, r, a, window0, window1, start, stop):
+def _first_active(active, coarse, r, a, j, i, k_from, k_to, step):
+    # the first k from k_from toward k_to (exclusive; step +1 or -1) that _active_cell takes,
+    # or -1; an inactive block of ``coarse`` is crossed in one step, less SKIP_MARGIN (the
+    # centres are computed as _active_cell computes them)
+    nz, ny, nx = active.shape
+    zj = a[0, 1] * (j + 0.5)
+    yj = a[1, 1] * (j + 0.5)
+    xj = a[2, 1] * (j + 0.5)
+    zi = a[0, 2] * (i + 0.5)
+    yi = a[1, 2] * (i + 0.5)
+    xi = a[2, 2] * (i + 0.5)
+    dz = step * a[0, 0]
+    dy = step * a[1, 0]
+    dx = step * a[2, 0]
+    k = k_from
+    while (k < k_to) if step > 0 else (k > k_to):
+        z = a[0, 0] * (k + 0.5) + zj + zi + a[0, 3]
+        y = a[1, 0] * (k + 0.5) + yj + yi + a[1, 3]
+        x = a[2, 0] * (k + 0.5) + xj + xi + a[2, 3]
+        cz = int(np.floor(z)) + r
+        cy = int(np.floor(y)) + r
+        cx = int(np.floor(x)) + r
+        if cz < 0 or cy < 0 or cx < 0 or cz >= nz or cy >= ny or cx >= nx:
+            k += step
+        elif coarse[cz >> BLOCK_SHIFT, cy >> BLOCK_SHIFT, cx >> BLOCK_SHIFT]:
+            if active[cz, cy, cx]:
+                return k
+            k += step
+        else:
+            m = min(_block_steps(z, dz, cz, r), _block_steps(y, dy, cy, r),
+                    _block_steps(x, dx, cx, r))
+            k += step * (1 + max(int(m - SKIP_MARGIN), 0))
+    return -1
+
+
+@nb.njit(cache=True, nogil=True)
+def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, start, stop):
+    # per row the first and the last cell of its window that _active_cell takes
     for j in range(j0, j1):
         for i in range(start.shape[1]):
-            k0 = window0[j, i]
-            k1 = window1[j, i]
-            first = -1
-            for k in range(k0, k1):
-                if _active_cell(active, r, a, k, j, i):
-                    first = k
-                    break
+            first = _first_active(active, coarse, r, a, j, i, window0[j, i], window1[j, i], 1)
             if first < 0:
                 start[j, i] = 0
                 stop[j, i] = 0
                 continue
-            last = first
-            for k in range(k1 - 1, first, -1):
-                if _active_cell(active, r, a, k, j, i):
-                    last = k
-                    break
+            last = _first_active(active, coarse, r, a, j, i, window1[j, i] - 1, first, -1)
             start[j, i] = first
-            stop[j, i] = last + 1
+            stop[j, i] = max(last, first) + 1
 
 
 @nb.njit(cache=True, nogil=True)
@@ -378,10 +449,10 @@ def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: f
     tracer = importlib.import_module(tracer_spec.module)
     r = _radius(tracer, grid)
     resolved = resampler.resolve_params(dict(params or {}), volume.world_scale)
-    active = _active_for(volume.values, resampler.s_bound, r + 1, r, np.float32(background),
-                         float(iso), float(tracer_spec.overshoot), volume.world_scale,
-                         resolved)
-    return _plan_of(active, r, grid, tracer_spec.module)
+    active, coarse = _active_for(volume.values, resampler.s_bound, r + 1, r,
+                                 np.float32(background), float(iso),
+                                 float(tracer_spec.overshoot), volume.world_scale, resolved)
+    return _plan_of(active, coarse, r, grid, tracer_spec.module)
 
 
 def box_plan(volume, grid, tracer_spec: TracerSpec) -> SparsePlan:
@@ -391,18 +462,20 @@ def box_plan(volume, grid, tracer_spec: TracerSpec) -> SparsePlan:
     tracer = importlib.import_module(tracer_spec.module)
     r = _radius(tracer, grid)
     active = np.ones(tuple(n - 1 + 2 * (r + 1) for n in volume.shape), np.bool_)
-    return _plan_of(active, r, grid, tracer_spec.module, bounded=False)
+    return _plan_of(active, coarse_active(active), r, grid, tracer_spec.module, bounded=False)
 
 
-def _plan_of(active, r, grid, tracer_module: str, bounded: bool = True) -> SparsePlan:
-    """The plan's ranges from the padded grid ``active`` of S cells (pad ``r + 1``)."""
+def _plan_of(active, coarse, r, grid, tracer_module: str, bounded: bool = True) -> SparsePlan:
+    """The plan's ranges from the padded grid ``active`` of S cells (pad ``r + 1``) and its
+    blocks ``coarse`` (:func:`coarse_active`)."""
     tracer = importlib.import_module(tracer_module)
     pad = r + 1
     nk, nj, ni = grid.shape
     cstart = np.empty((nj - 1, ni - 1), np.int64)
     cstop = np.empty_like(cstart)
     window0, window1 = _k_windows(active.shape, pad, grid.t_to_s, nk, nj, ni)
-    run_rows(_cell_ranges, nj - 1, active, pad, grid.t_to_s, window0, window1, cstart, cstop)
+    run_rows(_cell_ranges, nj - 1, active, coarse, pad, grid.t_to_s, window0, window1, cstart,
+             cstop)
     # a range that reaches within N_TAPS cells of T's ends is extended to the end, so that the
     # caster's background cells (methods.casting.caster) read only computed cell intervals
     near = tracer.N_TAPS

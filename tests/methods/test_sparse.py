@@ -70,3 +70,47 @@ def test_hardy_sparse_is_dense_bit_for_bit(r2):
     assert sparse.resampled.plan is not None and sparse.hits.stats["sparse"] == "on"
     assert sparse.resampled.plan.vertices < 0.5 * np.prod(sparse.grid.shape)
     assert bit_identical(dense.hits, dense.rgb, sparse.hits, sparse.rgb)
+
+
+def _first_last_by_numpy(active, pad, a, shape):
+    # per row (j, i) of T cells the first and last k whose centre's padded S cell is active
+    # (the plan's definition, methods.casting.sparse._active_cell), by brute force
+    nk, nj, ni = shape
+    k, j, i = np.meshgrid(np.arange(nk - 1) + 0.5, np.arange(nj - 1) + 0.5,
+                          np.arange(ni - 1) + 0.5, indexing="ij")
+    c = [np.floor(a[ax, 0] * k + a[ax, 1] * j + a[ax, 2] * i + a[ax, 3]).astype(np.int64) + pad
+         for ax in range(3)]
+    inside = np.all([(c[ax] >= 0) & (c[ax] < active.shape[ax]) for ax in range(3)], axis=0)
+    hit = np.zeros(inside.shape, bool)
+    hit[inside] = active[c[0][inside], c[1][inside], c[2][inside]]
+    any_ = hit.any(axis=0)
+    first = np.where(any_, hit.argmax(axis=0), 0)
+    last = np.where(any_, nk - 2 - hit[::-1].argmax(axis=0) + 1, 0)
+    return first, last
+
+
+@pytest.mark.parametrize("view", [View(23, 41, 7, 8, 8), View(0, 0, 0, 8, 8),
+                                  View(90, 0, 0, 8, 8), View(-120, 75, 200, 8, 8)],
+                         ids=["oblique", "axis", "yaw90", "wide"])
+@pytest.mark.parametrize("density", [0.0002, 0.002, 0.3])
+def test_the_block_skipping_scan_finds_the_definitions_first_and_last_cells(view, density):
+    # small blobs of active cells in a large inactive grid, so whole blocks are crossed in one
+    # step; the scan's ranges are the brute-force first and last active cells
+    from isobench.methods.tgrid import make_tgrid
+    from isobench.methods.volume import make_volume
+    rng = np.random.default_rng(7)
+    vol = make_volume(np.zeros((41, 37, 45), np.float32))
+    grid = make_tgrid(vol, view, 1.5)
+    pad = 3
+    active = rng.random(tuple(n - 1 + 2 * pad for n in vol.shape)) < density
+    coarse = sparse_module.coarse_active(active)
+    nk, nj, ni = grid.shape
+    w0, w1 = sparse_module._k_windows(active.shape, pad, grid.t_to_s, nk, nj, ni)
+    start = np.empty((nj - 1, ni - 1), np.int64)
+    stop = np.empty_like(start)
+    sparse_module._cell_ranges(0, nj - 1, active, coarse, pad, grid.t_to_s, w0, w1, start, stop)
+    first, last = _first_last_by_numpy(active, pad, grid.t_to_s, grid.shape)
+    assert 0 < (last > first).sum()
+    assert (~coarse).any() == (density < 0.01)       # blocks to skip; none at 0.3
+    np.testing.assert_array_equal(start, first)
+    np.testing.assert_array_equal(stop, last)
