@@ -28,18 +28,6 @@ from isobench.methods.resamplers.shared import clampi
 SIXTH = 1.0 / 6.0
 
 
-@nb.njit(cache=True)
-def _cell_row(e, i, im, ip, lo, hi):
-    """Fold the i-direction Bernstein coefficients of cell i of row e into [lo, hi]."""
-    e0 = e[im]
-    e1 = e[i]
-    e2 = e[i + 1]
-    e3 = e[ip]
-    b1 = e1 + (e2 - e0) * SIXTH
-    b2 = e2 - (e3 - e1) * SIXTH
-    return (min(lo, min(min(e1, e2), min(b1, b2))), max(hi, max(max(e1, e2), max(b1, b2))))
-
-
 @nb.njit(cache=True, nogil=True)
 def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
     # Axes here are t's own (a, b, c), c fastest. For each row (a, b) of cells, e[m]
@@ -53,6 +41,8 @@ def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
         e = np.empty((16, nc))
         mn = np.empty(nc)
         mx = np.empty(nc)
+        mn2 = np.empty(nc)
+        mx2 = np.empty(nc)
         for b in range(nb_ - 1):
             c0 = start[a, b]
             c1 = stop[a, b]
@@ -83,15 +73,42 @@ def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
                 mn[x] = np.inf
                 mx[x] = -np.inf
             # interior cells need local vertices x-1 .. x+2; the window's ends are T's ends or
-            # hold the needed neighbours, so clamping to the window is clamping to T
+            # hold the needed neighbours, so clamping to the window is clamping to T. The
+            # interior's fold writes other arrays than it reads (LLVM vectorises that, not an
+            # update in place), alternating between two pairs; after 16 folds, mn / mx
             for m in range(16):
                 em = e[m]
+                if m % 2 == 0:
+                    s_mn, s_mx, d_mn, d_mx = mn, mx, mn2, mx2
+                else:
+                    s_mn, s_mx, d_mn, d_mx = mn2, mx2, mn, mx
                 for x in range(1, n - 2):
-                    mn[x], mx[x] = _cell_row(em, x, x - 1, x + 2, mn[x], mx[x])
-                mn[0], mx[0] = _cell_row(em, 0, 0, min(2, n - 1), mn[0], mx[0])
-                if n > 2:
-                    mn[n - 2], mx[n - 2] = _cell_row(em, n - 2, n - 3, n - 1, mn[n - 2],
-                                                     mx[n - 2])
+                    e0 = em[x - 1]
+                    e1 = em[x]
+                    e2 = em[x + 1]
+                    e3 = em[x + 2]
+                    b1 = e1 + (e2 - e0) * SIXTH
+                    b2 = e2 - (e3 - e1) * SIXTH
+                    lo_x = min(min(e1, e2), min(b1, b2))
+                    hi_x = max(max(e1, e2), max(b1, b2))
+                    a_x = s_mn[x]
+                    d_mn[x] = a_x if a_x < lo_x else lo_x
+                    a_x = s_mx[x]
+                    d_mx[x] = a_x if a_x > hi_x else hi_x
+                for end in range(2 if n > 2 else 1):
+                    x = 0 if end == 0 else n - 2
+                    e0 = em[max(x - 1, 0)]
+                    e1 = em[x]
+                    e2 = em[x + 1]
+                    e3 = em[min(x + 2, n - 1)]
+                    b1 = e1 + (e2 - e0) * SIXTH
+                    b2 = e2 - (e3 - e1) * SIXTH
+                    lo_x = min(min(e1, e2), min(b1, b2))
+                    hi_x = max(max(e1, e2), max(b1, b2))
+                    a_x = s_mn[x]
+                    d_mn[x] = a_x if a_x < lo_x else lo_x
+                    a_x = s_mx[x]
+                    d_mx[x] = a_x if a_x > hi_x else hi_x
             o = v0 - base[a, b]
             for x in range(x0, x1):
                 lo[a, b, o + x], hi[a, b, o + x] = widen(mn[x], mx[x])

@@ -36,13 +36,35 @@ def test_tricubic_bounds_equal_bernstein_extremes():
     rng = np.random.default_rng(3)
     t = rng.standard_normal((6, 5, 7)).astype(np.float32)
     lo, hi = cubic_bounds(t)
-    for k, j, i in [(0, 0, 0), (2, 1, 3), (4, 3, 5)]:
+    for k, j, i in np.ndindex(*(n - 1 for n in t.shape)):
         idx = [np.clip(np.arange(c - 1, c + 3), 0, m - 1) for c, m in zip((k, j, i), t.shape)]
         b = np.einsum("ap,bq,cr,pqr->abc", BB_FROM_VALUES, BB_FROM_VALUES, BB_FROM_VALUES,
                       t[np.ix_(*idx)].astype(float))
         tol = 2e-6 * np.abs(b).max()
         assert b.min() - tol <= lo[k, j, i] <= b.min()
         assert b.max() <= hi[k, j, i] <= b.max() + tol
+
+
+@settings(max_examples=40, deadline=None)
+@given(shape=st.tuples(st.integers(2, 5), st.integers(2, 5), st.integers(2, 40)),
+       seed=st.integers(0, 2**31 - 1))
+def test_tricubic_bounds_of_windows_are_the_whole_rows_bounds(shape, seed):
+    # each row's cells [start, stop) alone (windows of one cell to the whole row, at T's ends
+    # and inside) get the bounds those cells get when every cell is computed
+    rng = np.random.default_rng(seed)
+    t = rng.standard_normal(shape).astype(np.float32)
+    whole_lo, whole_hi = cubic_bounds(t)
+    cells = shape[2] - 1
+    start = rng.integers(0, cells, (shape[0] - 1, shape[1] - 1))
+    stop = np.minimum(start + rng.integers(1, cells + 1, start.shape), cells)
+    lo = np.full(whole_lo.shape, np.nan, np.float32)
+    hi = lo.copy()
+    cubic_bounds(t, start, stop, lo, hi)
+    inside = np.arange(cells) >= start[..., None]
+    inside &= np.arange(cells) < stop[..., None]
+    np.testing.assert_array_equal(lo[inside], whole_lo[inside])
+    np.testing.assert_array_equal(hi[inside], whole_hi[inside])
+    assert np.isnan(lo[~inside]).all()
 
 
 def test_trilinear_bounds_are_corner_extremes():
