@@ -293,6 +293,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
                       precision: str = "float32", solver: str = "robust",
                       gradient: str = "analytic", background: float | None = None,
                       initial_window: int = lazy.INITIAL_WINDOW, keep_t: bool = False,
+                      growth: int = lazy.GROWTH,
                       **params) -> tuple[Resampled, HitBuffer]:
     """Lazy T: resample and cast window by window, front to back, only the cells the rays
     reach up to their first hit (:mod:`methods.casting.lazy`); the hit buffer is
@@ -306,7 +307,10 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     (T is never whole). ``keep_t``: one band, all of T, kept in ``Resampled.values`` (for a
     measure of T after the render: the resampling error). ``hits.stats`` adds
     ``lazy_passes`` (summed over the bands), ``cells_windowed``, ``vertices_resampled`` and
-    ``bands``; ``Resampled.seconds`` is the plan and every pass's resampling."""
+    ``bands``; ``Resampled.seconds`` is the plan and every pass's resampling.
+    ``initial_window``, ``growth``: a column's first window and how many times longer each
+    next one is (:data:`methods.casting.lazy.INITIAL_WINDOW`, :data:`~methods.casting.lazy.
+    GROWTH`; the image does not depend on them)."""
     t0 = time.perf_counter()
     job = _ResampleJob.of(volume, view, method, factor, precision, background, (iso, tracer),
                           params, lazy=True, banded=not keep_t)
@@ -358,7 +362,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
             seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
             seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
             windows = lazy.Windows(plan.rows(v0, v1), module.LO, module.N_TAPS, nk, seen,
-                                   initial_window)
+                                   initial_window, growth)
             band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),
                                      cast_window(v0, v1, rows))
             lazy.copy_hits(hits, rows, band)

@@ -17,8 +17,8 @@ nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells
    the same cells in the same order, with the same T values, up to the window's end, and the
    first root there is the first root of the ray. Caps (the solid closed at S's faces) are found
    as soon as the window holds the ray's entry cell;
-4. the columns that hold a pixel without a hit whose window ends before ``cell_stop`` double
-   their window, and steps 2-4 repeat for them alone (the other columns get an empty range).
+4. the columns that hold a pixel without a hit whose window ends before ``cell_stop`` grow
+   their window :data:`GROWTH` times, and steps 2-4 repeat for them alone (the other columns get an empty range).
    A ray without a hit walked every cell of its window (the walk ends only at a hit, the
    window's end or S's box), so the next pass *resumes* it: its column's cells
    ``[end_before, end)`` only, its counters added to the earlier passes'. Its cap, if any,
@@ -28,7 +28,7 @@ nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells
 
 So the image is the dense one bit for bit (tested: :mod:`tests.methods.test_lazy`), every
 cell a ray walks is walked and bounded once, and T holds only the vertices some ray's walk
-reads, plus at most as many again from the last doubling.
+reads, plus at most GROWTH - 1 times as many again from the last growth.
 
 *Bands.* A page holds 1024 float32 along one row of T, so a row with any vertex costs at
 least a page, and the pages touched grow with T (1.7 GB for Marschner-Lobb 256^3 at 1024^2).
@@ -53,8 +53,13 @@ from isobench.methods.casting.sparse import SparsePlan, _vertex_ranges
 from isobench.methods.hits import HitBuffer
 from isobench.methods.parallel import run_rows
 
-#: cells in a column's first window; later windows double
+#: cells in a column's first window
 INITIAL_WINDOW = 32
+#: how many times longer a column's next window is: a pass costs ~10 ms of whole-image work at
+#: 1024^2 whatever it casts, and the vertices of longer windows add little (Marschner-Lobb
+#: 256^3 at 1024^2, catmull-rom/tricubic: 17.8 M vertices in 9 passes doubling, 18.3 M in 5
+#: growing 8 times; 0.87 -> 0.72 s a frame)
+GROWTH = 8
 
 
 def pixel_columns(index: np.ndarray, n_vertices: int) -> np.ndarray:
@@ -73,13 +78,14 @@ class Windows:
     range ``[vert_start, done)`` of vertices resampled so far."""
 
     def __init__(self, plan: SparsePlan, lo_off: int, n_taps: int, nk: int,
-                 seen: np.ndarray, initial: int = INITIAL_WINDOW):
+                 seen: np.ndarray, initial: int = INITIAL_WINDOW, growth: int = GROWTH):
         self.start = plan.cell_start
         self.stop = plan.cell_stop
         self.lo_off, self.n_taps, self.nk = int(lo_off), int(n_taps), int(nk)
         live = seen & (self.stop > self.start)
         self.end = np.where(live, np.minimum(self.start + int(initial), self.stop), self.start)
         self.walked = self.start
+        self.growth = max(int(growth), 2)
         self.done: np.ndarray | None = None
         self.passes = 0
 
@@ -104,12 +110,13 @@ class Windows:
         return lo, vstop
 
     def grow(self, columns: np.ndarray) -> np.ndarray:
-        """Double the windows of ``columns`` (bool, cell-column shape) that end before
+        """Grow the windows of ``columns`` (bool, cell-column shape) that end before
         ``stop``; returns the columns that grew."""
         grow = columns & (self.end < self.stop)
         length = np.maximum(self.end - self.start, 1)
         self.walked = np.where(grow, self.end, self.walked)
-        self.end = np.where(grow, np.minimum(self.start + 2 * length, self.stop), self.end)
+        self.end = np.where(grow, np.minimum(self.start + self.growth * length, self.stop),
+                            self.end)
         return grow
 
     @property

@@ -46,13 +46,15 @@ def test_lazy_is_dense_bit_for_bit_on_the_stress_scenes(scene, resampler, tracer
     assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
 
 
-@pytest.mark.parametrize("initial", [1, 3])
-def test_many_small_windows_give_the_same_image(initial):
-    # windows of 1 and 3 cells: every ray's walk spans several passes
+@pytest.mark.parametrize("initial,growth", [(1, 2), (3, 2), (1, 8), (3, 3)])
+def test_many_small_windows_give_the_same_image(initial, growth):
+    # windows of 1 and 3 cells, growing 2, 3 or 8 times: every ray's walk spans several
+    # passes, each resuming where the last ended
     ph = get_phantom("marschner-lobb")
     vol, view = ph.volume(), View(23, 41, 7, 64, 64)
     dense = render(vol, ph.default_iso, view, sparse=False)
-    res, hits = resample_and_cast(vol, view, ph.default_iso, initial_window=initial)
+    res, hits = resample_and_cast(vol, view, ph.default_iso, initial_window=initial,
+                                  growth=growth)
     assert hits.stats["lazy_passes"] >= 4
     assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
 
