@@ -100,10 +100,8 @@ class _ResampleJob:
     background: float
     plan: SparsePlan | None
     note: str | None
-
-    @property
-    def value_range(self) -> tuple[float, float]:
-        return tuple(map(float, self.volume.value_range))
+    #: S's (min, max), read once (a pass over S)
+    value_range: tuple[float, float]
 
     @classmethod
     def of(cls, volume, view, method, factor, precision, background, sparse_for, params,
@@ -126,14 +124,16 @@ class _ResampleJob:
         planned = sparse_for is not None and (note is None or box)
         grid = make_tgrid(volume, view, factor, itemsize=np.dtype(dtype).itemsize,
                           banded=banded and lazy and spec.bands and planned)
-        background = volume.value_range[0] if background is None else float(background)
+        value_range = tuple(map(float, volume.value_range))
+        background = value_range[0] if background is None else float(background)
         sparse_plan = None
         if box:
             sparse_plan = sparse.box_plan(volume, grid, tracer)
         elif planned:
             sparse_plan = sparse.plan(volume, grid, spec, tracer, float(sparse_for[0]),
                                       background, params)
-        return cls(volume, spec, params, dtype, grid, background, sparse_plan, note)
+        return cls(volume, spec, params, dtype, grid, background, sparse_plan, note,
+                   value_range)
 
     def run(self, ranges=None, into: np.ndarray | None = None,
             rows: tuple[int, int] | None = None) -> np.ndarray:
