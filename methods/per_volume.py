@@ -7,7 +7,9 @@ of one volume in turn (the study interleaves its passes, ``bench.study.tasks``),
 entries are kept, not only the last.
 
 S is known again by identity (a live weak reference to the very array) and by a CRC-32 of its
-bytes: an array changed in place is not the same S.
+bytes: an array changed in place is not the same S. Within one frame
+(:func:`methods.workspace.frame`, in which S must not change) the CRC is computed once, however
+many kept results the frame looks up.
 """
 
 from __future__ import annotations
@@ -17,6 +19,19 @@ import zlib
 from collections import OrderedDict
 
 import numpy as np
+
+from isobench.methods import workspace
+
+
+#: every PerVolume made (:func:`forget`)
+_ALL: weakref.WeakSet = weakref.WeakSet()
+
+
+def forget() -> None:
+    """Drop everything every :class:`PerVolume` keeps: the next frame starts afresh, as a first
+    frame does."""
+    for kept in list(_ALL):
+        kept.clear()
 
 
 def _nbytes(result) -> int:
@@ -32,12 +47,14 @@ class PerVolume:
     def __init__(self, entries: int, max_bytes: int):
         self.entries, self.max_bytes = int(entries), int(max_bytes)
         self._items: OrderedDict = OrderedDict()
+        _ALL.add(self)
 
     def get(self, values: np.ndarray, key, compute):
         """The kept result for S ``values`` (C-contiguous) and ``key``, or ``compute()``'s,
         then kept. An array type without weak references is never kept."""
-        full = (key, values.shape, values.dtype.str,
-                zlib.crc32(values.view(np.uint8).reshape(-1)))
+        crc = workspace.memo("crc32", values,
+                             lambda: zlib.crc32(values.view(np.uint8).reshape(-1)))
+        full = (key, values.shape, values.dtype.str, crc)
         item = self._items.get(full)
         if item is not None and item[0]() is values:
             self._items.move_to_end(full)
@@ -67,3 +84,14 @@ class PerVolume:
 
     def __len__(self) -> int:
         return len(self._items)
+
+
+#: S as a resampler reads it (padded by edge samples, or prefiltered into spline coefficients):
+#: made once per S and kept for the next frames (:func:`derived`)
+_DERIVED = PerVolume(entries=6, max_bytes=2**31)
+
+
+def derived(name: str, values: np.ndarray, make):
+    """``make()`` of S ``values`` (C-contiguous) for ``name`` (e.g. "catmull-rom padded"),
+    kept per S (:class:`PerVolume`)."""
+    return _DERIVED.get(values, name, make)

@@ -311,6 +311,14 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     ``initial_window``, ``growth``: a column's first window and how many times longer each
     next one is (:data:`methods.casting.lazy.INITIAL_WINDOW`, :data:`~methods.casting.lazy.
     GROWTH`; the image does not depend on them)."""
+    with workspace.frame():             # what the frame derives from S, read once
+        return _resample_and_cast(volume, view, iso, method, tracer, factor, precision, solver,
+                                  gradient, background, initial_window, keep_t, growth,
+                                  **params)
+
+
+def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, solver, gradient,
+                       background, initial_window, keep_t, growth, **params):
     t0 = time.perf_counter()
     job = _ResampleJob.of(volume, view, method, factor, precision, background, (iso, tracer),
                           params, lazy=True, banded=not keep_t)
@@ -352,21 +360,20 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     hits.cells_tested = np.zeros(hits.shape, np.int32)
     hits.cells_skipped = np.zeros(hits.shape, np.int32)
     totals: dict = {}
-    with workspace.frame():             # every pass pads / prefilters S once
-        for c0, c1, v0, v1 in bands:
-            rows = lazy.band_rows(pj, c0, c1)
-            if rows is None:
-                continue
-            if len(bands) > 1:
-                res.values = None       # the band's rows go into the same buffer
-            seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
-            seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
-            windows = lazy.Windows(plan.rows(v0, v1), module.LO, module.N_TAPS, nk, seen,
-                                   initial_window, growth)
-            band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),
-                                     cast_window(v0, v1, rows))
-            lazy.copy_hits(hits, rows, band)
-            lazy.add_stats(totals, band.stats)
+    for c0, c1, v0, v1 in bands:
+        rows = lazy.band_rows(pj, c0, c1)
+        if rows is None:
+            continue
+        if len(bands) > 1:
+            res.values = None       # the band's rows go into the same buffer
+        seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
+        seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
+        windows = lazy.Windows(plan.rows(v0, v1), module.LO, module.N_TAPS, nk, seen,
+                               initial_window, growth)
+        band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),
+                                 cast_window(v0, v1, rows))
+        lazy.copy_hits(hits, rows, band)
+        lazy.add_stats(totals, band.stats)
     hits.stats = lazy.final_stats(totals, hits, len(bands))
     hits.stats["plan_vertices"] = plan.vertices
     if len(bands) > 1:

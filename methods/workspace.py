@@ -90,14 +90,16 @@ def reuse(name: str, array: np.ndarray):
 @contextmanager
 def frame():
     """Within the block (in the calling thread), :func:`memo` keeps what it makes: one frame
-    that resamples S in several passes (lazy T) pads or prefilters S once. S must not change
-    within the block."""
-    before = getattr(_PINNED, "memo", None)
+    that resamples S in several passes (lazy T) reads what it derives from S once. S must not
+    change within the block. A block inside another shares the outer one's memo."""
+    if getattr(_PINNED, "memo", None) is not None:
+        yield
+        return
     _PINNED.memo = {}
     try:
         yield
     finally:
-        _PINNED.memo = before
+        _PINNED.memo = None
 
 
 def memo(name: str, source: np.ndarray, make):

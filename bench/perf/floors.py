@@ -8,7 +8,7 @@ before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
 
 * *first frame*, n^3 at size^2 (default 256^3, 1024^2), in a process whose kernels are
   loaded (a small warm-up render) but with nothing kept from an earlier frame
-  (:func:`methods.workspace.release` and :func:`methods.casting.sparse.forget` before each
+  (:func:`methods.workspace.release` and :func:`methods.per_volume.forget` before each
   run): catmull-rom/tricubic and trilinear/trilinear against the plain mesh pipeline
   (:func:`bench.study.mesh_peers.skimage_mesh`: marching cubes with its own normals, Embree
   build, one trace). Floors: <= 1/3 and <= 1/5 of the mesh's time;
@@ -34,8 +34,7 @@ import time
 from isobench.bench.perf.suite import exponent_tables, ml_volume
 from isobench.bench.perf.timing import environment, print_table, write_json
 from isobench.bench.study.spread import spread
-from isobench.methods import workspace
-from isobench.methods.casting import sparse
+from isobench.methods import per_volume, workspace
 from isobench.methods.render import render
 from isobench.methods.view import View
 
@@ -76,7 +75,7 @@ def first_frames(vol, iso, view, repeats: int) -> list[dict]:
 
         def frame(rs=rs, tr=tr):
             workspace.release()
-            sparse.forget()
+            per_volume.forget()
             out = render(vol, iso, view, rs, tr)
             return out.timings, out.hits.stats
         before = load()

@@ -26,7 +26,7 @@ import numba as nb
 import numpy as np
 from scipy import ndimage
 
-from isobench.methods import workspace
+from isobench.methods import per_volume
 from isobench.methods.resamplers.separable import (
     SeparableField,
     outward_float32,
@@ -82,7 +82,7 @@ def resample_bspline3(values, t_to_s, shape, background=None, dtype=np.float32,
     """
     src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    coeffs = workspace.memo("bspline coefficients", src, lambda: coefficients(src))
+    coeffs = per_volume.derived("bspline coefficients", src, lambda: coefficients(src))
     resample_separable(_rows, coeffs, a, bg, out, kstart, kstop, row0)
     return logical(out)
 

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from isobench.methods import workspace
+from isobench.methods import per_volume
 from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import (
     band_shape,
@@ -33,7 +33,7 @@ def resample_catmull_rom(values, t_to_s, shape, background=None, dtype=np.float3
     """
     src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    padded = workspace.memo("catmull-rom padded", src, lambda: np.pad(src, 1, mode="edge"))
+    padded = per_volume.derived("catmull-rom padded", src, lambda: np.pad(src, 1, mode="edge"))
     run_rows(resample_rows, out.shape[0], padded, 1, True, a, bg,
              clamp_reach(a), kstart, kstop, out, row0)
     return logical(out)

@@ -27,7 +27,7 @@ import math
 import numba as nb
 import numpy as np
 
-from isobench.methods import workspace
+from isobench.methods import per_volume
 from isobench.methods.resamplers.separable import (
     SeparableField,
     outward_float32,
@@ -130,7 +130,7 @@ def resample_lanczos3(values, t_to_s, shape, background=None, dtype=np.float32,
     """
     src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    padded = workspace.memo("lanczos padded", src, lambda: np.pad(src, -LO, mode="edge"))
+    padded = per_volume.derived("lanczos padded", src, lambda: np.pad(src, -LO, mode="edge"))
     resample_separable(_rows, padded, a, bg, out, kstart, kstop, row0)
     return logical(out)
 
