@@ -60,3 +60,40 @@ def test_the_byte_cap_keeps_at_least_the_newest_and_dead_volumes_go():
     kept.get(c, "k", compute("c"))
     assert calls == ["a", "b", "huge", "c"]
 
+
+
+def test_derived_is_made_once_per_s_and_again_for_a_changed_s():
+    from isobench.methods import per_volume
+    s = np.arange(60, dtype=np.float32).reshape(3, 4, 5)
+    made = []
+
+    def make():
+        made.append(1)
+        return np.pad(s, 1, mode="edge")
+    first = per_volume.derived("test padded", s, make)
+    assert per_volume.derived("test padded", s, make) is first and len(made) == 1
+    s[1, 2, 3] += 1.0                          # the same array, changed: another S
+    again = per_volume.derived("test padded", s, make)
+    assert len(made) == 2 and again[2, 3, 4] == s[1, 2, 3]
+    per_volume.forget()
+    per_volume.derived("test padded", s, make)
+    assert len(made) == 3
+
+
+def test_a_frame_reads_the_crc_once_and_a_nested_frame_shares_it(monkeypatch):
+    import zlib
+
+    from isobench.methods import per_volume, workspace
+    calls = []
+    real = zlib.crc32
+    monkeypatch.setattr(per_volume.zlib, "crc32", lambda b: calls.append(1) or real(b))
+    kept = PerVolume(entries=4, max_bytes=10**6)
+    s = np.ones((4, 4, 4), np.float32)
+    with workspace.frame():
+        kept.get(s, "a", lambda: 1)
+        with workspace.frame():
+            kept.get(s, "b", lambda: 2)
+        kept.get(s, "a", lambda: 3)
+    assert len(calls) == 1
+    kept.get(s, "a", lambda: 4)                # outside a frame: read again
+    assert len(calls) == 2
