@@ -336,29 +336,41 @@ def _block_steps(p, d, c, r):
     return 1e18
 
 
+@nb.njit(cache=True, nogil=True)
+def _k_window_rows(j0, j1, shape, r, a, nk, k0_out, k1_out):
+    for jj in range(j0, j1):
+        j = jj + 0.5
+        for ii in range(k0_out.shape[1]):
+            i = ii + 0.5
+            k0 = 0.0
+            k1 = nk - 1.0
+            for ax in range(3):
+                base = a[ax, 0] * 0.5 + a[ax, 1] * j + a[ax, 2] * i + a[ax, 3]
+                lo = -r - base
+                hi = (shape[ax] - r) - base
+                d = a[ax, 0]
+                if d == 0.0:
+                    if lo > 0.0 or hi <= 0.0:
+                        k1 = 0.0
+                    continue
+                t0, t1 = (lo / d, hi / d) if d > 0.0 else (hi / d, lo / d)
+                k0 = max(k0, np.floor(t0) - 1.0)
+                k1 = min(k1, np.ceil(t1) + 1.0)
+            k0 = min(max(k0, 0.0), nk - 1.0)
+            k1 = min(max(k1, k0), nk - 1.0)
+            k0_out[jj, ii] = int(k0)
+            k1_out[jj, ii] = int(k1)
+
+
 def _k_windows(shape, r, a, nk, nj, ni):
     """Per row (j, i) of T cells, the k range [k0, k1) of cells whose centre may lie on the
     padded grid of ``shape`` (S cell index + r in [0, shape)), one cell of slack each way:
     cells outside it are not active, so :func:`_cell_ranges` need not test them."""
-    j = np.arange(nj - 1)[:, None] + 0.5
-    i = np.arange(ni - 1)[None, :] + 0.5
-    k0 = np.zeros((nj - 1, ni - 1))
-    k1 = np.full((nj - 1, ni - 1), nk - 1.0)
-    for ax in range(3):
-        base = a[ax, 0] * 0.5 + a[ax, 1] * j + a[ax, 2] * i + a[ax, 3]
-        lo = -r - base
-        hi = shape[ax] - r - base
-        d = a[ax, 0]
-        if d == 0.0:
-            outside = (lo > 0.0) | (hi <= 0.0)
-            k1 = np.where(outside, 0.0, k1)
-            continue
-        t0, t1 = (lo / d, hi / d) if d > 0.0 else (hi / d, lo / d)
-        k0 = np.maximum(k0, np.floor(t0) - 1.0)
-        k1 = np.minimum(k1, np.ceil(t1) + 1.0)
-    k0 = np.clip(k0, 0, nk - 1)
-    k1 = np.clip(k1, k0, nk - 1)
-    return k0.astype(np.int64), k1.astype(np.int64)
+    k0 = np.empty((nj - 1, ni - 1), np.int64)
+    k1 = np.empty((nj - 1, ni - 1), np.int64)
+    run_rows(_k_window_rows, nj - 1, tuple(int(n) for n in shape), int(r),
+             np.ascontiguousarray(a, np.float64), int(nk), k0, k1)
+    return k0, k1
 
 
 @nb.njit(cache=True, nogil=True)
