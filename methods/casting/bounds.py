@@ -193,6 +193,7 @@ def prefix_bounds(cell_bounds, t: np.ndarray, cstart: np.ndarray, cstop: np.ndar
     # the first window holds the first chunk and its tail: one pass for most rows
     e = np.minimum(cstart + min(chunk + tail, cap), cstop)
     state[e <= s] = 2
+    step = chunk
     while True:
         live = state != 2
         if not live.any():
@@ -200,5 +201,8 @@ def prefix_bounds(cell_bounds, t: np.ndarray, cstart: np.ndarray, cstop: np.ndar
         stop = np.where(live, e, s)
         cell_bounds(t, s, stop, cell_lo, cell_hi, base)
         run_rows(_advance, s.shape[0], cell_lo, cell_hi, float(iso), base, s, e, cstop, first,
-                 state, chunk, tail)
+                 state, step, tail)
+        # a row still searching after this pass crosses empty space: its next chunks double,
+        # within the storage, so that a long search takes few passes over the rows
+        step = min(2 * step, cap)
     return first, e, base
