@@ -29,6 +29,7 @@ import math
 
 import numpy as np
 
+from isobench.bench.volumes.skull_kernel import skull_points
 from isobench.methods.errors import InputError
 from isobench.methods.volume import Volume, make_volume
 
@@ -404,12 +405,18 @@ class Skull(Phantom):
         return out[0], out[1], out[2:]
 
     def canonical_value(self, q):
-        return self._value_of(self._parts(q, grad=False))
+        return skull_points(self, q, grad=False)[0]
 
     def canonical_gradient(self, q):
-        return self._gradient_of(self._parts(q))
+        return skull_points(self, q, grad=True)[1]
 
     def canonical_value_and_gradient(self, q):
+        return skull_points(self, q, grad=True)
+
+    def numpy_value_and_gradient(self, q):
+        """The class docstring's formulas with numpy array operations: the readable form of
+        what :func:`bench.volumes.skull_kernel.skull_points` computes point by point (and its
+        test)."""
         parts = self._parts(q)
         return self._value_of(parts), self._gradient_of(parts)
 

@@ -293,10 +293,32 @@ def test_value_and_gradient_in_one_pass_are_the_two_calls(name):
 
 
 def test_skull_value_without_gradients_is_the_value_with_them():
-    """The skull's value-only path (no gradient terms) equals the value assembled from the
-    parts with their gradients, bit for bit, on and off the bone."""
+    """The skull's value-only path (no gradient terms) equals the value computed with the
+    gradients, bit for bit, on and off the bone: in the compiled kernel and in the numpy
+    form."""
     sk = get_phantom("skull")
     q = np.random.default_rng(4).uniform(-34, 34, (2000, 3))
     with_grad = sk._value_of(sk._parts(q, grad=True))
-    assert np.array_equal(sk.canonical_value(q), with_grad)
+    assert np.array_equal(sk._value_of(sk._parts(q, grad=False)), with_grad)
+    assert np.array_equal(sk.canonical_value(q), sk.canonical_value_and_gradient(q)[0])
     assert with_grad.min() < 100 and with_grad.max() > 2500      # air and bone both sampled
+
+
+def test_the_skull_kernel_is_the_numpy_form_of_its_formulas_to_rounding():
+    # bench.volumes.skull_kernel (point by point, compiled) against Skull's numpy form: the
+    # same formulas (class docstring) evaluated independently; points all over the grid box
+    # and near the bone, the holes and the centre (eps of the ellipsoid depth)
+    skull = PHANTOMS["skull"]
+    rng = np.random.default_rng(11)
+    q = np.concatenate([rng.uniform(-36, 36, (20000, 3)),
+                        rng.normal(0, 1, (5000, 3)) * 0.05,
+                        np.array([c for c, _ in skull.holes]) + rng.normal(0, 2, (3, 3)),
+                        np.zeros((1, 3))])
+    f, g = skull.canonical_value_and_gradient(q)
+    f0, g0 = skull.numpy_value_and_gradient(q)
+    np.testing.assert_allclose(f, f0, rtol=0, atol=1e-12 * skull.bone)
+    np.testing.assert_allclose(g, g0, rtol=0, atol=1e-12 * np.abs(g0).max())
+    assert np.array_equal(skull.canonical_value(q), f)
+    assert np.array_equal(skull.canonical_gradient(q[:25000].reshape(5, -1, 3)),
+                          g[:25000].reshape(5, -1, 3))
+    assert f.min() < 100 < 2000 < f.max() <= skull.bone          # air and bone sampled
