@@ -28,6 +28,15 @@ from isobench.methods.resamplers.shared import clampi
 SIXTH = 1.0 / 6.0
 
 
+@nb.njit(cache=True, inline="always")
+def _hull(e0, e1, e2, e3):
+    """The hull [lo, hi] of the Bernstein coefficients of the Catmull-Rom segment through
+    e0 .. e3 (its cell's end values e1, e2 and inner control points)."""
+    b1 = e1 + (e2 - e0) * SIXTH
+    b2 = e2 - (e3 - e1) * SIXTH
+    return min(min(e1, e2), min(b1, b2)), max(max(e1, e2), max(b1, b2))
+
+
 @nb.njit(cache=True, nogil=True)
 def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
     # Axes here are t's own (a, b, c), c fastest. For each row (a, b) of cells, e[m]
@@ -83,28 +92,15 @@ def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
                 else:
                     s_mn, s_mx, d_mn, d_mx = mn2, mx2, mn, mx
                 for x in range(1, n - 2):
-                    e0 = em[x - 1]
-                    e1 = em[x]
-                    e2 = em[x + 1]
-                    e3 = em[x + 2]
-                    b1 = e1 + (e2 - e0) * SIXTH
-                    b2 = e2 - (e3 - e1) * SIXTH
-                    lo_x = min(min(e1, e2), min(b1, b2))
-                    hi_x = max(max(e1, e2), max(b1, b2))
+                    lo_x, hi_x = _hull(em[x - 1], em[x], em[x + 1], em[x + 2])
                     a_x = s_mn[x]
                     d_mn[x] = a_x if a_x < lo_x else lo_x
                     a_x = s_mx[x]
                     d_mx[x] = a_x if a_x > hi_x else hi_x
                 for end in range(2 if n > 2 else 1):
                     x = 0 if end == 0 else n - 2
-                    e0 = em[max(x - 1, 0)]
-                    e1 = em[x]
-                    e2 = em[x + 1]
-                    e3 = em[min(x + 2, n - 1)]
-                    b1 = e1 + (e2 - e0) * SIXTH
-                    b2 = e2 - (e3 - e1) * SIXTH
-                    lo_x = min(min(e1, e2), min(b1, b2))
-                    hi_x = max(max(e1, e2), max(b1, b2))
+                    lo_x, hi_x = _hull(em[max(x - 1, 0)], em[x], em[x + 1],
+                                       em[min(x + 2, n - 1)])
                     a_x = s_mn[x]
                     d_mn[x] = a_x if a_x < lo_x else lo_x
                     a_x = s_mx[x]
