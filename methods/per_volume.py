@@ -22,7 +22,6 @@ import numpy as np
 
 from isobench.methods import workspace
 
-
 #: every PerVolume made (:func:`forget`)
 _ALL: weakref.WeakSet = weakref.WeakSet()
 

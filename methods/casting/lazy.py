@@ -18,7 +18,8 @@ nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells
    first root there is the first root of the ray. Caps (the solid closed at S's faces) are found
    as soon as the window holds the ray's entry cell;
 4. the columns that hold a pixel without a hit whose window ends before ``cell_stop`` grow
-   their window :data:`GROWTH` times, and steps 2-4 repeat for them alone (the other columns get an empty range).
+   their window :data:`GROWTH` times, and steps 2-4 repeat for them alone (the other
+   columns get an empty range).
    A ray without a hit walked every cell of its window (the walk ends only at a hit, the
    window's end or S's box), so the next pass *resumes* it: its column's cells
    ``[end_before, end)`` only, its counters added to the earlier passes'. Its cap, if any,
