@@ -218,9 +218,8 @@ def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0,
                 params=None):
     """:func:`_active_s_cells` of S's intervals (the resampler's ``s_bound``,
     :func:`s_intervals`) and its blocks (:func:`coarse_active`), kept per S, isovalue, stencil
-    reach, spacing and parameters
-    (:class:`methods.per_volume.PerVolume`): they do not depend on the view, so the frames of
-    an animation share them."""
+    reach, spacing and parameters (:class:`methods.per_volume.PerVolume`): they do not depend
+    on the view, so the frames of an animation share them."""
     values = np.ascontiguousarray(values)
     params = dict(params or {})
     key = (s_bound, pad, r, float(bg), iso, weight, tuple(float(x) for x in world_scale),
@@ -235,12 +234,6 @@ def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0,
         return active, coarse_active(active)
 
     return _ACTIVE.get(values, key, compute)
-
-
-def forget() -> None:
-    """Drop the kept active S cells (:func:`_active_for`): the next plan starts afresh, as a
-    first frame does."""
-    _ACTIVE.clear()
 
 
 #: planes of the padded grid per slab of :func:`_active_s_cells`
@@ -304,21 +297,6 @@ def coarse_active(active: np.ndarray) -> np.ndarray:
     return coarse
 
 
-@nb.njit(cache=True)
-def _active_cell(active, r, a, k, j, i):
-    # whether T cell (k, j, i) may hold the surface: its centre's S cell is active
-    z = a[0, 0] * (k + 0.5) + a[0, 1] * (j + 0.5) + a[0, 2] * (i + 0.5) + a[0, 3]
-    y = a[1, 0] * (k + 0.5) + a[1, 1] * (j + 0.5) + a[1, 2] * (i + 0.5) + a[1, 3]
-    x = a[2, 0] * (k + 0.5) + a[2, 1] * (j + 0.5) + a[2, 2] * (i + 0.5) + a[2, 3]
-    cz = int(np.floor(z)) + r
-    cy = int(np.floor(y)) + r
-    cx = int(np.floor(x)) + r
-    if cz < 0 or cy < 0 or cx < 0 or cz >= active.shape[0] or cy >= active.shape[1] \
-            or cx >= active.shape[2]:
-        return False
-    return active[cz, cy, cx]
-
-
 #: k steps left between a centre and its block's faces when the scan skips the block (the
 #: centres' float64 rounding is ~1e-13 of a step)
 SKIP_MARGIN = 1e-3
@@ -375,9 +353,10 @@ def _k_windows(shape, r, a, nk, nj, ni):
 
 @nb.njit(cache=True, nogil=True)
 def _first_active(active, coarse, r, a, j, i, k_from, k_to, step):
-    # the first k from k_from toward k_to (exclusive; step +1 or -1) that _active_cell takes,
-    # or -1; an inactive block of ``coarse`` is crossed in one step, less SKIP_MARGIN (the
-    # centres are computed as _active_cell computes them)
+    # the first k from k_from toward k_to (exclusive; step +1 or -1) of a T cell that may
+    # hold the surface: the padded S cell (floor of the S index + r) of its centre is active
+    # (a centre off the grid is not), or -1; an inactive block of ``coarse`` is crossed in
+    # one step, less SKIP_MARGIN
     nz, ny, nx = active.shape
     zj = a[0, 1] * (j + 0.5)
     yj = a[1, 1] * (j + 0.5)
@@ -411,7 +390,7 @@ def _first_active(active, coarse, r, a, j, i, k_from, k_to, step):
 
 @nb.njit(cache=True, nogil=True)
 def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, start, stop):
-    # per row the first and the last cell of its window that _active_cell takes
+    # per row the first and the last cell of its window that may hold the surface
     for j in range(j0, j1):
         for i in range(start.shape[1]):
             first = _first_active(active, coarse, r, a, j, i, window0[j, i], window1[j, i], 1)

@@ -61,7 +61,6 @@ def test_the_byte_cap_keeps_at_least_the_newest_and_dead_volumes_go():
     assert calls == ["a", "b", "huge", "c"]
 
 
-
 def test_derived_is_made_once_per_s_and_again_for_a_changed_s():
     from isobench.methods import per_volume
     s = np.arange(60, dtype=np.float32).reshape(3, 4, 5)

@@ -74,7 +74,7 @@ def test_hardy_sparse_is_dense_bit_for_bit(r2):
 
 def _first_last_by_numpy(active, pad, a, shape):
     # per row (j, i) of T cells the first and last k whose centre's padded S cell is active
-    # (the plan's definition, methods.casting.sparse._active_cell), by brute force
+    # (the plan's definition, methods.casting.sparse._first_active), by brute force
     nk, nj, ni = shape
     k, j, i = np.meshgrid(np.arange(nk - 1) + 0.5, np.arange(nj - 1) + 0.5,
                           np.arange(ni - 1) + 0.5, indexing="ij")
