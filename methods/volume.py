@@ -12,11 +12,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numba as nb
 import numpy as np
 
 from isobench.methods.errors import InputError
-from isobench.methods.parallel import run_rows
 
 
 @dataclass(frozen=True)
@@ -47,36 +45,7 @@ class Volume:
 
     @property
     def value_range(self) -> tuple[float, float]:
-        """S's (min, max), in one pass over S."""
-        return min_max(self.values)
-
-
-@nb.njit(cache=True, nogil=True)
-def _min_max_rows(r0, r1, rows, lo, hi):
-    for r in range(r0, r1):
-        row = rows[r]
-        a = row[0]
-        b = row[0]
-        for x in range(1, row.size):
-            v = row[x]
-            a = v if v < a else a
-            b = v if v > b else b
-        lo[r] = a
-        hi[r] = b
-
-
-def min_max(values: np.ndarray) -> tuple[float, float]:
-    """``(float(values.min()), float(values.max()))`` of a non-empty array of finite numbers
-    (a NaN is passed over), in one pass (on the job queue of :mod:`methods.parallel`, by rows
-    of its last axis): S is read once, not twice."""
-    values = np.asarray(values)
-    if values.dtype.kind not in "iuf" or values.ndim == 0 or values.shape[-1] == 0:
-        return float(values.min()), float(values.max())
-    rows = np.ascontiguousarray(values).reshape(-1, values.shape[-1])
-    lo = np.empty(rows.shape[0], rows.dtype)
-    hi = np.empty(rows.shape[0], rows.dtype)
-    run_rows(_min_max_rows, rows.shape[0], rows, lo, hi)
-    return float(lo.min()), float(hi.max())
+        return float(self.values.min()), float(self.values.max())
 
 
 def make_volume(values, spacing=(1.0, 1.0, 1.0), name: str = "volume", what: str = "volume",
