@@ -48,6 +48,13 @@ def coefficients(values) -> np.ndarray:
     return np.pad(c, -LO, mode="reflect")       # numpy "reflect" is scipy's "mirror"
 
 
+def kept_coefficients(values) -> np.ndarray:
+    """:func:`coefficients` of S, made once per S for the resampler, its S-side bound and its
+    field (:func:`methods.per_volume.derived`)."""
+    values = np.ascontiguousarray(values)
+    return per_volume.derived("bspline coefficients", values, lambda: coefficients(values))
+
+
 @nb.njit(cache=True, nogil=True)
 def bspline_weights(t, out):
     """The uniform cubic B-spline weights of the taps c-1 .. c+2 at fraction t in [0, 1]."""
@@ -82,7 +89,7 @@ def resample_bspline3(values, t_to_s, shape, background=None, dtype=np.float32,
     """
     src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    coeffs = per_volume.derived("bspline coefficients", src, lambda: coefficients(src))
+    coeffs = kept_coefficients(src)
     resample_separable(_rows, coeffs, a, bg, out, kstart, kstop, row0)
     return logical(out)
 
@@ -90,10 +97,10 @@ def resample_bspline3(values, t_to_s, shape, background=None, dtype=np.float32,
 def cell_bounds(values):
     """The S-side bound: per S cell, the hull of its 64 spline coefficients (float32, rounded
     outward)."""
-    return outward_float32(*window_extrema(coefficients(values), TAPS))
+    return outward_float32(*window_extrema(kept_coefficients(values), TAPS))
 
 
 def bspline_field(volume):
     """S's interpolating cubic B-spline as a :class:`methods.field.Field` (world points)."""
-    return SeparableField(coefficients(volume.values), -LO,
+    return SeparableField(kept_coefficients(volume.values), -LO,
                           weights_and_derivatives, volume.world_scale)
