@@ -6,9 +6,9 @@ frame of an animation, and every pass over it, can share them. A run renders sev
 of one volume in turn (the study interleaves its passes, ``bench.study.tasks``), so a few
 entries are kept, not only the last.
 
-S is known again by identity (a live weak reference to the very array) and by a CRC-32 of its
-bytes: an array changed in place is not the same S. Within one frame
-(:func:`methods.workspace.frame`, in which S must not change) the CRC is computed once, however
+S is known again by identity (a live weak reference to the very array) and by CRC-32s of its
+bytes (:func:`fingerprint`): an array changed in place is not the same S. Within one frame
+(:func:`methods.workspace.frame`, in which S must not change) they are computed once, however
 many kept results the frame looks up.
 """
 
@@ -21,6 +21,7 @@ from collections import OrderedDict
 import numpy as np
 
 from isobench.methods import workspace
+from isobench.methods.parallel import run_rows, threads
 
 #: every PerVolume made (:func:`forget`)
 _ALL: weakref.WeakSet = weakref.WeakSet()
@@ -31,6 +32,27 @@ def forget() -> None:
     frame does."""
     for kept in list(_ALL):
         kept.clear()
+
+
+#: the least bytes of S per CRC of :func:`fingerprint`
+PART_BYTES = 2**22
+
+
+def _crc_parts(p0, p1, flat, size, out):
+    for p in range(p0, p1):
+        out[p] = zlib.crc32(flat[p * size:(p + 1) * size])
+
+
+def fingerprint(values: np.ndarray) -> tuple:
+    """The CRC-32s of the bytes of ``values`` (C-contiguous) in as many equal parts as there
+    are worker threads (:mod:`methods.parallel`; parts of at least :data:`PART_BYTES`), each on
+    its own thread (zlib does not hold the GIL over a large buffer)."""
+    flat = values.view(np.uint8).reshape(-1)
+    parts = max(1, min(threads(), flat.size // PART_BYTES))
+    size = -(-flat.size // parts)
+    out = [0] * parts
+    run_rows(_crc_parts, parts, flat, size, out, chunk=1)
+    return tuple(out)
 
 
 def _nbytes(result) -> int:
@@ -51,8 +73,7 @@ class PerVolume:
     def get(self, values: np.ndarray, key, compute):
         """The kept result for S ``values`` (C-contiguous) and ``key``, or ``compute()``'s,
         then kept. An array type without weak references is never kept."""
-        crc = workspace.memo("crc32", values,
-                             lambda: zlib.crc32(values.view(np.uint8).reshape(-1)))
+        crc = workspace.memo("crc32", values, lambda: fingerprint(values))
         full = (key, values.shape, values.dtype.str, crc)
         item = self._items.get(full)
         if item is not None and item[0]() is values:
@@ -94,3 +115,16 @@ def derived(name: str, values: np.ndarray, make):
     """``make()`` of S ``values`` (C-contiguous) for ``name`` (e.g. "catmull-rom padded"),
     kept per S (:class:`PerVolume`)."""
     return _DERIVED.get(values, name, make)
+
+
+#: S's (min, max) (:func:`value_range`)
+_RANGES = PerVolume(entries=16, max_bytes=2**20)
+
+
+def value_range(values: np.ndarray) -> tuple[float, float]:
+    """S's (min, max) as floats, kept per S (C-contiguous; another array is read anew)."""
+    def make():
+        return float(values.min()), float(values.max())
+    if not values.flags.c_contiguous:
+        return make()
+    return _RANGES.get(values, "value range", make)

@@ -293,7 +293,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
                       precision: str = "float32", solver: str = "robust",
                       gradient: str = "analytic", background: float | None = None,
                       initial_window: int = lazy.INITIAL_WINDOW, keep_t: bool = False,
-                      growth: int = lazy.GROWTH,
+                      growth: int = lazy.GROWTH, guess_caps: bool = True,
                       **params) -> tuple[Resampled, HitBuffer]:
     """Lazy T: resample and cast window by window, front to back, only the cells the rays
     reach up to their first hit (:mod:`methods.casting.lazy`); the hit buffer is
@@ -310,15 +310,17 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     ``bands``; ``Resampled.seconds`` is the plan and every pass's resampling.
     ``initial_window``, ``growth``: a column's first window and how many times longer each
     next one is (:data:`methods.casting.lazy.INITIAL_WINDOW`, :data:`~methods.casting.lazy.
-    GROWTH`; the image does not depend on them)."""
+    GROWTH`); ``guess_caps``: the columns whose rays likely end at a cap start with their entry
+    cells only (:func:`methods.casting.lazy.cap_windows`). The image does not depend on
+    these three."""
     with workspace.frame():             # what the frame derives from S, read once
         return _resample_and_cast(volume, view, iso, method, tracer, factor, precision, solver,
                                   gradient, background, initial_window, keep_t, growth,
-                                  **params)
+                                  guess_caps, **params)
 
 
 def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, solver, gradient,
-                       background, initial_window, keep_t, growth, **params):
+                       background, initial_window, keep_t, growth, guess_caps, **params):
     t0 = time.perf_counter()
     job = _ResampleJob.of(volume, view, method, factor, precision, background, (iso, tracer),
                           params, lazy=True, banded=not keep_t)
@@ -368,14 +370,16 @@ def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, sol
             res.values = None       # the band's rows go into the same buffer
         seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
         seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
-        windows = lazy.Windows(plan.rows(v0, v1), module.LO, module.N_TAPS, nk, seen,
-                               initial_window, growth)
+        band_plan = plan.rows(v0, v1)
+        first_end = (lazy.cap_windows(band_plan, grid.t_to_s, volume.values, iso,
+                                      initial_window, v0) if guess_caps else None)
+        windows = lazy.Windows(band_plan, module.LO, module.N_TAPS, nk, seen, initial_window,
+                               growth, first_end)
         band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),
                                  cast_window(v0, v1, rows))
         lazy.copy_hits(hits, rows, band)
         lazy.add_stats(totals, band.stats)
     hits.stats = lazy.final_stats(totals, hits, len(bands))
-    hits.stats["plan_vertices"] = plan.vertices
     if len(bands) > 1:
         res.values = None               # T was never whole: only its last band is in memory
     return res, hits
@@ -461,32 +465,33 @@ def render(volume: Volume, iso: float, view: View, resample_method="catmull-rom"
     ``direct`` path, :mod:`methods.direct`) makes no T: its function renders from S, and
     ``sparse``, ``lazy_t`` and ``precision`` (T's) do not apply.
     """
-    iso = check_iso(volume, iso)
-    gradient = check_gradient(gradient)
-    spec = registry.get_resampler(resample_method)
-    tracer_spec = registry.get_tracer(trace)
-    spec.check_tracer(tracer_spec.name)
-    tracer_params = {p.name: params.pop(p.name) for p in tracer_spec.params if p.name in params}
-    if spec.direct:                     # no T: the spec renders (methods.registry.ResamplerSpec)
-        spec.check_params(params)
-        return registry.resolve(spec.function)(volume, iso, view, trace, factor, solver, skip,
-                                               material, gradient)
-    tracer_module = importlib.import_module(tracer_spec.module)
-    sparse = sparse and skip and (gradient == "analytic" or sparse_holds_central(tracer_module))
-    # a kernel's extra arguments are computed over the cells one cast walks (the adaptive
-    # tracer's brick degrees): lazy T's windows would change them, so such a tracer casts once
-    lazy_t = lazy_t and not hasattr(tracer_module, "kernel_args")
-    t0 = time.perf_counter()
-    if sparse and lazy_t:
-        res, hits = resample_and_cast(volume, view, iso, resample_method, trace, factor,
-                                      precision, solver, gradient, keep_t=keep_t, **params)
-    else:
-        res = resample(volume, view, resample_method, factor, precision,
-                       sparse_for=(iso, trace) if sparse else None, **params)
-        hits = cast(res, iso, trace, solver, skip, gradient, **tracer_params)
-    t1 = time.perf_counter()
-    rgb = shade(hits, material)
-    t2 = time.perf_counter()
-    timings = {"resample_s": res.seconds, "bounds_s": hits.stats["bounds_s"],
-               "trace_s": hits.stats["trace_s"], "shade_s": t2 - t1, "total_s": t2 - t0}
-    return Render(hits, rgb, res.grid, timings, res)
+    with workspace.frame():             # S's CRC and range, read once
+        iso = check_iso(volume, iso)
+        gradient = check_gradient(gradient)
+        spec = registry.get_resampler(resample_method)
+        tracer_spec = registry.get_tracer(trace)
+        spec.check_tracer(tracer_spec.name)
+        tracer_params = {p.name: params.pop(p.name) for p in tracer_spec.params if p.name in params}
+        if spec.direct:                 # no T: the spec renders (methods.registry.ResamplerSpec)
+            spec.check_params(params)
+            return registry.resolve(spec.function)(volume, iso, view, trace, factor, solver, skip,
+                                                   material, gradient)
+        tracer_module = importlib.import_module(tracer_spec.module)
+        sparse = sparse and skip and (gradient == "analytic" or sparse_holds_central(tracer_module))
+        # a kernel's extra arguments are computed over the cells one cast walks (the adaptive
+        # tracer's brick degrees): lazy T's windows would change them, so such a tracer casts once
+        lazy_t = lazy_t and not hasattr(tracer_module, "kernel_args")
+        t0 = time.perf_counter()
+        if sparse and lazy_t:
+            res, hits = resample_and_cast(volume, view, iso, resample_method, trace, factor,
+                                          precision, solver, gradient, keep_t=keep_t, **params)
+        else:
+            res = resample(volume, view, resample_method, factor, precision,
+                           sparse_for=(iso, trace) if sparse else None, **params)
+            hits = cast(res, iso, trace, solver, skip, gradient, **tracer_params)
+        t1 = time.perf_counter()
+        rgb = shade(hits, material)
+        t2 = time.perf_counter()
+        timings = {"resample_s": res.seconds, "bounds_s": hits.stats["bounds_s"],
+                   "trace_s": hits.stats["trace_s"], "shade_s": t2 - t1, "total_s": t2 - t0}
+        return Render(hits, rgb, res.grid, timings, res)

@@ -45,7 +45,9 @@ class Volume:
 
     @property
     def value_range(self) -> tuple[float, float]:
-        return float(self.values.min()), float(self.values.max())
+        """(min, max) of the values, kept per S (:func:`methods.per_volume.value_range`)."""
+        from isobench.methods.per_volume import value_range
+        return value_range(self.values)
 
 
 def make_volume(values, spacing=(1.0, 1.0, 1.0), name: str = "volume", what: str = "volume",

@@ -77,14 +77,14 @@ def first_frames(vol, iso, view, repeats: int) -> list[dict]:
             workspace.release()
             per_volume.forget()
             out = render(vol, iso, view, rs, tr)
-            return out.timings, out.hits.stats
+            return out.timings, out.hits.stats, out.resampled.plan
         before = load()
         s, results = _timed(frame, repeats)
-        timings, stats = results[-1]
+        timings, stats, plan = results[-1]
         rows.append({"method": f"{rs}/{tr}", "seconds": s, "load": [before, load()],
                      "resample_s": timings["resample_s"],
                      "vertices_resampled": stats.get("vertices_resampled"),
-                     "plan_vertices": stats.get("plan_vertices"),
+                     "plan_vertices": plan.vertices,
                      "lazy_passes": stats.get("lazy_passes")})
 
     def mesh_frame():

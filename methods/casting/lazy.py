@@ -7,7 +7,9 @@ anywhere along the ray. A ray stops at its first hit, usually a few cells past
 nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells per column:
 
 1. each column that some pixel's ray runs through gets the window ``[cell_start, end)``,
-   ``end = min(cell_start + initial, cell_stop)``; the columns no pixel reads get none;
+   ``end = min(cell_start + initial, cell_stop)``, or, where its rays likely end at a cap
+   (S above the isovalue where they enter S's box), only as far as their entry cells
+   (:func:`cap_windows`); the columns no pixel reads get none;
 2. the T vertices the windows' stencils read are resampled: per row of vertices the union of
    its stencil neighbours' windows, ``[vert_start, vert_end)`` (:func:`sparse._vertex_ranges`).
    The start is fixed after the first pass and the end only grows, so each row's computed range
@@ -18,8 +20,8 @@ nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells
    first root there is the first root of the ray. Caps (the solid closed at S's faces) are found
    as soon as the window holds the ray's entry cell;
 4. the columns that hold a pixel without a hit whose window ends before ``cell_stop`` grow
-   their window :data:`GROWTH` times, and steps 2-4 repeat for them alone (the other
-   columns get an empty range).
+   their window :data:`GROWTH` times (a cap's short window as if it had been a first
+   window), and steps 2-4 repeat for them alone (the other columns get an empty range).
    A ray without a hit walked every cell of its window (the walk ends only at a hit, the
    window's end or S's box), so the next pass *resumes* it: its column's cells
    ``[end_before, end)`` only, its counters added to the earlier passes'. Its cap, if any,
@@ -50,6 +52,7 @@ import numba as nb
 import numpy as np
 
 from isobench.methods import tgrid
+from isobench.methods.casting.box import box_interval
 from isobench.methods.casting.sparse import SparsePlan, _vertex_ranges
 from isobench.methods.hits import HitBuffer
 from isobench.methods.parallel import run_rows
@@ -76,19 +79,25 @@ def pixel_columns(index: np.ndarray, n_vertices: int) -> np.ndarray:
 class Windows:
     """Per column of T cells the window ``[start, end)`` of cells computed so far, of which the
     rays have walked ``[start, walked)`` (module doc, step 4), and per row of T vertices the
-    range ``[vert_start, done)`` of vertices resampled so far."""
+    range ``[vert_start, done)`` of vertices resampled so far; ``vertices``: their count."""
 
     def __init__(self, plan: SparsePlan, lo_off: int, n_taps: int, nk: int,
-                 seen: np.ndarray, initial: int = INITIAL_WINDOW, growth: int = GROWTH):
+                 seen: np.ndarray, initial: int = INITIAL_WINDOW, growth: int = GROWTH,
+                 first_end: np.ndarray | None = None):
         self.start = plan.cell_start
         self.stop = plan.cell_stop
         self.lo_off, self.n_taps, self.nk = int(lo_off), int(n_taps), int(nk)
         live = seen & (self.stop > self.start)
-        self.end = np.where(live, np.minimum(self.start + int(initial), self.stop), self.start)
+        self.initial = int(initial)
+        end = (np.minimum(self.start + self.initial, self.stop) if first_end is None
+               else first_end)
+        self.end = np.where(live, end, self.start)
         self.walked = self.start
         self.growth = max(int(growth), 2)
         self.done: np.ndarray | None = None
         self.passes = 0
+        #: the vertices handed out so far (:meth:`new_vertices`)
+        self.vertices = 0
 
     def vertex_ranges(self) -> tuple[np.ndarray, np.ndarray]:
         """Per row of T vertices the k range the windows' stencils read (module doc, step 2)."""
@@ -108,16 +117,17 @@ class Windows:
         # a row's start is fixed after the first pass (module doc, step 2)
         lo = np.where(vstop > vstart, np.maximum(lo, vstart), vstop)
         self.done = np.maximum(self.done, vstop)
+        self.vertices += int((vstop - lo).sum())
         return lo, vstop
 
     def grow(self, columns: np.ndarray) -> np.ndarray:
         """Grow the windows of ``columns`` (bool, cell-column shape) that end before
         ``stop``; returns the columns that grew."""
         grow = columns & (self.end < self.stop)
-        length = np.maximum(self.end - self.start, 1)
+        # a window shorter than the first (a cap's, :func:`cap_windows`) grows as the first
+        length = self.growth * np.maximum(self.end - self.start, self.initial)
         self.walked = np.where(grow, self.end, self.walked)
-        self.end = np.where(grow, np.minimum(self.start + self.growth * length, self.stop),
-                            self.end)
+        self.end = np.where(grow, np.minimum(self.start + length, self.stop), self.end)
         return grow
 
     @property
@@ -125,11 +135,74 @@ class Windows:
         """Cells in the windows."""
         return int((self.end - self.start).sum())
 
-    @property
-    def vertices(self) -> int:
-        """T vertices resampled."""
-        vstart, _ = self.vertex_ranges()
-        return 0 if self.done is None else int(np.maximum(self.done - vstart, 0).sum())
+
+
+@nb.njit(cache=True, inline="always")
+def _trilinear(values, z, y, x):
+    nz, ny, nx = values.shape
+    z = min(max(z, 0.0), nz - 1.0)
+    y = min(max(y, 0.0), ny - 1.0)
+    x = min(max(x, 0.0), nx - 1.0)
+    z0, y0, x0 = min(int(z), nz - 2), min(int(y), ny - 2), min(int(x), nx - 2)
+    fz, fy, fx = z - z0, y - y0, x - x0
+    out = 0.0
+    for dz in range(2):
+        for dy in range(2):
+            for dx in range(2):
+                w = ((fz if dz else 1.0 - fz) * (fy if dy else 1.0 - fy)
+                     * (fx if dx else 1.0 - fx))
+                out += w * values[z0 + dz, y0 + dy, x0 + dx]
+    return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _cap_ends(j0, j1, a, s_shape, values, iso, start, stop, initial, jb, reach, end):
+    for j in range(j0, j1):
+        for i in range(start.shape[1]):
+            s = start[j, i]
+            e = min(s + initial, stop[j, i])
+            end[j, i] = e
+            if e <= s:
+                continue
+            jc = j + jb + 0.5
+            ic = i + 0.5
+            k_in, k_out, _ = box_interval(a, s_shape, jc, ic)
+            if k_out < k_in:
+                continue
+            k_in = max(k_in, 0.0)
+            z = a[0, 0] * k_in + a[0, 1] * jc + a[0, 2] * ic + a[0, 3]
+            y = a[1, 0] * k_in + a[1, 1] * jc + a[1, 2] * ic + a[1, 3]
+            x = a[2, 0] * k_in + a[2, 1] * jc + a[2, 2] * ic + a[2, 3]
+            last = np.floor(k_in + reach) + 2.0       # in float: reach may be huge
+            if _trilinear(values, z, y, x) > iso and last < e:
+                end[j, i] = max(int(last), s + 1)
+
+
+def cap_windows(plan: SparsePlan, a: np.ndarray, values: np.ndarray, iso: float,
+                initial: int = INITIAL_WINDOW, jb: int = 0) -> np.ndarray:
+    """Per column of ``plan`` (T's cell rows from ``jb`` on), the end of its first window:
+    ``start + initial``; or, where S's trilinear value at the point where the column's centre
+    ray enters S's box exceeds ``iso`` (the rays likely end at a cap there, the solid closed by
+    S's box), just past the last cell where the column's rays can enter (one cell more for
+    rounding), at least one cell; within ``stop``. The rays' entry k is the largest of three
+    linear functions of (j, i), one per S axis with slopes ``-a[d, 1:3] / a[d, 0]``, so over
+    the column's cell (half a cell from its centre) it exceeds the centre's by at most
+    ``reach``, the largest of ``(|a[d, 1]| + |a[d, 2]|) / (2 |a[d, 0]|)``. A guess: a column
+    whose rays find no cap grows as from a first window (:meth:`Windows.grow`), so the image
+    does not depend on it; it spares resampling ``initial`` cells for rays that need their
+    entry cell only."""
+    a = np.ascontiguousarray(a, np.float64)
+    reach = max((abs(a[d, 1]) + abs(a[d, 2])) / (2.0 * abs(a[d, 0]))
+                for d in range(3) if a[d, 0] != 0.0) if np.any(a[:, 0] != 0.0) else 0.0
+    end = np.empty_like(plan.cell_start)
+    values = np.ascontiguousarray(values)
+    if min(values.shape) < 2:
+        np.minimum(plan.cell_start + int(initial), plan.cell_stop, out=end)
+        return end
+    run_rows(_cap_ends, end.shape[0], a, np.asarray(values.shape, np.float64), values,
+             float(iso), plan.cell_start, plan.cell_stop, int(initial), int(jb), float(reach),
+             end)
+    return end
 
 
 #: the per-pixel arrays of a hit buffer

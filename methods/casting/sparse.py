@@ -58,17 +58,49 @@ _WARNED: set = set()
 
 @dataclass
 class SparsePlan:
-    """Per-row ranges of the T cells and vertices to model (see module docstring)."""
+    """Per-row ranges of the T cells and vertices to model (see module docstring). The vertex
+    ranges are made from the cell ranges when first read (lazy T makes its own, from its
+    windows, and reads only the cells')."""
 
     cell_start: np.ndarray      # (nj-1, ni-1) int64
     cell_stop: np.ndarray
-    vert_start: np.ndarray      # (nj, ni) int64
-    vert_stop: np.ndarray
     active_s_cells: int
     radius: int
     tracer_module: str
     #: False for the box plan (:func:`box_plan`): no S-side bound chose the cells
     bounded: bool = True
+    #: T's vertices along k
+    nk: int = 0
+    #: (vert_start, vert_stop), (nj, ni) int64, once made (:meth:`vertex_ranges`)
+    _vertices: tuple | None = None
+    #: (plan, v0, v1): this is ``plan.rows(v0, v1)`` (:meth:`rows`)
+    _rows_of: tuple | None = None
+
+    def vertex_ranges(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per row of T vertices the k range ``[start, stop)`` the stencils of the plan's
+        cells read (:func:`_vertex_ranges`)."""
+        if self._vertices is None:
+            if self._rows_of is not None:
+                plan, v0, v1 = self._rows_of
+                vstart, vstop = plan.vertex_ranges()
+                self._vertices = vstart[v0:v1], vstop[v0:v1]
+            else:
+                tracer = importlib.import_module(self.tracer_module)
+                nj, ni = self.cell_start.shape[0] + 1, self.cell_start.shape[1] + 1
+                vstart = np.empty((nj, ni), np.int64)
+                vstop = np.empty_like(vstart)
+                run_rows(_vertex_ranges, nj, self.cell_start, self.cell_stop, tracer.LO,
+                         tracer.N_TAPS, self.nk, vstart, vstop)
+                self._vertices = vstart, vstop
+        return self._vertices
+
+    @property
+    def vert_start(self) -> np.ndarray:
+        return self.vertex_ranges()[0]
+
+    @property
+    def vert_stop(self) -> np.ndarray:
+        return self.vertex_ranges()[1]
 
     @property
     def cells(self) -> int:
@@ -81,8 +113,8 @@ class SparsePlan:
     def rows(self, v0: int, v1: int) -> SparsePlan:
         """The plan of T's vertex rows ``v0 .. v1-1`` along j and their cell rows (views)."""
         return SparsePlan(self.cell_start[v0:v1 - 1], self.cell_stop[v0:v1 - 1],
-                          self.vert_start[v0:v1], self.vert_stop[v0:v1], self.active_s_cells,
-                          self.radius, self.tracer_module, self.bounded)
+                          self.active_s_cells, self.radius, self.tracer_module, self.bounded,
+                          self.nk, _rows_of=(self, v0, v1))
 
 
 def box_applies(resampler: ResamplerSpec, tracer: TracerSpec) -> bool:
@@ -217,9 +249,10 @@ _ACTIVE = PerVolume(entries=32, max_bytes=2**30)
 def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0, 1.0),
                 params=None):
     """:func:`_active_s_cells` of S's intervals (the resampler's ``s_bound``,
-    :func:`s_intervals`) and its blocks (:func:`coarse_active`), kept per S, isovalue, stencil
-    reach, spacing and parameters (:class:`methods.per_volume.PerVolume`): they do not depend
-    on the view, so the frames of an animation share them."""
+    :func:`s_intervals`), its blocks (:func:`coarse_active`) and its count of active cells,
+    kept per S, isovalue, stencil reach, spacing and parameters
+    (:class:`methods.per_volume.PerVolume`): they do not depend on the view, so the frames of
+    an animation share them."""
     values = np.ascontiguousarray(values)
     params = dict(params or {})
     key = (s_bound, pad, r, float(bg), iso, weight, tuple(float(x) for x in world_scale),
@@ -231,7 +264,7 @@ def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0,
         # or, farther out, the background (methods.resamplers.shared): their interval is the
         # union of both
         active = _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight)
-        return active, coarse_active(active)
+        return active, coarse_active(active), int(np.count_nonzero(active))
 
     return _ACTIVE.get(values, key, compute)
 
@@ -440,10 +473,10 @@ def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: f
     tracer = importlib.import_module(tracer_spec.module)
     r = _radius(tracer, grid)
     resolved = resampler.resolve_params(dict(params or {}), volume.world_scale)
-    active, coarse = _active_for(volume.values, resampler.s_bound, r + 1, r,
+    active, coarse, count = _active_for(volume.values, resampler.s_bound, r + 1, r,
                                  np.float32(background), float(iso),
                                  float(tracer_spec.overshoot), volume.world_scale, resolved)
-    return _plan_of(active, coarse, r, grid, tracer_spec.module)
+    return _plan_of(active, coarse, count, r, grid, tracer_spec.module)
 
 
 def box_plan(volume, grid, tracer_spec: TracerSpec) -> SparsePlan:
@@ -453,12 +486,14 @@ def box_plan(volume, grid, tracer_spec: TracerSpec) -> SparsePlan:
     tracer = importlib.import_module(tracer_spec.module)
     r = _radius(tracer, grid)
     active = np.ones(tuple(n - 1 + 2 * (r + 1) for n in volume.shape), np.bool_)
-    return _plan_of(active, coarse_active(active), r, grid, tracer_spec.module, bounded=False)
+    return _plan_of(active, coarse_active(active), active.size, r, grid, tracer_spec.module,
+                    bounded=False)
 
 
-def _plan_of(active, coarse, r, grid, tracer_module: str, bounded: bool = True) -> SparsePlan:
-    """The plan's ranges from the padded grid ``active`` of S cells (pad ``r + 1``) and its
-    blocks ``coarse`` (:func:`coarse_active`)."""
+def _plan_of(active, coarse, count: int, r, grid, tracer_module: str,
+             bounded: bool = True) -> SparsePlan:
+    """The plan's ranges from the padded grid ``active`` of S cells (pad ``r + 1``), its
+    blocks ``coarse`` (:func:`coarse_active`) and ``count``, its active cells."""
     tracer = importlib.import_module(tracer_module)
     pad = r + 1
     nk, nj, ni = grid.shape
@@ -477,8 +512,4 @@ def _plan_of(active, coarse, r, grid, tracer_module: str, bounded: bool = True) 
     back = live & (cstop > nk - 1 - near)
     cstop[back] = nk - 1
     cstart[back] = np.minimum(cstart[back], max(nk - 1 - near, 0))
-    vstart = np.empty((nj, ni), np.int64)
-    vstop = np.empty_like(vstart)
-    run_rows(_vertex_ranges, nj, cstart, cstop, tracer.LO, tracer.N_TAPS, nk, vstart, vstop)
-    return SparsePlan(cstart, cstop, vstart, vstop, int(active.sum()), r, tracer_module,
-                      bounded)
+    return SparsePlan(cstart, cstop, count, r, tracer_module, bounded, nk)

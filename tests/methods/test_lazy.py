@@ -3,13 +3,18 @@ sparse T."""
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from isobench.bench.stress.scenes import stress_scenes
 from isobench.bench.study.spread import bit_identical
 from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
-from isobench.methods.casting.lazy import pixel_columns
+from isobench.methods.casting.box import box_interval
+from isobench.methods.casting.lazy import INITIAL_WINDOW, cap_windows, pixel_columns
+from isobench.methods.casting.sparse import SparsePlan
 from isobench.methods.render import cast, render, resample, resample_and_cast
 from isobench.methods.shading import shade
+from isobench.methods.tgrid import make_tgrid
 from isobench.methods.view import View
 from isobench.methods.volume import make_volume
 
@@ -59,6 +64,62 @@ def test_many_small_windows_give_the_same_image(initial, growth):
     assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
 
 
+def test_guessed_caps_change_no_image_and_spare_vertices_where_rays_end_at_caps():
+    # Marschner-Lobb's solid meets S's faces, so many rays end at a cap there; the sphere's
+    # surface lies inside S, no column is guessed a cap, and the schedule is the same
+    ph = get_phantom("marschner-lobb")
+    vol, view = ph.volume(), View(30, 20, 0, 96, 96)
+    dense = render(vol, ph.default_iso, view, sparse=False)
+    _, guessed = resample_and_cast(vol, view, ph.default_iso)
+    _, plain = resample_and_cast(vol, view, ph.default_iso, guess_caps=False)
+    assert bit_identical(dense.hits, dense.rgb, guessed, shade(guessed))
+    assert bit_identical(dense.hits, dense.rgb, plain, shade(plain))
+    assert guessed.stats["lazy_passes"] == plain.stats["lazy_passes"]
+    # measured: 0.57 of the vertices
+    assert guessed.stats["vertices_resampled"] < 0.8 * plain.stats["vertices_resampled"]
+    ph = get_phantom("sphere")
+    vol = ph.volume()
+    _, guessed = resample_and_cast(vol, view, ph.default_iso)
+    _, plain = resample_and_cast(vol, view, ph.default_iso, guess_caps=False)
+    assert guessed.stats == {**plain.stats, "bounds_s": guessed.stats["bounds_s"],
+                             "trace_s": guessed.stats["trace_s"]}
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-180, 180), st.floats(-90, 90), st.floats(-180, 180), st.integers(0, 10**6))
+def test_a_guessed_cap_window_holds_the_entry_cell_of_every_ray_of_its_column(yaw, pitch,
+                                                                              roll, seed):
+    # S all above iso: every column whose centre ray enters S's box is guessed a cap; any ray
+    # through the column's cell (random points of it, and its corners) enters S's box at or
+    # before the window's last cell
+    vol = make_volume(np.ones((6, 9, 7), np.float32), spacing=(1.0, 1.0, 1.0))
+    grid = make_tgrid(vol, View(yaw, pitch, roll, 16, 16), 1.5)
+    nk, nj, ni = grid.shape
+    start = np.zeros((nj - 1, ni - 1), np.int64)
+    plan = SparsePlan(start, np.full_like(start, nk - 1), 0, 1, "isobench.methods.tracers."
+                      "tricubic", nk=nk)
+    a = np.ascontiguousarray(grid.t_to_s, np.float64)
+    end = cap_windows(plan, a, vol.values, 0.5)
+    shape = np.asarray(vol.shape, np.float64)
+    rng = np.random.default_rng(seed)
+    guessed = 0
+    for j in range(nj - 1):
+        for i in range(ni - 1):
+            k_in, k_out, _ = box_interval(a, shape, j + 0.5, i + 0.5)
+            if k_out < k_in:
+                assert end[j, i] == min(INITIAL_WINDOW, nk - 1)
+                continue
+            guessed += 1
+            points = [(dj, di) for dj in (0.0, 1.0) for di in (0.0, 1.0)]
+            points += [tuple(p) for p in rng.random((4, 2))]
+            for dj, di in points:
+                k_in, k_out, _ = box_interval(a, shape, j + dj, i + di)
+                if k_out >= k_in:
+                    assert int(np.floor(max(k_in, 0.0))) < end[j, i]
+            assert 1 <= end[j, i] <= min(INITIAL_WINDOW, nk - 1)
+    assert guessed > 0
+
+
 def test_central_gradient_and_cardano_solver_the_same():
     ph = get_phantom("torus")
     dense, lazy = _dense_and_lazy(ph.volume(), ph.default_iso, View(10, 20, 30, 64, 64),
@@ -74,7 +135,7 @@ def test_lazy_resamples_fewer_vertices_than_sparse_on_marschner_lobb():
     lazy = render(vol, ph.default_iso, view)
     assert bit_identical(sparse.hits, sparse.rgb, lazy.hits, lazy.rgb)
     stats = lazy.hits.stats
-    assert stats["plan_vertices"] == sparse.resampled.plan.vertices
+    assert lazy.resampled.plan.vertices == sparse.resampled.plan.vertices
     # measured: about a third of the plan's vertices (most rays end in their first window)
     assert stats["vertices_resampled"] < 0.6 * sparse.resampled.plan.vertices
     assert stats["cells_windowed"] < 0.6 * sparse.resampled.plan.cells
@@ -118,7 +179,7 @@ def test_an_empty_image_resamples_nothing_beyond_the_plan():
     res, hits = resample_and_cast(vol, view, iso)
     dense = cast(resample(vol, view), iso)
     assert not hits.mask.any() and not dense.mask.any()
-    assert hits.stats["vertices_resampled"] <= hits.stats["plan_vertices"] == 0
+    assert hits.stats["vertices_resampled"] == res.plan.vertices == 0
     assert bit_identical(dense, shade(dense), hits, shade(hits))
 
 

@@ -81,7 +81,7 @@ def test_the_bound_resamples_less_than_the_box_and_the_box_less_than_t():
     assert bit_identical(dense.hits, dense.rgb, bounded.hits, bounded.rgb)
     # measured: the box about a third of T, the bound about a third of the box
     assert box.hits.stats["vertices_resampled"] < 0.6 * np.prod(dense.grid.shape)
-    assert box.hits.stats["plan_vertices"] <= np.prod(dense.grid.shape)
+    assert box.resampled.plan.vertices <= np.prod(dense.grid.shape)
     assert bounded.hits.stats["vertices_resampled"] < 0.7 * box.hits.stats["vertices_resampled"]
 
 

@@ -96,3 +96,31 @@ def test_a_frame_reads_the_crc_once_and_a_nested_frame_shares_it(monkeypatch):
     assert len(calls) == 1
     kept.get(s, "a", lambda: 4)                # outside a frame: read again
     assert len(calls) == 2
+
+
+def test_the_fingerprint_is_the_crc32s_of_equal_parts_and_sees_a_change_in_any(monkeypatch):
+    import zlib
+
+    from isobench.methods import per_volume
+    from isobench.methods.parallel import threads
+    monkeypatch.setattr(per_volume, "PART_BYTES", 64)
+    s = np.arange(1000, dtype=np.float32).reshape(10, 10, 10)
+    got = per_volume.fingerprint(s)
+    assert len(got) == min(threads(), 4000 // 64)
+    flat = s.view(np.uint8).reshape(-1)
+    size = -(-flat.size // len(got))
+    assert got == tuple(zlib.crc32(flat[p * size:(p + 1) * size]) for p in range(len(got)))
+    for at in (0, 500, 999):
+        changed = s.copy()
+        changed.flat[at] += 1.0
+        assert per_volume.fingerprint(changed) != got
+
+
+def test_a_volume_s_range_is_kept_and_follows_a_change_in_place():
+    from isobench.methods.volume import make_volume
+    vol = make_volume(np.arange(27, dtype=np.float32).reshape(3, 3, 3))
+    assert vol.value_range == (0.0, 26.0)
+    vol.values[1, 1, 1] = 99.0
+    assert vol.value_range == (0.0, 99.0)
+    vol.values[1, 1, 1] = -1.0
+    assert vol.value_range == (-1.0, 26.0)
