@@ -170,7 +170,7 @@ class CastResult:
 def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
          skip: bool = True, gradient: str = "analytic", ranges=None,
          rays=None, band: tuple[int, int] | None = None, rows: slice | None = None,
-         **params) -> HitBuffer:
+         counters: bool = True, **params) -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
@@ -186,8 +186,10 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     holds only T's vertex rows ``v0 .. v1-1`` along j (a band of lazy T,
     :mod:`methods.casting.lazy`); then ``ranges`` are given for the band's cell rows
     ``v0 .. v1-2``. ``rows`` (a slice of the image rows, default all): the pixels cast, whose
-    hit buffer is returned. A tracer that declares a ``prefilter``
-    (:class:`~methods.registry.TracerSpec`) traces the prefiltered T; that time counts as bounds.
+    hit buffer is returned. ``counters`` False leaves the image's counts (cells tested and
+    skipped, pixels hit) out of ``hits.stats`` (lazy T counts its merged hit buffer). A
+    tracer that declares a ``prefilter`` (:class:`~methods.registry.TracerSpec`) traces the
+    prefiltered T; that time counts as bounds.
     ``params``: the tracer's declared parameters; a tracer module with ``kernel_args`` passes
     extra arguments to its kernel (the adaptive one), computed over the cells walked.
     """
@@ -262,12 +264,10 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
         shape = (v1 - v0 - 1, ni - 1, min(nk - 1, PREFIX_CAPACITY))
         cell_lo = workspace.empty("cell_lo", shape, np.float32)
         cell_hi = workspace.empty("cell_hi", shape, np.float32)
-        walked = need.astype(bool)
         # a band's cell intervals: its own rows' stencils lie inside it, so clamping at the
         # band's ends changes none of them
-        first, done, base = prefix_bounds(module.cell_bounds, t,
-                                          np.where(walked, cstart, 0),
-                                          np.where(walked, cstop, 0), cell_lo, cell_hi, iso)
+        first, done, base = prefix_bounds(module.cell_bounds, t, cstart, cstop, cell_lo,
+                                          cell_hi, iso, walked=need.view(np.bool_))
     else:
         cell_lo = cell_hi = dummy
         first, done, base = none, cstop, cstart
@@ -278,13 +278,14 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     t2 = time.perf_counter()
     hits = HitBuffer(mask, grid.depth_of_k(kpos), normals_from_t_gradient(grad, mask),
                      tested, skipped)
-    hits.stats = {"cells_tested": int(tested.sum()), "cells_skipped": int(skipped.sum()),
-                  "columns_skipped": int(((tested == 0) & (skipped > 0)).sum()),
-                  "pixels_hit": int(mask.sum()),
-                  "sparse": ("on" if plan is not None and plan.bounded
+    hits.stats = {"sparse": ("on" if plan is not None and plan.bounded
                              else resampled.sparse_note or "off"),
                   "bounds_s": (t_ranges - t0) + (t1 - t_caps),
                   "trace_s": (t_caps - t_ranges) + (t2 - t1), **extra_stats}
+    if counters:
+        hits.stats.update(cells_tested=int(tested.sum()), cells_skipped=int(skipped.sum()),
+                          columns_skipped=int(((tested == 0) & (skipped > 0)).sum()),
+                          pixels_hit=int(mask.sum()))
     return hits
 
 
@@ -355,7 +356,7 @@ def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, sol
     def cast_window(v0, v1, rows):
         def run(cstart, cstop, rays):
             return cast(res, iso, tracer, solver, True, gradient, ranges=(cstart, cstop),
-                        rays=rays, band=(v0, v1), rows=rows)
+                        rays=rays, band=(v0, v1), rows=rows, counters=False)
         return run
 
     hits = HitBuffer.empty(len(jrow), len(icol))

@@ -125,50 +125,78 @@ PREFIX_CAPACITY = 2 * PREFIX_CHUNK + PREFIX_TAIL
 
 
 @nb.njit(cache=True, nogil=True)
-def _advance(j0, j1, cell_lo, cell_hi, iso, base, s, e, cstop, first, state, chunk, tail):
+def _prefix_start(j0, j1, cstart, cstop, walked, span, first, state, base, s, e, stop, live):
+    # the first window of each walked row (the others: the empty range [0, 0), finished)
+    for j in range(j0, j1):
+        live[j] = False
+        for i in range(cstart.shape[1]):
+            a = cstart[j, i] if walked[j, i] else 0
+            b = cstop[j, i] if walked[j, i] else 0
+            first[j, i] = -1
+            base[j, i] = a
+            s[j, i] = a
+            e[j, i] = min(a + span, b)
+            state[j, i] = 2 if e[j, i] <= a else 0
+            stop[j, i] = a if state[j, i] == 2 else e[j, i]
+            live[j] = live[j] or state[j, i] != 2
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _advance_cell_row(j, i, cell_lo, cell_hi, iso, base, s, e, cstop, first, state, chunk,
+                      tail, cap):
+    if state[j, i] == 0:
+        lo = cell_lo[j, i]
+        hi = cell_hi[j, i]
+        for k in range(s[j, i], e[j, i]):
+            if lo[k - base[j, i]] <= iso and iso <= hi[k - base[j, i]]:
+                first[j, i] = k
+                # intervals up to the end of k's chunk (counted from the window's start) and
+                # the tail after it
+                need = s[j, i] + chunk * ((k - s[j, i]) // chunk + 1) + tail
+                need = min(need, cstop[j, i], base[j, i] + cap)
+                state[j, i] = 2 if e[j, i] >= need else 1
+                if state[j, i] == 1:
+                    s[j, i] = e[j, i]
+                    e[j, i] = need
+                return
+    else:
+        state[j, i] = 2                 # the tail is done
+        return
+    if e[j, i] >= cstop[j, i]:
+        state[j, i] = 2
+        return
+    s[j, i] = e[j, i]
+    e[j, i] = min(e[j, i] + chunk, cstop[j, i])
+    if e[j, i] - base[j, i] > cap:
+        base[j, i] = s[j, i]
+
+
+@nb.njit(cache=True, nogil=True)
+def _advance(j0, j1, cell_lo, cell_hi, iso, base, s, e, cstop, first, state, chunk, tail,
+             stop, live):
     # After the cells [s, e) of each row got their intervals (cell k stored at k - base): look
     # for the row's first candidate there, and set the next window: ``chunk`` cells while
     # searching (sliding ``base`` up to the window when the storage would overflow: every
     # earlier cell excludes iso and is never read), the rest of the tail once found, within
     # the storage. state 0: searching; 1: found, the tail to go; 2: finished (e is then the
-    # end of the computed prefix).
+    # end of the computed prefix). Then the next pass's stop (a finished row's range is
+    # empty: its stop was set to s when it finished) and whether the row goes on.
     cap = cell_lo.shape[2]
     for j in range(j0, j1):
+        live[j] = False
         for i in range(s.shape[1]):
             if state[j, i] == 2:
                 continue
-            if state[j, i] == 0:
-                lo = cell_lo[j, i]
-                hi = cell_hi[j, i]
-                for k in range(s[j, i], e[j, i]):
-                    if lo[k - base[j, i]] <= iso and iso <= hi[k - base[j, i]]:
-                        first[j, i] = k
-                        # intervals up to the end of k's chunk (counted from the window's
-                        # start) and the tail after it
-                        need = s[j, i] + chunk * ((k - s[j, i]) // chunk + 1) + tail
-                        need = min(need, cstop[j, i], base[j, i] + cap)
-                        state[j, i] = 2 if e[j, i] >= need else 1
-                        if state[j, i] == 1:
-                            s[j, i] = e[j, i]
-                            e[j, i] = need
-                        break
-                if state[j, i] != 0:
-                    continue
-            else:
-                state[j, i] = 2                 # the tail is done
-                continue
-            if e[j, i] >= cstop[j, i]:
-                state[j, i] = 2
-                continue
-            s[j, i] = e[j, i]
-            e[j, i] = min(e[j, i] + chunk, cstop[j, i])
-            if e[j, i] - base[j, i] > cap:
-                base[j, i] = s[j, i]
+            _advance_cell_row(j, i, cell_lo, cell_hi, iso, base, s, e, cstop, first, state,
+                              chunk, tail, cap)
+            stop[j, i] = s[j, i] if state[j, i] == 2 else e[j, i]
+            live[j] = live[j] or state[j, i] != 2
 
 
 def prefix_bounds(cell_bounds, t: np.ndarray, cstart: np.ndarray, cstop: np.ndarray,
                   cell_lo: np.ndarray, cell_hi: np.ndarray, iso: float,
-                  chunk: int = PREFIX_CHUNK, tail: int = PREFIX_TAIL):
+                  chunk: int = PREFIX_CHUNK, tail: int = PREFIX_TAIL,
+                  walked: np.ndarray | None = None):
     """Intervals only as far as rays need them: per row of cells, front to back in chunks of
     ``chunk`` cells, then ``tail`` cells past the chunk that holds the row's first candidate
     (or to ``cstop``). (A ray usually hits in its first candidate; the tail lets it skip on if
@@ -180,28 +208,26 @@ def prefix_bounds(cell_bounds, t: np.ndarray, cstart: np.ndarray, cstop: np.ndar
     not kept. So the storage is a few dozen cells per row whatever T's depth (fresh memory is
     costly to touch). Cells past the computed prefix ``done`` (exclusive) have no interval,
     and the caster tests them without skipping, so images are unchanged.
-    ``cell_bounds(t, start, stop, lo, hi, base)`` is the tracer's. Returns
+    ``cell_bounds(t, start, stop, lo, hi, base)`` is the tracer's. ``walked`` (per row, true
+    for a row to bound; default all): another row takes the empty range ``[0, 0)``. Returns
     ``(first, done, base)``, per row: the first candidate (-1: none in [cstart, cstop)), the
     end of the computed prefix and the storage's first cell.
     """
     cap = cell_lo.shape[2]
     chunk = min(chunk, cap)
-    first = np.full(cstart.shape, -1, np.int64)
-    state = np.zeros(cstart.shape, np.int64)
-    base = cstart.copy()
-    s = cstart.copy()
+    shape = cstart.shape
+    first, state, base, s, e, stop = (np.empty(shape, np.int64) for _ in range(6))
+    live = np.empty(shape[0], np.bool_)
+    if walked is None:
+        walked = np.ones(shape, np.bool_)
     # the first window holds the first chunk and its tail: one pass for most rows
-    e = np.minimum(cstart + min(chunk + tail, cap), cstop)
-    state[e <= s] = 2
+    run_rows(_prefix_start, shape[0], cstart, cstop, walked, min(chunk + tail, cap), first,
+             state, base, s, e, stop, live)
     step = chunk
-    while True:
-        live = state != 2
-        if not live.any():
-            break
-        stop = np.where(live, e, s)
+    while live.any():
         cell_bounds(t, s, stop, cell_lo, cell_hi, base)
-        run_rows(_advance, s.shape[0], cell_lo, cell_hi, float(iso), base, s, e, cstop, first,
-                 state, step, tail)
+        run_rows(_advance, shape[0], cell_lo, cell_hi, float(iso), base, s, e, cstop, first,
+                 state, step, tail, stop, live)
         # a row still searching after this pass crosses empty space: its next chunks double,
         # within the storage, so that a long search takes few passes over the rows
         step = min(2 * step, cap)

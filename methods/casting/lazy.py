@@ -79,7 +79,9 @@ def pixel_columns(index: np.ndarray, n_vertices: int) -> np.ndarray:
 class Windows:
     """Per column of T cells the window ``[start, end)`` of cells computed so far, of which the
     rays have walked ``[start, walked)`` (module doc, step 4), and per row of T vertices the
-    range ``[vert_start, done)`` of vertices resampled so far; ``vertices``: their count."""
+    range ``[vert_start, done)`` of vertices resampled so far; ``vertices``: their count;
+    ``cast_start``, ``cast_stop``: the cells the next pass casts per column (``[walked, end)``
+    of the windows that grew, all windows at first; an empty range elsewhere)."""
 
     def __init__(self, plan: SparsePlan, lo_off: int, n_taps: int, nk: int,
                  seen: np.ndarray, initial: int = INITIAL_WINDOW, growth: int = GROWTH,
@@ -92,49 +94,109 @@ class Windows:
         end = (np.minimum(self.start + self.initial, self.stop) if first_end is None
                else first_end)
         self.end = np.where(live, end, self.start)
-        self.walked = self.start
+        self.walked = self.start.copy()
+        self.cast_start, self.cast_stop = self.start.copy(), self.end.copy()
         self.growth = max(int(growth), 2)
-        self.done: np.ndarray | None = None
+        nj, ni = self.start.shape[0] + 1, self.start.shape[1] + 1
+        self.done = np.empty((nj, ni), np.int64)
         self.passes = 0
         #: the vertices handed out so far (:meth:`new_vertices`)
         self.vertices = 0
 
-    def vertex_ranges(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per row of T vertices the k range the windows' stencils read (module doc, step 2)."""
-        nj, ni = self.start.shape[0] + 1, self.start.shape[1] + 1
-        vstart = np.empty((nj, ni), np.int64)
-        vstop = np.empty((nj, ni), np.int64)
-        run_rows(_vertex_ranges, nj, self.start, self.end, self.lo_off, self.n_taps, self.nk,
-                 vstart, vstop)
-        return vstart, vstop
-
     def new_vertices(self) -> tuple[np.ndarray, np.ndarray]:
-        """The ranges ``[from, to)`` per vertex row not yet resampled; marks them resampled."""
-        vstart, vstop = self.vertex_ranges()
-        if self.done is None:
-            self.done = vstart
-        lo = np.minimum(self.done, vstop)
-        # a row's start is fixed after the first pass (module doc, step 2)
-        lo = np.where(vstop > vstart, np.maximum(lo, vstart), vstop)
-        self.done = np.maximum(self.done, vstop)
-        self.vertices += int((vstop - lo).sum())
-        return lo, vstop
+        """The ranges ``[from, to)`` per vertex row not yet resampled (the windows' stencils'
+        less ``[vert_start, done)``, module doc, step 2); marks them resampled."""
+        vfrom, vto = np.empty_like(self.done), np.empty_like(self.done)
+        counts = np.empty(self.done.shape[0], np.int64)
+        run_rows(_new_vertices, self.done.shape[0], self.start, self.end, self.lo_off,
+                 self.n_taps, self.nk, self.passes == 0, self.done, vfrom, vto, counts)
+        self.vertices += int(counts.sum())
+        return vfrom, vto
 
-    def grow(self, columns: np.ndarray) -> np.ndarray:
+    def grow(self, columns: np.ndarray) -> bool:
         """Grow the windows of ``columns`` (bool, cell-column shape) that end before
-        ``stop``; returns the columns that grew."""
-        grow = columns & (self.end < self.stop)
-        # a window shorter than the first (a cap's, :func:`cap_windows`) grows as the first
-        length = self.growth * np.maximum(self.end - self.start, self.initial)
-        self.walked = np.where(grow, self.end, self.walked)
-        self.end = np.where(grow, np.minimum(self.start + length, self.stop), self.end)
-        return grow
+        ``stop`` (the next pass casts their new cells, :attr:`cast_start`); whether any grew."""
+        grew = np.empty(self.start.shape[0], np.bool_)
+        run_rows(_grow, self.start.shape[0], columns, self.start, self.stop, self.end,
+                 self.walked, self.growth, self.initial, self.cast_start, self.cast_stop, grew)
+        return bool(grew.any())
 
     @property
     def cells(self) -> int:
         """Cells in the windows."""
         return int((self.end - self.start).sum())
 
+
+@nb.njit(cache=True, nogil=True)
+def _new_vertices(j0, j1, start, end, lo_off, n_taps, nk, first, done, vfrom, vto, counts):
+    # per vertex row the stencils' range [vs, ve) of the windows (sparse._vertex_ranges), and
+    # its part not yet resampled; a row's start is fixed after the first pass (module doc,
+    # step 2)
+    for j in range(j0, j1):
+        _vertex_ranges(j, j + 1, start, end, lo_off, n_taps, nk, vfrom, vto)
+        n = 0
+        for i in range(vfrom.shape[1]):
+            vs, ve = vfrom[j, i], vto[j, i]
+            if first:
+                done[j, i] = vs
+            lo = min(done[j, i], ve)
+            lo = max(lo, vs) if ve > vs else ve
+            done[j, i] = max(done[j, i], ve)
+            vfrom[j, i] = lo
+            n += ve - lo
+        counts[j] = n
+
+
+@nb.njit(cache=True, nogil=True)
+def _grow(j0, j1, columns, start, stop, end, walked, growth, initial, cast_start, cast_stop,
+          grew):
+    # a window shorter than the first (a cap's, cap_windows) grows as the first
+    for j in range(j0, j1):
+        grew[j] = False
+        for i in range(start.shape[1]):
+            if columns[j, i] and end[j, i] < stop[j, i]:
+                walked[j, i] = end[j, i]
+                length = growth * max(end[j, i] - start[j, i], initial)
+                end[j, i] = min(start[j, i] + length, stop[j, i])
+                cast_start[j, i] = walked[j, i]
+                cast_stop[j, i] = end[j, i]
+                grew[j] = True
+            else:
+                cast_start[j, i] = start[j, i]
+                cast_stop[j, i] = start[j, i]
+
+
+@nb.njit(cache=True, nogil=True)
+def _todo(r0, r1, cast_start, cast_stop, pj, pi, hit, resume, todo, rows):
+    # the pixels this pass casts: inside T, in a column cast this pass, without a hit yet
+    for r in range(r0, r1):
+        rows[r] = False
+        for c in range(pi.shape[0]):
+            j, i = pj[r], pi[c]
+            t = (j >= 0 and i >= 0 and cast_stop[j, i] > cast_start[j, i]
+                 and not (resume and hit[r, c]))
+            todo[r, c] = t
+            rows[r] = rows[r] or t
+
+
+@nb.njit(cache=True, nogil=True)
+def _merge(todo, pj, pi, resume, mask, depth, normal, tested, skipped, n_mask, n_depth,
+           n_normal, n_tested, n_skipped, pending):
+    # the pixels cast (todo) take the pass's hit, their counters add the pass's (module doc,
+    # step 4); the columns of those still without a hit are pending
+    for r in range(todo.shape[0]):
+        for c in range(todo.shape[1]):
+            if not todo[r, c]:
+                continue
+            if resume:
+                mask[r, c] = n_mask[r, c]
+                depth[r, c] = n_depth[r, c]
+                for q in range(3):
+                    normal[r, c, q] = n_normal[r, c, q]
+                tested[r, c] += n_tested[r, c]
+                skipped[r, c] += n_skipped[r, c]
+            if not n_mask[r, c]:
+                pending[pj[r], pi[c]] = True
 
 
 @nb.njit(cache=True, inline="always")
@@ -216,20 +278,6 @@ def copy_hits(into: HitBuffer, at, new: HitBuffer, take=slice(None)) -> None:
         getattr(into, name)[at] = getattr(new, name)[take]
 
 
-#: the per-pixel counters of a hit buffer, which a resumed walk adds to
-COUNTERS = ("cells_tested", "cells_skipped")
-
-
-def resume_hits(into: HitBuffer, at: np.ndarray, new: HitBuffer) -> None:
-    """The pixels ``at`` (bool) resumed by ``new`` (module doc, step 4): its hit, and the
-    cells it walked added to the counters of the earlier passes."""
-    for name in HIT_FIELDS:
-        if name in COUNTERS:
-            getattr(into, name)[at] += getattr(new, name)[at]
-        else:
-            getattr(into, name)[at] = getattr(new, name)[at]
-
-
 def bands(nj: int, row_bytes: int, lo_off: int, n_taps: int,
           budget: int | None = None) -> list[tuple[int, int, int, int]]:
     """T in bands along j (module doc, "Bands"): ``(c0, c1, v0, v1)`` per band, its own cell
@@ -279,31 +327,28 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
     None: all) with those cell ranges and returns its hit buffer. Returns the merged hit
     buffer, with the counters of every pass summed in ``stats`` (``lazy_passes``,
     ``cells_windowed``, ``vertices_resampled``)."""
-    inside = (pj[:, None] >= 0) & (pi[None, :] >= 0)
-    rows, cols = np.maximum(pj, 0)[:, None], np.maximum(pi, 0)[None, :]
-    active = windows.end > windows.start
+    pj, pi = np.ascontiguousarray(pj, np.int64), np.ascontiguousarray(pi, np.int64)
+    todo = np.empty((len(pj), len(pi)), np.bool_)
+    rows = np.empty(len(pj), np.bool_)
     hits = None
     totals: dict = {}
     while True:
         resample(*windows.new_vertices())
         windows.passes += 1
-        cast_here = active[rows, cols] & inside
+        resume = hits is not None
+        run_rows(_todo, len(pj), windows.cast_start, windows.cast_stop, pj, pi,
+                 hits.mask if resume else todo, resume, todo, rows)
         # after the first pass only the image rows and columns with a pixel to resume
-        todo = cast_here if hits is None else cast_here & ~hits.mask
-        rays = None if hits is None else (todo.any(axis=1), todo.any(axis=0))
-        new = cast(np.where(active, windows.walked, windows.start),
-                   np.where(active, windows.end, windows.start), rays)
+        new = cast(windows.cast_start, windows.cast_stop,
+                   (rows, todo.any(axis=0)) if resume else None)
         add_stats(totals, new.stats)
         if hits is None:
             hits = new
-        else:
-            resume_hits(hits, todo, new)
-        pending = todo & ~new.mask
-        columns = np.zeros(active.shape, bool)
-        columns[np.broadcast_to(rows, pending.shape)[pending],
-                np.broadcast_to(cols, pending.shape)[pending]] = True
-        active = windows.grow(columns)
-        if not active.any():
+        pending = np.zeros(windows.start.shape, np.bool_)
+        _merge(todo, pj, pi, resume, hits.mask, hits.depth, hits.normal, hits.cells_tested,
+               hits.cells_skipped, new.mask, new.depth, new.normal, new.cells_tested,
+               new.cells_skipped, pending)
+        if not windows.grow(pending):
             break
     totals.update(lazy_passes=windows.passes, cells_windowed=windows.cells,
                   vertices_resampled=windows.vertices)
