@@ -168,51 +168,102 @@ def _padded_intervals(z0, z1, s_lo, s_hi, pad, bg, lo, hi, zoff):
                 hi[z, y, x] = b
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _ext_rows(u_lo, v_lo, u_hi, v_hi, o_lo, o_hi, n):
+    # o_lo = min(u_lo, v_lo), o_hi = max(u_hi, v_hi) over n entries (1-D rows: vectorised)
+    for x in range(n):
+        a = u_lo[x]
+        b = v_lo[x]
+        o_lo[x] = a if a < b else b
+        a = u_hi[x]
+        b = v_hi[x]
+        o_hi[x] = a if a > b else b
+
+
 @nb.njit(cache=True, nogil=True)
 def _window_xy(z0, z1, lo, hi, r, lo2, hi2):
     # planes z0..z1-1 of lo2 / hi2: min of lo / max of hi over the (2r+1)^2 window in (y, x),
-    # clamped to the array
+    # clamped to the array (so the edges padded), each axis by doubling: m_L, the extremes
+    # of L consecutive entries of the padded axis, gives m_2L[p] = ext(m_L[p], m_L[p + L]),
+    # and the w = 2r + 1 entries from p are ext(m_L[p], m_L[p + w - L]) for the largest
+    # power of two L <= w (log2(w) passes of whole rows instead of w)
     nz, ny, nx = lo.shape
-    row_lo = np.empty(nx, lo.dtype)
-    row_hi = np.empty(nx, hi.dtype)
+    w = 2 * r + 1
+    a_lo = np.empty((ny + 2 * r, nx), lo.dtype)
+    a_hi = np.empty((ny + 2 * r, nx), hi.dtype)
+    b_lo = np.empty((ny + 2 * r, nx), lo.dtype)
+    b_hi = np.empty((ny + 2 * r, nx), hi.dtype)
+    ra_lo = np.empty(nx + 2 * r, lo.dtype)
+    ra_hi = np.empty(nx + 2 * r, hi.dtype)
+    rb_lo = np.empty(nx + 2 * r, lo.dtype)
+    rb_hi = np.empty(nx + 2 * r, hi.dtype)
     for z in range(z0, z1):
+        for p in range(ny + 2 * r):
+            q = min(max(p - r, 0), ny - 1)
+            a_lo[p, :] = lo[z, q, :]
+            a_hi[p, :] = hi[z, q, :]
+        length = 1
+        while 2 * length <= w:
+            for p in range(ny + 2 * r - 2 * length + 1):
+                _ext_rows(a_lo[p], a_lo[p + length], a_hi[p], a_hi[p + length], b_lo[p],
+                          b_hi[p], nx)
+            a_lo, b_lo = b_lo, a_lo
+            a_hi, b_hi = b_hi, a_hi
+            length *= 2
+        off = w - length
         for y in range(ny):
-            for x in range(nx):
-                row_lo[x] = lo[z, y, x]
-                row_hi[x] = hi[z, y, x]
-            for w in range(max(y - r, 0), min(y + r, ny - 1) + 1):
-                for x in range(nx):
-                    row_lo[x] = row_lo[x] if row_lo[x] < lo[z, w, x] else lo[z, w, x]
-                    row_hi[x] = row_hi[x] if row_hi[x] > hi[z, w, x] else hi[z, w, x]
-            for x in range(nx):
-                a = row_lo[x]
-                b = row_hi[x]
-                for w in range(max(x - r, 0), min(x + r, nx - 1) + 1):
-                    a = a if a < row_lo[w] else row_lo[w]
-                    b = b if b > row_hi[w] else row_hi[w]
-                lo2[z, y, x] = a
-                hi2[z, y, x] = b
+            _ext_rows(a_lo[y], a_lo[y + off], a_hi[y], a_hi[y + off], ra_lo[r:r + nx],
+                      ra_hi[r:r + nx], nx)
+            for x in range(r):
+                ra_lo[x] = ra_lo[r]
+                ra_hi[x] = ra_hi[r]
+                ra_lo[nx + r + x] = ra_lo[nx + r - 1]
+                ra_hi[nx + r + x] = ra_hi[nx + r - 1]
+            cl, ch, tl, th = ra_lo, ra_hi, rb_lo, rb_hi
+            length = 1
+            while 2 * length <= w:
+                m = nx + 2 * r - 2 * length + 1
+                _ext_rows(cl[:m], cl[length:length + m], ch[:m], ch[length:length + m], tl, th,
+                          m)
+                cl, tl = tl, cl
+                ch, th = th, ch
+                length *= 2
+            _ext_rows(cl[:nx], cl[off:off + nx], ch[:nx], ch[off:off + nx], lo2[z, y],
+                      hi2[z, y], nx)
 
 
 @nb.njit(cache=True, nogil=True)
-def _window_z_and_test(z0, z1, lo2, hi2, r, pad, s_shape, iso, weight, active, zl, zoff):
-    # the window along z, then the test of the module docstring per cell: active[q] for the
-    # planes z = q + zl of lo2 / hi2, which are planes z + zoff of the padded grid
+def _window_z_and_test(y0, y1, lo2, hi2, r, pad, s_shape, iso, weight, active, zl, zoff):
+    # rows y0..y1-1: the window along z (by doubling, as _window_xy), then the test of the
+    # module docstring per cell: active[q] for the planes z = q + zl of lo2 / hi2, which are
+    # planes z + zoff of the padded grid
     nz, ny, nx = lo2.shape
     sz, sy, sx = s_shape[0], s_shape[1], s_shape[2]
+    w = 2 * r + 1
+    a_lo = np.empty((nz + 2 * r, nx), lo2.dtype)
+    a_hi = np.empty((nz + 2 * r, nx), hi2.dtype)
+    b_lo = np.empty((nz + 2 * r, nx), lo2.dtype)
+    b_hi = np.empty((nz + 2 * r, nx), hi2.dtype)
     row_lo = np.empty(nx, lo2.dtype)
     row_hi = np.empty(nx, hi2.dtype)
-    for q in range(z0, z1):
-        z = q + zl
-        zg = z + zoff
-        for y in range(ny):
-            for x in range(nx):
-                row_lo[x] = lo2[z, y, x]
-                row_hi[x] = hi2[z, y, x]
-            for w in range(max(z - r, 0), min(z + r, nz - 1) + 1):
-                for x in range(nx):
-                    row_lo[x] = row_lo[x] if row_lo[x] < lo2[w, y, x] else lo2[w, y, x]
-                    row_hi[x] = row_hi[x] if row_hi[x] > hi2[w, y, x] else hi2[w, y, x]
+    for y in range(y0, y1):
+        for p in range(nz + 2 * r):
+            q = min(max(p - r, 0), nz - 1)
+            a_lo[p, :] = lo2[q, y, :]
+            a_hi[p, :] = hi2[q, y, :]
+        length = 1
+        while 2 * length <= w:
+            for p in range(nz + 2 * r - 2 * length + 1):
+                _ext_rows(a_lo[p], a_lo[p + length], a_hi[p], a_hi[p + length], b_lo[p],
+                          b_hi[p], nx)
+            a_lo, b_lo = b_lo, a_lo
+            a_hi, b_hi = b_hi, a_hi
+            length *= 2
+        off = w - length
+        for q in range(active.shape[0]):
+            z = q + zl
+            zg = z + zoff
+            _ext_rows(a_lo[z], a_lo[z + off], a_hi[z], a_hi[z + off], row_lo, row_hi, nx)
             for x in range(nx):
                 u_lo = np.float64(row_lo[x])
                 u_hi = np.float64(row_hi[x])
@@ -300,7 +351,7 @@ def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight, chunk=ACTIVE_CHUNK):
         hi2 = np.empty(planes, np.float32)
         run_rows(_window_xy, planes[0], lo, hi, r, lo2, hi2)
         del lo, hi
-        run_rows(_window_z_and_test, z1 - z0, lo2, hi2, r, pad, np.array(s_lo.shape),
+        run_rows(_window_z_and_test, planes[1], lo2, hi2, r, pad, np.array(s_lo.shape),
                  float(iso), float(weight), active[z0:z1], z0 - p0, p0)
     return active
 
