@@ -23,6 +23,7 @@ from isobench.methods.casting.bounds import (
     prefix_bounds,
 )
 from isobench.methods.casting.caster import PROFILE_SNAP, kernel_for, run_kernel
+from isobench.methods.casting.lazy import seen_columns
 from isobench.methods.casting.sparse import SparsePlan
 from isobench.methods.errors import InputError
 from isobench.methods.gradients import central_gradient, check_gradient, sparse_holds_central
@@ -107,7 +108,9 @@ class _ResampleJob:
     def of(cls, volume, view, method, factor, precision, background, sparse_for, params,
            lazy: bool = False, banded: bool = False):
         """``lazy``: for lazy T, which takes the box plan where the pair declares no bound
-        (:func:`methods.casting.sparse.box_plan`); ``banded``: T will then be computed in
+        (:func:`methods.casting.sparse.box_plan`) and plans only the columns of T some
+        pixel's ray runs through (:func:`methods.casting.lazy.seen_columns`: lazy T casts no
+        others); ``banded``: T will then be computed in
         bands where the resampler computes bands
         (:attr:`~methods.registry.ResamplerSpec.bands`), which the memory check counts
         (:func:`methods.tgrid.make_tgrid`)."""
@@ -127,11 +130,12 @@ class _ResampleJob:
         value_range = tuple(map(float, volume.value_range))
         background = value_range[0] if background is None else float(background)
         sparse_plan = None
+        seen = seen_columns(grid) if lazy and planned else None
         if box:
-            sparse_plan = sparse.box_plan(volume, grid, tracer)
+            sparse_plan = sparse.box_plan(volume, grid, tracer, seen)
         elif planned:
             sparse_plan = sparse.plan(volume, grid, spec, tracer, float(sparse_for[0]),
-                                      background, params)
+                                      background, params, seen)
         return cls(volume, spec, params, dtype, grid, background, sparse_plan, note,
                    value_range)
 

@@ -76,6 +76,17 @@ def pixel_columns(index: np.ndarray, n_vertices: int) -> np.ndarray:
     return np.where(inside, cell, -1)
 
 
+def seen_columns(grid) -> np.ndarray:
+    """Per column of T's cells (``(nj - 1, ni - 1)``), whether some pixel's ray runs through
+    it (:func:`pixel_columns`)."""
+    nk, nj, ni = grid.shape
+    jrow, icol = grid.pixel_t_coords()
+    pj, pi = pixel_columns(jrow, nj), pixel_columns(icol, ni)
+    seen = np.zeros((nj - 1, ni - 1), np.bool_)
+    seen[np.ix_(pj[pj >= 0], pi[pi >= 0])] = True
+    return seen
+
+
 class Windows:
     """Per column of T cells the window ``[start, end)`` of cells computed so far, of which the
     rays have walked ``[start, walked)`` (module doc, step 4), and per row of T vertices the

@@ -473,11 +473,15 @@ def _first_active(active, coarse, r, a, j, i, k_from, k_to, step):
 
 
 @nb.njit(cache=True, nogil=True)
-def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, start, stop):
-    # per row the first and the last cell of its window that may hold the surface
+def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, seen, start, stop):
+    # per row the first and the last cell of its window that may hold the surface (none for
+    # a row not seen)
     for j in range(j0, j1):
         for i in range(start.shape[1]):
-            first = _first_active(active, coarse, r, a, j, i, window0[j, i], window1[j, i], 1)
+            first = -1
+            if seen[j, i]:
+                first = _first_active(active, coarse, r, a, j, i, window0[j, i],
+                                      window1[j, i], 1)
             if first < 0:
                 start[j, i] = 0
                 stop[j, i] = 0
@@ -515,10 +519,14 @@ def _radius(tracer, grid) -> int:
 
 
 def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: float,
-         background: float, params: dict | None = None) -> SparsePlan | None:
+         background: float, params: dict | None = None,
+         seen: np.ndarray | None = None) -> SparsePlan | None:
     """The sparse plan for one view, or None where the pair declares no bound
     (:func:`why_dense`). ``params``: the resampler's given parameters (its S-side bound may
-    depend on them, :func:`s_intervals`; the others take their defaults)."""
+    depend on them, :func:`s_intervals`; the others take their defaults). ``seen`` (bool per
+    row of T cells; default all): the rows to plan, the others get an empty range (lazy T
+    plans the rows some pixel's ray runs through, :func:`methods.casting.lazy.seen_columns`:
+    the caster walks no others, and their stencils read no other rows' vertices)."""
     if why_dense(resampler, tracer_spec) is not None:
         return None
     tracer = importlib.import_module(tracer_spec.module)
@@ -527,32 +535,36 @@ def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: f
     active, coarse, count = _active_for(volume.values, resampler.s_bound, r + 1, r,
                                  np.float32(background), float(iso),
                                  float(tracer_spec.overshoot), volume.world_scale, resolved)
-    return _plan_of(active, coarse, count, r, grid, tracer_spec.module)
+    return _plan_of(active, coarse, count, r, grid, tracer_spec.module, seen=seen)
 
 
-def box_plan(volume, grid, tracer_spec: TracerSpec) -> SparsePlan:
+def box_plan(volume, grid, tracer_spec: TracerSpec, seen: np.ndarray | None = None) -> SparsePlan:
     """The plan of a pair without an S-side bound, for lazy T (module docstring): every S cell
     of the padded grid active, so every T cell whose centre lies within ``r + 1`` S cells of
-    S's, a superset of those that meet S's box (the caster tests no others)."""
+    S's, a superset of those that meet S's box (the caster tests no others); ``seen`` as for
+    :func:`plan`."""
     tracer = importlib.import_module(tracer_spec.module)
     r = _radius(tracer, grid)
     active = np.ones(tuple(n - 1 + 2 * (r + 1) for n in volume.shape), np.bool_)
     return _plan_of(active, coarse_active(active), active.size, r, grid, tracer_spec.module,
-                    bounded=False)
+                    bounded=False, seen=seen)
 
 
-def _plan_of(active, coarse, count: int, r, grid, tracer_module: str,
-             bounded: bool = True) -> SparsePlan:
+def _plan_of(active, coarse, count: int, r, grid, tracer_module: str, bounded: bool = True,
+             seen: np.ndarray | None = None) -> SparsePlan:
     """The plan's ranges from the padded grid ``active`` of S cells (pad ``r + 1``), its
-    blocks ``coarse`` (:func:`coarse_active`) and ``count``, its active cells."""
+    blocks ``coarse`` (:func:`coarse_active`) and ``count``, its active cells, for the rows
+    ``seen`` (default all)."""
     tracer = importlib.import_module(tracer_module)
     pad = r + 1
     nk, nj, ni = grid.shape
     cstart = np.empty((nj - 1, ni - 1), np.int64)
     cstop = np.empty_like(cstart)
     window0, window1 = _k_windows(active.shape, pad, grid.t_to_s, nk, nj, ni)
-    run_rows(_cell_ranges, nj - 1, active, coarse, pad, grid.t_to_s, window0, window1, cstart,
-             cstop)
+    if seen is None:
+        seen = np.ones(cstart.shape, np.bool_)
+    run_rows(_cell_ranges, nj - 1, active, coarse, pad, grid.t_to_s, window0, window1, seen,
+             cstart, cstop)
     # a range that reaches within N_TAPS cells of T's ends is extended to the end, so that the
     # caster's background cells (methods.casting.caster) read only computed cell intervals
     near = tracer.N_TAPS

@@ -10,7 +10,7 @@ from isobench.bench.stress.scenes import stress_scenes
 from isobench.bench.study.spread import bit_identical
 from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
 from isobench.methods.casting.box import box_interval
-from isobench.methods.casting.lazy import INITIAL_WINDOW, cap_windows, pixel_columns
+from isobench.methods.casting.lazy import INITIAL_WINDOW, cap_windows, pixel_columns, seen_columns
 from isobench.methods.casting.sparse import SparsePlan
 from isobench.methods.render import cast, render, resample, resample_and_cast
 from isobench.methods.shading import shade
@@ -120,6 +120,24 @@ def test_a_guessed_cap_window_holds_the_entry_cell_of_every_ray_of_its_column(ya
     assert guessed > 0
 
 
+def test_lazy_plans_only_the_columns_its_pixels_see():
+    # 20 x 20 pixels over T's ~160^2 columns: the eager plan's other columns stay out
+    ph = get_phantom("marschner-lobb")
+    vol, view = ph.volume(), View(30, 20, 0, 20, 20)
+    dense = render(vol, ph.default_iso, view, sparse=False)
+    eager = render(vol, ph.default_iso, view, lazy_t=False)
+    lazy = render(vol, ph.default_iso, view)
+    assert bit_identical(dense.hits, dense.rgb, lazy.hits, lazy.rgb)
+    seen = seen_columns(lazy.grid)
+    plan, full = lazy.resampled.plan, eager.resampled.plan
+    assert seen.sum() < 0.05 * seen.size
+    live = plan.cell_stop > plan.cell_start
+    assert live.any() and not (live & ~seen).any()
+    np.testing.assert_array_equal(plan.cell_start[live], full.cell_start[live])
+    np.testing.assert_array_equal(plan.cell_stop[live], full.cell_stop[live])
+    np.testing.assert_array_equal(live, seen & (full.cell_stop > full.cell_start))
+
+
 def test_central_gradient_and_cardano_solver_the_same():
     ph = get_phantom("torus")
     dense, lazy = _dense_and_lazy(ph.volume(), ph.default_iso, View(10, 20, 30, 64, 64),
@@ -135,7 +153,8 @@ def test_lazy_resamples_fewer_vertices_than_sparse_on_marschner_lobb():
     lazy = render(vol, ph.default_iso, view)
     assert bit_identical(sparse.hits, sparse.rgb, lazy.hits, lazy.rgb)
     stats = lazy.hits.stats
-    assert lazy.resampled.plan.vertices == sparse.resampled.plan.vertices
+    # the lazy plan: the columns the pixels see, of the eager plan's
+    assert lazy.resampled.plan.vertices <= sparse.resampled.plan.vertices
     # measured: about a third of the plan's vertices (most rays end in their first window)
     assert stats["vertices_resampled"] < 0.6 * sparse.resampled.plan.vertices
     assert stats["cells_windowed"] < 0.6 * sparse.resampled.plan.cells

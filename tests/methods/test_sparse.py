@@ -108,8 +108,14 @@ def test_the_block_skipping_scan_finds_the_definitions_first_and_last_cells(view
     w0, w1 = sparse_module._k_windows(active.shape, pad, grid.t_to_s, nk, nj, ni)
     start = np.empty((nj - 1, ni - 1), np.int64)
     stop = np.empty_like(start)
-    sparse_module._cell_ranges(0, nj - 1, active, coarse, pad, grid.t_to_s, w0, w1, start, stop)
+    # the rows seen: every other one along j, and one column of i in three (the others empty)
+    seen = np.zeros(start.shape, bool)
+    seen[::2] = True
+    seen[:, ::3] = True
+    sparse_module._cell_ranges(0, nj - 1, active, coarse, pad, grid.t_to_s, w0, w1, seen, start,
+                               stop)
     first, last = _first_last_by_numpy(active, pad, grid.t_to_s, grid.shape)
+    first, last = np.where(seen, first, 0), np.where(seen, last, 0)
     assert 0 < (last > first).sum()
     assert (~coarse).any() == (density < 0.01)       # blocks to skip; none at 0.3
     np.testing.assert_array_equal(start, first)
