@@ -181,6 +181,21 @@ def _ext_rows(u_lo, v_lo, u_hi, v_hi, o_lo, o_hi, n):
 
 
 @nb.njit(cache=True, nogil=True)
+def _doubled(a_lo, a_hi, b_lo, b_hi, w):
+    # a holds m_1, the padded rows; returns m_L for the largest power of two L <= w (in a or
+    # in b, the other scratch) and L (see _window_xy)
+    length = 1
+    while 2 * length <= w:
+        for p in range(a_lo.shape[0] - 2 * length + 1):
+            _ext_rows(a_lo[p], a_lo[p + length], a_hi[p], a_hi[p + length], b_lo[p], b_hi[p],
+                      a_lo.shape[1])
+        a_lo, b_lo = b_lo, a_lo
+        a_hi, b_hi = b_hi, a_hi
+        length *= 2
+    return a_lo, a_hi, length
+
+
+@nb.njit(cache=True, nogil=True)
 def _window_xy(z0, z1, lo, hi, r, lo2, hi2):
     # planes z0..z1-1 of lo2 / hi2: min of lo / max of hi over the (2r+1)^2 window in (y, x),
     # clamped to the array (so the edges padded), each axis by doubling: m_L, the extremes
@@ -202,17 +217,10 @@ def _window_xy(z0, z1, lo, hi, r, lo2, hi2):
             q = min(max(p - r, 0), ny - 1)
             a_lo[p, :] = lo[z, q, :]
             a_hi[p, :] = hi[z, q, :]
-        length = 1
-        while 2 * length <= w:
-            for p in range(ny + 2 * r - 2 * length + 1):
-                _ext_rows(a_lo[p], a_lo[p + length], a_hi[p], a_hi[p + length], b_lo[p],
-                          b_hi[p], nx)
-            a_lo, b_lo = b_lo, a_lo
-            a_hi, b_hi = b_hi, a_hi
-            length *= 2
+        m_lo, m_hi, length = _doubled(a_lo, a_hi, b_lo, b_hi, w)
         off = w - length
         for y in range(ny):
-            _ext_rows(a_lo[y], a_lo[y + off], a_hi[y], a_hi[y + off], ra_lo[r:r + nx],
+            _ext_rows(m_lo[y], m_lo[y + off], m_hi[y], m_hi[y + off], ra_lo[r:r + nx],
                       ra_hi[r:r + nx], nx)
             for x in range(r):
                 ra_lo[x] = ra_lo[r]
@@ -251,19 +259,12 @@ def _window_z_and_test(y0, y1, lo2, hi2, r, pad, s_shape, iso, weight, active, z
             q = min(max(p - r, 0), nz - 1)
             a_lo[p, :] = lo2[q, y, :]
             a_hi[p, :] = hi2[q, y, :]
-        length = 1
-        while 2 * length <= w:
-            for p in range(nz + 2 * r - 2 * length + 1):
-                _ext_rows(a_lo[p], a_lo[p + length], a_hi[p], a_hi[p + length], b_lo[p],
-                          b_hi[p], nx)
-            a_lo, b_lo = b_lo, a_lo
-            a_hi, b_hi = b_hi, a_hi
-            length *= 2
+        m_lo, m_hi, length = _doubled(a_lo, a_hi, b_lo, b_hi, w)
         off = w - length
         for q in range(active.shape[0]):
             z = q + zl
             zg = z + zoff
-            _ext_rows(a_lo[z], a_lo[z + off], a_hi[z], a_hi[z + off], row_lo, row_hi, nx)
+            _ext_rows(m_lo[z], m_lo[z + off], m_hi[z], m_hi[z + off], row_lo, row_hi, nx)
             for x in range(nx):
                 u_lo = np.float64(row_lo[x])
                 u_hi = np.float64(row_hi[x])
