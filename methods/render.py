@@ -316,7 +316,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     ``initial_window``, ``growth``: a column's first window and how many times longer each
     next one is (:data:`methods.casting.lazy.INITIAL_WINDOW`, :data:`~methods.casting.lazy.
     GROWTH`); ``guess_caps``: the columns whose rays likely end at a cap start with their entry
-    cells only (:func:`methods.casting.lazy.cap_windows`). The image does not depend on
+    cells only (:func:`methods.casting.lazy.first_windows`). The image does not depend on
     these three."""
     with workspace.frame():             # what the frame derives from S, read once
         return _resample_and_cast(volume, view, iso, method, tracer, factor, precision, solver,
@@ -376,10 +376,10 @@ def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, sol
         seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
         seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
         band_plan = plan.rows(v0, v1)
-        first_end = (lazy.cap_windows(band_plan, grid.t_to_s, volume.values, iso,
-                                      initial_window, v0) if guess_caps else None)
+        first = lazy.first_windows(band_plan, grid.t_to_s, volume.values, iso, initial_window,
+                                   v0, guess_caps)
         windows = lazy.Windows(band_plan, module.LO, module.N_TAPS, nk, seen, initial_window,
-                               growth, first_end)
+                               growth, first)
         band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),
                                  cast_window(v0, v1, rows))
         lazy.copy_hits(hits, rows, band)

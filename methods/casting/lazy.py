@@ -6,10 +6,11 @@ anywhere along the ray. A ray stops at its first hit, usually a few cells past
 ``cell_start``, so most of that range is never read (LaMar, Hamann & Joy 1999, Section 5: the
 nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells per column:
 
-1. each column that some pixel's ray runs through gets the window ``[cell_start, end)``,
-   ``end = min(cell_start + initial, cell_stop)``, or, where its rays likely end at a cap
-   (S above the isovalue where they enter S's box), only as far as their entry cells
-   (:func:`cap_windows`); the columns no pixel reads get none;
+1. each column that some pixel's ray runs through gets the window ``[start, end)``,
+   ``end = min(start + initial, cell_stop)``, or, where its rays likely end at a cap (S above
+   the isovalue where they enter S's box), only as far as their entry cells; ``start`` is
+   ``cell_start``, or just before the column's rays enter S's box where that is later
+   (:func:`first_windows`); the columns no pixel reads get none;
 2. the T vertices the windows' stencils read are resampled: per row of vertices the union of
    its stencil neighbours' windows, ``[vert_start, vert_end)`` (:func:`sparse._vertex_ranges`).
    The start is fixed after the first pass and the end only grows, so each row's computed range
@@ -96,14 +97,15 @@ class Windows:
 
     def __init__(self, plan: SparsePlan, lo_off: int, n_taps: int, nk: int,
                  seen: np.ndarray, initial: int = INITIAL_WINDOW, growth: int = GROWTH,
-                 first_end: np.ndarray | None = None):
-        self.start = plan.cell_start
+                 first: tuple[np.ndarray, np.ndarray] | None = None):
+        # first: each column's first window (first_windows); default [cell_start, + initial)
+        self.start = plan.cell_start if first is None else first[0]
         self.stop = plan.cell_stop
         self.lo_off, self.n_taps, self.nk = int(lo_off), int(n_taps), int(nk)
         live = seen & (self.stop > self.start)
         self.initial = int(initial)
-        end = (np.minimum(self.start + self.initial, self.stop) if first_end is None
-               else first_end)
+        end = (np.minimum(self.start + self.initial, self.stop) if first is None
+               else first[1])
         self.end = np.where(live, end, self.start)
         self.walked = self.start.copy()
         self.cast_start, self.cast_stop = self.start.copy(), self.end.copy()
@@ -161,7 +163,7 @@ def _new_vertices(j0, j1, start, end, lo_off, n_taps, nk, first, done, vfrom, vt
 @nb.njit(cache=True, nogil=True)
 def _grow(j0, j1, columns, start, stop, end, walked, growth, initial, cast_start, cast_stop,
           grew):
-    # a window shorter than the first (a cap's, cap_windows) grows as the first
+    # a window shorter than the first (a cap's, first_windows) grows as the first
     for j in range(j0, j1):
         grew[j] = False
         for i in range(start.shape[1]):
@@ -229,11 +231,13 @@ def _trilinear(values, z, y, x):
 
 
 @nb.njit(cache=True, nogil=True)
-def _cap_ends(j0, j1, a, s_shape, values, iso, start, stop, initial, jb, reach, end):
+def _first_windows(j0, j1, a, s_shape, values, iso, cstart, cstop, initial, jb, reach, caps,
+                   start, end):
     for j in range(j0, j1):
-        for i in range(start.shape[1]):
-            s = start[j, i]
-            e = min(s + initial, stop[j, i])
+        for i in range(cstart.shape[1]):
+            s = cstart[j, i]
+            e = min(s + initial, cstop[j, i])
+            start[j, i] = s
             end[j, i] = e
             if e <= s:
                 continue
@@ -243,39 +247,53 @@ def _cap_ends(j0, j1, a, s_shape, values, iso, start, stop, initial, jb, reach, 
             if k_out < k_in:
                 continue
             k_in = max(k_in, 0.0)
+            # in float: reach may be huge
+            first = np.floor(k_in - reach - 1e-9) - 1.0
+            if first > s:
+                s = int(min(first, cstop[j, i]))
+                e = min(s + initial, cstop[j, i])
+                start[j, i] = s
+                end[j, i] = e
+            if not caps or e <= s:
+                continue
             z = a[0, 0] * k_in + a[0, 1] * jc + a[0, 2] * ic + a[0, 3]
             y = a[1, 0] * k_in + a[1, 1] * jc + a[1, 2] * ic + a[1, 3]
             x = a[2, 0] * k_in + a[2, 1] * jc + a[2, 2] * ic + a[2, 3]
-            last = np.floor(k_in + reach) + 2.0       # in float: reach may be huge
+            last = np.floor(k_in + reach) + 2.0
             if _trilinear(values, z, y, x) > iso and last < e:
                 end[j, i] = max(int(last), s + 1)
 
 
-def cap_windows(plan: SparsePlan, a: np.ndarray, values: np.ndarray, iso: float,
-                initial: int = INITIAL_WINDOW, jb: int = 0) -> np.ndarray:
-    """Per column of ``plan`` (T's cell rows from ``jb`` on), the end of its first window:
-    ``start + initial``; or, where S's trilinear value at the point where the column's centre
-    ray enters S's box exceeds ``iso`` (the rays likely end at a cap there, the solid closed by
-    S's box), just past the last cell where the column's rays can enter (one cell more for
-    rounding), at least one cell; within ``stop``. The rays' entry k is the largest of three
-    linear functions of (j, i), one per S axis with slopes ``-a[d, 1:3] / a[d, 0]``, so over
-    the column's cell (half a cell from its centre) it exceeds the centre's by at most
-    ``reach``, the largest of ``(|a[d, 1]| + |a[d, 2]|) / (2 |a[d, 0]|)``. A guess: a column
-    whose rays find no cap grows as from a first window (:meth:`Windows.grow`), so the image
-    does not depend on it; it spares resampling ``initial`` cells for rays that need their
-    entry cell only."""
+def first_windows(plan: SparsePlan, a: np.ndarray, values: np.ndarray, iso: float,
+                  initial: int = INITIAL_WINDOW, jb: int = 0,
+                  caps: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """Per column of ``plan`` (T's cell rows from ``jb`` on) its first window
+    ``[start, end)``:
+
+    * ``start``: the plan's ``cell_start``, or, where the column's centre ray meets S's box,
+      the larger of that and one cell before the first cell where any of the column's rays
+      can enter the box (no ray of the column walks a cell before its entry cell, so none
+      reads the cells, or the T vertices, in front);
+    * ``end``: ``start + initial``; or, with ``caps`` and where S's trilinear value at the
+      centre ray's entry exceeds ``iso`` (the rays likely end at a cap there, the solid
+      closed by S's box), just past the last cell where the column's rays can enter (one
+      cell more for rounding), at least one cell; within ``cell_stop``.
+
+    The rays' entry k is the largest of three linear functions of (j, i), one per S axis with
+    slopes ``-a[d, 1:3] / a[d, 0]``, so over the column's cell (half a cell from its centre)
+    it differs from the centre's by at most ``reach``, the largest of
+    ``(|a[d, 1]| + |a[d, 2]|) / (2 |a[d, 0]|)``. The cap is a guess: a column whose rays find
+    no cap grows as from a first window (:meth:`Windows.grow`), so the image does not depend
+    on it; it spares resampling ``initial`` cells for rays that need their entry cell only."""
     a = np.ascontiguousarray(a, np.float64)
     reach = max((abs(a[d, 1]) + abs(a[d, 2])) / (2.0 * abs(a[d, 0]))
                 for d in range(3) if a[d, 0] != 0.0) if np.any(a[:, 0] != 0.0) else 0.0
-    end = np.empty_like(plan.cell_start)
+    start, end = np.empty_like(plan.cell_start), np.empty_like(plan.cell_start)
     values = np.ascontiguousarray(values)
-    if min(values.shape) < 2:
-        np.minimum(plan.cell_start + int(initial), plan.cell_stop, out=end)
-        return end
-    run_rows(_cap_ends, end.shape[0], a, np.asarray(values.shape, np.float64), values,
+    run_rows(_first_windows, start.shape[0], a, np.asarray(values.shape, np.float64), values,
              float(iso), plan.cell_start, plan.cell_stop, int(initial), int(jb), float(reach),
-             end)
-    return end
+             bool(caps), start, end)
+    return start, end
 
 
 #: the per-pixel arrays of a hit buffer

@@ -10,7 +10,12 @@ from isobench.bench.stress.scenes import stress_scenes
 from isobench.bench.study.spread import bit_identical
 from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
 from isobench.methods.casting.box import box_interval
-from isobench.methods.casting.lazy import INITIAL_WINDOW, cap_windows, pixel_columns, seen_columns
+from isobench.methods.casting.lazy import (
+    INITIAL_WINDOW,
+    first_windows,
+    pixel_columns,
+    seen_columns,
+)
 from isobench.methods.casting.sparse import SparsePlan
 from isobench.methods.render import cast, render, resample, resample_and_cast
 from isobench.methods.shading import shade
@@ -58,10 +63,11 @@ def test_many_small_windows_give_the_same_image(initial, growth):
     ph = get_phantom("marschner-lobb")
     vol, view = ph.volume(), View(23, 41, 7, 64, 64)
     dense = render(vol, ph.default_iso, view, sparse=False)
-    res, hits = resample_and_cast(vol, view, ph.default_iso, initial_window=initial,
-                                  growth=growth)
-    assert hits.stats["lazy_passes"] >= 4
-    assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
+    for guess in (True, False):
+        res, hits = resample_and_cast(vol, view, ph.default_iso, initial_window=initial,
+                                      growth=growth, guess_caps=guess)
+        assert hits.stats["lazy_passes"] >= 3
+        assert bit_identical(dense.hits, dense.rgb, hits, shade(hits))
 
 
 def test_guessed_caps_change_no_image_and_spare_vertices_where_rays_end_at_caps():
@@ -75,7 +81,7 @@ def test_guessed_caps_change_no_image_and_spare_vertices_where_rays_end_at_caps(
     assert bit_identical(dense.hits, dense.rgb, guessed, shade(guessed))
     assert bit_identical(dense.hits, dense.rgb, plain, shade(plain))
     assert guessed.stats["lazy_passes"] == plain.stats["lazy_passes"]
-    # measured: 0.57 of the vertices
+    # measured: 0.52 of the vertices
     assert guessed.stats["vertices_resampled"] < 0.8 * plain.stats["vertices_resampled"]
     ph = get_phantom("sphere")
     vol = ph.volume()
@@ -87,19 +93,22 @@ def test_guessed_caps_change_no_image_and_spare_vertices_where_rays_end_at_caps(
 
 @settings(max_examples=40, deadline=None)
 @given(st.floats(-180, 180), st.floats(-90, 90), st.floats(-180, 180), st.integers(0, 10**6))
-def test_a_guessed_cap_window_holds_the_entry_cell_of_every_ray_of_its_column(yaw, pitch,
-                                                                              roll, seed):
+def test_a_first_window_holds_the_entry_cell_of_every_ray_of_its_column(yaw, pitch, roll,
+                                                                         seed):
     # S all above iso: every column whose centre ray enters S's box is guessed a cap; any ray
-    # through the column's cell (random points of it, and its corners) enters S's box at or
-    # before the window's last cell
+    # through the column's cell (random points of it, and its corners) enters S's box inside
+    # the first window, which starts at or after the plan's start
     vol = make_volume(np.ones((6, 9, 7), np.float32), spacing=(1.0, 1.0, 1.0))
     grid = make_tgrid(vol, View(yaw, pitch, roll, 16, 16), 1.5)
     nk, nj, ni = grid.shape
-    start = np.zeros((nj - 1, ni - 1), np.int64)
-    plan = SparsePlan(start, np.full_like(start, nk - 1), 0, 1, "isobench.methods.tracers."
+    cstart = np.zeros((nj - 1, ni - 1), np.int64)
+    plan = SparsePlan(cstart, np.full_like(cstart, nk - 1), 0, 1, "isobench.methods.tracers."
                       "tricubic", nk=nk)
     a = np.ascontiguousarray(grid.t_to_s, np.float64)
-    end = cap_windows(plan, a, vol.values, 0.5)
+    start, end = first_windows(plan, a, vol.values, 0.5)
+    plain_start, plain_end = first_windows(plan, a, vol.values, 0.5, caps=False)
+    np.testing.assert_array_equal(plain_start, start)
+    np.testing.assert_array_equal(plain_end, np.minimum(start + INITIAL_WINDOW, nk - 1))
     shape = np.asarray(vol.shape, np.float64)
     rng = np.random.default_rng(seed)
     guessed = 0
@@ -107,7 +116,7 @@ def test_a_guessed_cap_window_holds_the_entry_cell_of_every_ray_of_its_column(ya
         for i in range(ni - 1):
             k_in, k_out, _ = box_interval(a, shape, j + 0.5, i + 0.5)
             if k_out < k_in:
-                assert end[j, i] == min(INITIAL_WINDOW, nk - 1)
+                assert (start[j, i], end[j, i]) == (0, min(INITIAL_WINDOW, nk - 1))
                 continue
             guessed += 1
             points = [(dj, di) for dj in (0.0, 1.0) for di in (0.0, 1.0)]
@@ -115,8 +124,8 @@ def test_a_guessed_cap_window_holds_the_entry_cell_of_every_ray_of_its_column(ya
             for dj, di in points:
                 k_in, k_out, _ = box_interval(a, shape, j + dj, i + di)
                 if k_out >= k_in:
-                    assert int(np.floor(max(k_in, 0.0))) < end[j, i]
-            assert 1 <= end[j, i] <= min(INITIAL_WINDOW, nk - 1)
+                    assert start[j, i] <= int(np.floor(max(k_in, 0.0))) < end[j, i]
+            assert 0 <= start[j, i] < end[j, i] <= min(start[j, i] + INITIAL_WINDOW, nk - 1)
     assert guessed > 0
 
 
