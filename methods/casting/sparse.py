@@ -181,6 +181,16 @@ def _ext_rows(u_lo, v_lo, u_hi, v_hi, o_lo, o_hi, n):
 
 
 @nb.njit(cache=True, nogil=True)
+def _padded_rows(lo, hi, r, a_lo, a_hi):
+    # a's rows p = the rows p - r of the 2-D lo / hi, clamped (edge-padded by r rows each way)
+    n = lo.shape[0]
+    for p in range(n + 2 * r):
+        q = min(max(p - r, 0), n - 1)
+        a_lo[p, :] = lo[q, :]
+        a_hi[p, :] = hi[q, :]
+
+
+@nb.njit(cache=True, nogil=True)
 def _doubled(a_lo, a_hi, b_lo, b_hi, w):
     # a holds m_1, the padded rows; returns m_L for the largest power of two L <= w (in a or
     # in b, the other scratch) and L (see _window_xy)
@@ -213,10 +223,7 @@ def _window_xy(z0, z1, lo, hi, r, lo2, hi2):
     rb_lo = np.empty(nx + 2 * r, lo.dtype)
     rb_hi = np.empty(nx + 2 * r, hi.dtype)
     for z in range(z0, z1):
-        for p in range(ny + 2 * r):
-            q = min(max(p - r, 0), ny - 1)
-            a_lo[p, :] = lo[z, q, :]
-            a_hi[p, :] = hi[z, q, :]
+        _padded_rows(lo[z], hi[z], r, a_lo, a_hi)
         m_lo, m_hi, length = _doubled(a_lo, a_hi, b_lo, b_hi, w)
         off = w - length
         for y in range(ny):
@@ -255,10 +262,7 @@ def _window_z_and_test(y0, y1, lo2, hi2, r, pad, s_shape, iso, weight, active, z
     row_lo = np.empty(nx, lo2.dtype)
     row_hi = np.empty(nx, hi2.dtype)
     for y in range(y0, y1):
-        for p in range(nz + 2 * r):
-            q = min(max(p - r, 0), nz - 1)
-            a_lo[p, :] = lo2[q, y, :]
-            a_hi[p, :] = hi2[q, y, :]
+        _padded_rows(lo2[:, y], hi2[:, y], r, a_lo, a_hi)
         m_lo, m_hi, length = _doubled(a_lo, a_hi, b_lo, b_hi, w)
         off = w - length
         for q in range(active.shape[0]):
@@ -534,8 +538,9 @@ def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: f
     r = _radius(tracer, grid)
     resolved = resampler.resolve_params(dict(params or {}), volume.world_scale)
     active, coarse, count = _active_for(volume.values, resampler.s_bound, r + 1, r,
-                                 np.float32(background), float(iso),
-                                 float(tracer_spec.overshoot), volume.world_scale, resolved)
+                                        np.float32(background), float(iso),
+                                        float(tracer_spec.overshoot), volume.world_scale,
+                                        resolved)
     return _plan_of(active, coarse, count, r, grid, tracer_spec.module, seen=seen)
 
 
