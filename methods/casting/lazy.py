@@ -57,6 +57,7 @@ from isobench.methods.casting.box import box_interval
 from isobench.methods.casting.sparse import SparsePlan, _vertex_ranges
 from isobench.methods.hits import HitBuffer
 from isobench.methods.parallel import run_rows
+from isobench.methods.resamplers.shared import cell_and_fraction
 
 #: cells in a column's first window
 INITIAL_WINDOW = 32
@@ -214,12 +215,11 @@ def _merge(todo, pj, pi, resume, mask, depth, normal, tested, skipped, n_mask, n
 
 @nb.njit(cache=True, inline="always")
 def _trilinear(values, z, y, x):
+    # S's trilinear value at (z, y, x), clamped to S's box (methods.resamplers.shared)
     nz, ny, nx = values.shape
-    z = min(max(z, 0.0), nz - 1.0)
-    y = min(max(y, 0.0), ny - 1.0)
-    x = min(max(x, 0.0), nx - 1.0)
-    z0, y0, x0 = min(int(z), nz - 2), min(int(y), ny - 2), min(int(x), nx - 2)
-    fz, fy, fx = z - z0, y - y0, x - x0
+    z0, fz = cell_and_fraction(z, nz)
+    y0, fy = cell_and_fraction(y, ny)
+    x0, fx = cell_and_fraction(x, nx)
     out = 0.0
     for dz in range(2):
         for dy in range(2):
