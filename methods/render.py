@@ -103,6 +103,8 @@ class _ResampleJob:
     note: str | None
     #: S's (min, max), read once (a pass over S)
     value_range: tuple[float, float]
+    #: lazy T's planned columns, those some pixel's ray runs through (None: not planned lazily)
+    seen: np.ndarray | None = None
 
     @classmethod
     def of(cls, volume, view, method, factor, precision, background, sparse_for, params,
@@ -137,7 +139,7 @@ class _ResampleJob:
             sparse_plan = sparse.plan(volume, grid, spec, tracer, float(sparse_for[0]),
                                       background, params, seen)
         return cls(volume, spec, params, dtype, grid, background, sparse_plan, note,
-                   value_range)
+                   value_range, seen)
 
     def run(self, ranges=None, into: np.ndarray | None = None,
             rows: tuple[int, int] | None = None) -> np.ndarray:
@@ -373,8 +375,9 @@ def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, sol
             continue
         if len(bands) > 1:
             res.values = None       # the band's rows go into the same buffer
+        # the columns of the band's own image rows (its cell rows c0 .. c1-1)
         seen = np.zeros((v1 - v0 - 1, ni - 1), bool)
-        seen[np.ix_(pj[rows] - v0, pi[pi >= 0])] = True
+        seen[c0 - v0:c1 - v0] = job.seen[c0:c1]
         band_plan = plan.rows(v0, v1)
         first = lazy.first_windows(band_plan, grid.t_to_s, volume.values, iso, initial_window,
                                    v0, guess_caps)
