@@ -31,9 +31,18 @@ from isobench.methods.volume import Volume
 MAX_T_BYTES = int(float(os.environ.get("ISOBENCH_MAX_T_BYTES", 8 * 2**30)))
 #: The most memory one render may plan to use, whatever the machine has (ISOBENCH_MAX_BYTES).
 MAX_BYTES = int(float(os.environ.get("ISOBENCH_MAX_BYTES", 32 * 2**30)))
-#: The most bytes of T's values that lazy T holds at once: it computes and frees T in bands of
-#: rows within this (ISOBENCH_BAND_BYTES; :func:`methods.casting.lazy.bands`).
-BAND_BYTES = int(float(os.environ.get("ISOBENCH_BAND_BYTES", 2**30)))
+#: The bytes of T's values that lazy T holds at once: it computes and frees T in bands of
+#: rows within this (ISOBENCH_BAND_BYTES; :func:`methods.casting.lazy.bands`), but of at least
+#: :data:`MIN_BAND_ROWS` cell rows. A band's buffer is touched whole (a page holds less than a
+#: row of T), so its first frame in a process pays a fault per page of it; a smaller band costs
+#: more bands. Measured (Marschner-Lobb 256^3 at 1024^2, catmull-rom/tricubic): first frame
+#: 1.00-1.10 s with 1 GiB, 0.80-0.85 s with 96 MiB, later frames 0.48-0.54 s with either, and
+#: 0.61 s with 64 MiB (29 bands).
+BAND_BYTES = int(float(os.environ.get("ISOBENCH_BAND_BYTES", 96 * 2**20)))
+#: The fewest cell rows of a band where T has that many (bands of fewer rows recompute more
+#: shared stencil rows and pay more per-band work: Marschner-Lobb 512^3 at 1024^2 takes
+#: 1.66 s a frame in bands of 7 rows, 1.44-1.50 s in bands of 32 or more)
+MIN_BAND_ROWS = 32
 #: Bytes per T vertex besides T's own values while casting: the float32 cell intervals lo, hi.
 BOUNDS_BYTES_PER_VERTEX = 8
 #: Bytes per image pixel of the hit buffer (mask, depth, gradient, normal, counters), shading
@@ -64,10 +73,12 @@ COLUMN_BYTES = 160
 
 def held_vertices(shape, itemsize: int, banded: bool = False) -> float:
     """The T vertices one render holds at once: all of T, or with ``banded`` (lazy T) a band of
-    at most :data:`BAND_BYTES`, but at least the 4 rows a band of one cell row needs."""
+    of :data:`BAND_BYTES`, but at least the :data:`MIN_BAND_ROWS` cell rows and the 3 more rows
+    their stencils read."""
     nk, nj, ni = (float(n) for n in shape)
     whole = nk * nj * ni
-    return min(whole, max(BAND_BYTES / itemsize, 4.0 * nk * ni)) if banded else whole
+    return min(whole, max(BAND_BYTES / itemsize, (MIN_BAND_ROWS + 3.0) * nk * ni)) if banded \
+        else whole
 
 
 def render_bytes(shape, itemsize: int, width: int, height: int, banded: bool = False) -> int:

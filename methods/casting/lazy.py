@@ -37,7 +37,8 @@ reads, plus at most GROWTH - 1 times as many again from the last growth.
 *Bands.* A page holds 1024 float32 along one row of T, so a row with any vertex costs at
 least a page, and the pages touched grow with T (1.7 GB for Marschner-Lobb 256^3 at 1024^2).
 So the steps above run band by band: T's cell rows along j are cut into bands whose vertex
-rows (the cells' and their stencils') fit :data:`methods.tgrid.BAND_BYTES` (:func:`bands`), and
+rows (the cells' and their stencils') fit :data:`methods.tgrid.BAND_BYTES` (:func:`bands`; but a
+band has at least :data:`methods.tgrid.MIN_BAND_ROWS` cell rows), and
 every band's rows go into the same buffer (:func:`methods.workspace.empty`, kept from frame to
 frame): a band casts the image rows whose rays lie in its cells, then the next band overwrites
 it, recomputing the few vertex rows two bands share. A resampler computes a band's values
@@ -307,15 +308,17 @@ def copy_hits(into: HitBuffer, at, new: HitBuffer, take=slice(None)) -> None:
         getattr(into, name)[at] = getattr(new, name)[take]
 
 
-def bands(nj: int, row_bytes: int, lo_off: int, n_taps: int,
-          budget: int | None = None) -> list[tuple[int, int, int, int]]:
+def bands(nj: int, row_bytes: int, lo_off: int, n_taps: int, budget: int | None = None,
+          min_rows: int | None = None) -> list[tuple[int, int, int, int]]:
     """T in bands along j (module doc, "Bands"): ``(c0, c1, v0, v1)`` per band, its own cell
     rows ``c0 .. c1-1`` and the vertex rows ``v0 .. v1-1`` their stencils (offsets ``lo_off ..
     lo_off + n_taps - 1``) read, with ``(v1 - v0) row_bytes`` within ``budget`` (default
-    :data:`methods.tgrid.BAND_BYTES`) where a band of one cell row allows it. ``nj``: T's
-    vertex rows; ``row_bytes``: the bytes of one (i, k) plane of T."""
+    :data:`methods.tgrid.BAND_BYTES`) where a band of ``min_rows`` cell rows (default
+    :data:`methods.tgrid.MIN_BAND_ROWS`, at least 1) allows it. ``nj``: T's vertex rows;
+    ``row_bytes``: the bytes of one (i, k) plane of T."""
     budget = tgrid.BAND_BYTES if budget is None else budget
-    per_band = max(int(budget // max(int(row_bytes), 1)) - (n_taps - 1), 1)
+    min_rows = tgrid.MIN_BAND_ROWS if min_rows is None else min_rows
+    per_band = max(int(budget // max(int(row_bytes), 1)) - (n_taps - 1), int(min_rows), 1)
     out = []
     for c0 in range(0, nj - 1, per_band):
         c1 = min(c0 + per_band, nj - 1)

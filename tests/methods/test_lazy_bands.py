@@ -21,19 +21,22 @@ COMBOS = [("catmull-rom", "tricubic"), ("trilinear", "trilinear")]
 
 @settings(max_examples=200, deadline=None)
 @given(nj=st.integers(2, 300), row_bytes=st.integers(1, 5000), budget=st.integers(1, 10**6),
-       taps=st.sampled_from([(0, 2), (-1, 4), (-2, 6)]))
-def test_bands_cover_every_cell_row_once_with_its_stencil(nj, row_bytes, budget, taps):
+       taps=st.sampled_from([(0, 2), (-1, 4), (-2, 6)]), min_rows=st.integers(1, 40))
+def test_bands_cover_every_cell_row_once_with_its_stencil(nj, row_bytes, budget, taps,
+                                                           min_rows):
     lo_off, n_taps = taps
-    layout = bands(nj, row_bytes, lo_off, n_taps, budget)
+    layout = bands(nj, row_bytes, lo_off, n_taps, budget, min_rows)
     own = np.concatenate([np.arange(c0, c1) for c0, c1, _, _ in layout])
     np.testing.assert_array_equal(own, np.arange(nj - 1))        # a partition, in order
-    fits = budget >= n_taps * row_bytes
+    fits = budget >= (min_rows + n_taps - 1) * row_bytes
     for c0, c1, v0, v1 in layout:
         assert 0 <= v0 < v1 <= nj and c0 < c1
         # every own cell's stencil rows, clamped to T, lie in the band
         assert v0 == max(c0 + lo_off, 0) and v1 == min(c1 - 1 + lo_off + n_taps, nj)
         if fits:
             assert (v1 - v0) * row_bytes <= budget
+    for c0, c1, _, _ in layout[:-1]:            # all but the last band: min_rows or more
+        assert c1 - c0 >= min_rows
 
 
 def test_band_rows_are_the_image_rows_in_the_cells():
@@ -46,6 +49,7 @@ def test_band_rows_are_the_image_rows_in_the_cells():
 
 def _banded(monkeypatch, vol, iso, view, resampler, tracer, budget, **kw):
     monkeypatch.setattr(tgrid, "BAND_BYTES", budget)
+    monkeypatch.setattr(tgrid, "MIN_BAND_ROWS", 1)
     res, hits = resample_and_cast(vol, view, iso, resampler, tracer, **kw)
     return res, hits
 
@@ -139,6 +143,7 @@ def test_keep_t_gives_one_band_and_the_same_image(monkeypatch):
     ph = get_phantom("skull")
     vol, view = ph.volume(), View(30, 20, 0, 48, 48)
     monkeypatch.setattr(tgrid, "BAND_BYTES", 2**17)
+    monkeypatch.setattr(tgrid, "MIN_BAND_ROWS", 1)
     banded = render(vol, ph.default_iso, view)
     kept = render(vol, ph.default_iso, view, keep_t=True)
     assert banded.hits.stats["bands"] >= 3 and kept.hits.stats["bands"] == 1

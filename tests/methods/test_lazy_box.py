@@ -125,6 +125,7 @@ def test_hardy_in_bands_is_dense_bit_for_bit(monkeypatch, budget):
     vol, view = ph.volume(), View(23, 41, 7, 72, 60)
     dense, _ = _dense_and_lazy(vol, ph.default_iso, view, "tricubic")
     monkeypatch.setattr(tgrid, "BAND_BYTES", budget)
+    monkeypatch.setattr(tgrid, "MIN_BAND_ROWS", 1)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", PluginWarning)
         for resampler in ("hardy", UNBOUNDED):
