@@ -35,7 +35,8 @@ from isobench.methods.volume import Volume
 @dataclass
 class PlainMesh:
     """A triangle mesh in S's world frame (z, y, x) with vertex normals, traced with Embree.
-    ``build_s``: meshing plus the Embree scene build (the first query commits the BVH)."""
+    ``build_s``: meshing plus the Embree scene build (:meth:`commit`; the first query builds
+    the BVH)."""
 
     volume: Volume
     vertices: np.ndarray
@@ -45,7 +46,9 @@ class PlainMesh:
     label: str = ""
     _scene: object = field(default=None, repr=False)
 
-    def _commit(self) -> None:
+    def commit(self) -> None:
+        """The Embree scene of the triangles, its BVH built (by a first query); :meth:`trace`
+        needs it."""
         from embreex import rtcore_scene
         from embreex.mesh_construction import TriangleMesh
         self._scene = rtcore_scene.EmbreeScene()
@@ -83,22 +86,24 @@ class PlainMesh:
         return hits
 
 
-def _finish(volume, verts, faces, normals, t0, label) -> PlainMesh:
+def _finish(volume, verts, faces, normals, t0, label, commit: bool = True) -> PlainMesh:
     mesh = PlainMesh(volume, np.asarray(verts, np.float64), np.asarray(faces, np.int32),
                      np.asarray(normals, np.float64), label=label)
-    mesh._commit()
+    if commit:
+        mesh.commit()
     mesh.build_s = time.perf_counter() - t0
     return mesh
 
 
-def skimage_mesh(volume: Volume, iso: float, factor: int = 1) -> PlainMesh:
+def skimage_mesh(volume: Volume, iso: float, factor: int = 1, commit: bool = True) -> PlainMesh:
     """``skimage.measure.marching_cubes`` (Lewiner et al. 2003) at level ``iso`` with its own
     vertex normals, ready to trace: of S (``factor`` 1, spacing ``world_scale``), or of S
     upsampled ``factor`` times with the Catmull-Rom interpolant (``factor`` > 1:
     :func:`metrics.reference.catmull_rom_fine_sampler` over every fine z index, fine index
     ``m`` = world ``m * world_scale / factor``, spacing ``world_scale / factor``). The values
     are meshed as float32 (what ``marching_cubes`` converts them to). ``build_s`` counts the
-    upsampling, the meshing and the Embree commit."""
+    upsampling, the meshing and the Embree commit (``commit`` False: not yet committed, and
+    ``build_s`` without it; :meth:`PlainMesh.commit` before tracing)."""
     from skimage.measure import marching_cubes
     f = positive_integer(factor, "factor")
     t0 = time.perf_counter()
@@ -113,7 +118,7 @@ def skimage_mesh(volume: Volume, iso: float, factor: int = 1) -> PlainMesh:
                                                                        np.float64) / f))
     label = "skimage marching_cubes + embree" if f == 1 else \
         f"skimage marching_cubes of S upsampled x{f} (Catmull-Rom) + embree"
-    return _finish(volume, verts, faces, normals, t0, label)
+    return _finish(volume, verts, faces, normals, t0, label, commit)
 
 
 def vtk_flying_edges_mesh(volume: Volume, iso: float) -> PlainMesh:

@@ -28,8 +28,8 @@ scene's frames as each frame's ``resample_s``.
 
 *Timings* are :func:`methods.render.render`'s stages, measured after a warm-up render (an
 8 x 8 image with the same kernels; once per process and method: a later pass or frame batch
-in the same process finds the kernels loaded, :func:`_needs_warmup`; the warm-up resamples a
-dense T whole, as long as a frame takes) so no numba JIT load is counted, over
+in the same process finds the kernels loaded, :func:`_needs_warmup`; once they are, it takes
+5-20 ms) so no numba JIT load is counted, over
 ``scene.repeats``
 passes: every frame is rendered that many times, each pass its own task, and the runner
 interleaves the passes (pass 0 of every method, then pass 1 of every method, ...), so that a
@@ -41,8 +41,12 @@ as the median of its samples with min and max (:mod:`bench.study.spread`).
 numba's internal temporaries), the peak above the level at the start of one more render of
 the batch's first frame in pass 0 (for the mesh, its build and that frame's trace), which is
 not timed: tracemalloc hooks every allocation, and with it on a ray-cast frame took 18-20 ms
-longer and an Embree scene build 20 times as long, so no timed render runs under it. The
-largest over the batches.
+longer and an Embree scene build 20 times as long, so no timed render runs under it. Nor is
+the mesh's Embree commit traced: tracemalloc sees none of Embree's memory, and embreex's
+``TriangleMesh`` indexes the index array row by row from Python, a NumPy view per triangle,
+which made the commit 10-30 times as long under tracemalloc (skull at factor 2: 2.6-5.6 s
+against 0.2 s); what the mesh held before it counts as held throughout. The largest over the
+batches.
 """
 
 from __future__ import annotations
@@ -51,6 +55,7 @@ import functools
 import json
 import time
 import tracemalloc
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -302,10 +307,29 @@ class _PeakMemory:
             tracemalloc.start()
         tracemalloc.reset_peak()
         self.base = tracemalloc.get_traced_memory()[0]
+        self.peak = 0
         return self
 
+    @contextmanager
+    def untraced(self):
+        """Within the block nothing is traced (where this measure started tracemalloc):
+        what was held at its start counts as held throughout, what the block allocates not
+        at all (module docstring, "Peak memory": Embree's commit)."""
+        if not self.started:
+            yield
+            return
+        current, peak = tracemalloc.get_traced_memory()
+        self.peak = max(self.peak, peak - self.base)
+        tracemalloc.stop()
+        try:
+            yield
+        finally:
+            tracemalloc.start()
+            self.base = -(current - self.base)      # the held bytes, no longer traced
+
     def __exit__(self, *exc):
-        self.peak_mb = max(0.0, (tracemalloc.get_traced_memory()[1] - self.base) / 2**20)
+        self.peak = max(self.peak, tracemalloc.get_traced_memory()[1] - self.base)
+        self.peak_mb = max(0.0, self.peak / 2**20)
         if self.started:
             tracemalloc.stop()
 
@@ -316,10 +340,10 @@ def _method_params(scene: Scene, method: MethodSpec) -> dict:
     return dict(method.params)
 
 
-def _build_mesh(scene: Scene, method: MethodSpec, vol):
+def _build_mesh(scene: Scene, method: MethodSpec, vol, commit: bool = True):
     """The mesh row's mesh (module docstring): :func:`bench.study.mesh_peers.skimage_mesh`."""
     from isobench.bench.study.mesh_peers import skimage_mesh
-    return skimage_mesh(vol, scene.iso, int(method.factor))
+    return skimage_mesh(vol, scene.iso, int(method.factor), commit)
 
 
 def _warm_mesh(vol, factor: int) -> None:
@@ -373,7 +397,10 @@ def task_frames(scene: Scene, method: MethodSpec, frames: tuple[int, ...],
         peak = 0.0
         if repeat == 0:                 # untimed (module docstring, "Peak memory")
             with _PeakMemory() as pm:
-                _build_mesh(scene, method, vol).trace(views[0])
+                mesh = _build_mesh(scene, method, vol, commit=False)
+                with pm.untraced():
+                    mesh.commit()
+                mesh.trace(views[0])
             peak = pm.peak_mb
         mesh = _build_mesh(scene, method, vol)
         out["build_s"] = float(mesh.build_s)
