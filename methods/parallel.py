@@ -38,6 +38,16 @@ def set_threads(n: int) -> None:
     _THREADS = n
 
 
+def _forget_pool() -> None:
+    # a forked child has none of the pool's threads: it starts its own when it needs them
+    global _POOL
+    _POOL = None
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_pool)
+
+
 def _pool() -> ThreadPoolExecutor:
     global _POOL
     if _POOL is None:

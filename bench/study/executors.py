@@ -11,9 +11,12 @@ interface runs a stage:
     task propagates to the caller.
 
 Implementations: :class:`InProcessExecutor` (the default: one after the other in this
-process, so timings are not disturbed by other tasks; the untimed stages on a pool of one
-thread per CPU, since their work is numpy, FLIP, Pillow and numba kernels that release the
-GIL), :class:`ProcessExecutor`
+process, so timings are not disturbed by other tasks; the untimed stages side by side on one
+process per CPU, forked from this one, or where processes cannot be forked one thread per CPU:
+threads share the GIL, which much of the scoring's Python and numpy holds, and FLIP spreads
+each evaluation over every CPU with OpenMP, so on this 2-core machine two FLIP evaluations on
+two threads took as long as one after the other; the default run's scoring took 25.1 s on
+threads, 22.8 s on two processes of one OpenMP thread each), :class:`ProcessExecutor`
 (``concurrent.futures.ProcessPoolExecutor``; numba kernels load from the on-disk cache in every
 worker) and :class:`bench.study.dask_executor.DaskExecutor` (Dask distributed: an existing
 scheduler, or a ``LocalCluster`` started for the run; ``dask[distributed]`` is the optional
@@ -23,7 +26,9 @@ scheduler, or a ``LocalCluster`` started for the run; ``dask[distributed]`` is t
 from __future__ import annotations
 
 import concurrent.futures as cf
+import multiprocessing as mp
 import os
+import sys
 from collections.abc import Callable, Sequence
 
 from isobench.methods.errors import InputError
@@ -65,7 +70,8 @@ class Executor:
 
 class InProcessExecutor(Executor):
     """Run every task in this process, in order; the untimed stages (:meth:`map_untimed`) on
-    ``untimed_threads`` threads (default: one per CPU)."""
+    ``untimed_threads`` workers (default: one per CPU), forked processes where the system
+    forks, else threads."""
 
     name = "in-process"
 
@@ -82,13 +88,22 @@ class InProcessExecutor(Executor):
         return out
 
     def map_untimed(self, fn, args_list, on_done=None):
-        """The tasks on a pool of threads; an exception in one cancels those not started
-        and propagates (after the running ones end)."""
+        """The tasks on a pool of forked processes (:func:`_init_untimed_worker`), or of
+        threads where the system cannot fork; an
+        exception in one cancels those not started and propagates (after the running ones
+        end). A forked worker starts at once with what this process has loaded and made."""
         workers = min(getattr(self, "untimed_threads", None) or available_cpus(),
                       len(args_list))
         if workers <= 1:
             return self.map(fn, args_list, on_done)
-        pool = cf.ThreadPoolExecutor(workers, thread_name_prefix="isobench-task")
+        if "fork" in mp.get_all_start_methods():
+            sys.stdout.flush()          # a child would write this process's buffer again
+            sys.stderr.flush()
+            pool = cf.ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"),
+                                          initializer=_init_untimed_worker,
+                                          initargs=(max(1, available_cpus() // workers),))
+        else:
+            pool = cf.ThreadPoolExecutor(workers, thread_name_prefix="isobench-task")
         try:
             return _run_on(pool, fn, args_list, on_done)
         finally:
@@ -151,8 +166,30 @@ class ProcessExecutor(Executor):
             self._pool = None
 
 
+def _init_untimed_worker(share: int) -> None:
+    """A worker of the untimed stages: its kernels on a row pool of every CPU (the workers'
+    tasks are of unequal length, and a row pool's idle threads block, so a worker left alone
+    at the end of a stage has the machine: the skull's reference, the longest task, took
+    6.6 s on one thread), OpenMP (FLIP's, loaded on its first use) on ``share`` threads
+    (its idle threads spin: with a team per CPU in each of two workers, FLIP took 2.3 times
+    as long)."""
+    _limit_openmp(share)
+    from isobench.methods.parallel import set_threads
+    set_threads(available_cpus())
+
+
+def _limit_openmp(threads: int) -> None:
+    # OMP_NUM_THREADS is read when the OpenMP runtime loads: before FLIP's first use
+    try:
+        given = int(os.environ.get("OMP_NUM_THREADS", ""))
+    except ValueError:
+        given = threads
+    os.environ["OMP_NUM_THREADS"] = str(max(1, min(given, threads)))
+
+
 def _init_worker(threads: int) -> None:
     # the kernels run on methods.parallel's row pool (numba's own threads are not used)
+    _limit_openmp(threads)
     from isobench.methods.parallel import set_threads
     set_threads(threads)
     try:

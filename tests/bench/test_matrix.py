@@ -4,8 +4,11 @@ bad input; and the scene parser, the executors and the task interface."""
 import csv
 import dataclasses
 import json
+import os
 import pickle
+import time
 
+import numpy as np
 import pytest
 
 from isobench.bench.cli.main import main
@@ -285,9 +288,10 @@ def test_executors_map_in_order_and_report_progress():
         get_executor("dask")
 
 
-def _meet(barrier, x):
-    barrier.wait(timeout=10)              # returns only when both tasks run at once
-    return x * x
+def _timed_square(x, pause):
+    t0 = time.time()
+    time.sleep(pause)
+    return x * x, os.getpid(), t0, time.time()
 
 
 def _fail_on_two(x):
@@ -296,22 +300,37 @@ def _fail_on_two(x):
     return x
 
 
+def _kernel_rows(n):
+    # methods.parallel's row pool, in whichever process runs the task
+    from isobench.methods.parallel import run_rows
+    rows = np.zeros(n, np.int64)
+
+    def mark(r0, r1, out):
+        out[r0:r1] += 1
+    run_rows(mark, n, rows)
+    return int(rows.sum()), int(rows.max())
+
+
 def test_untimed_stage_runs_tasks_side_by_side_in_order():
-    """The in-process executor's untimed stages (the references, the scoring) run on a thread
-    per CPU: two tasks that each wait for the other finish (a serial map would time out),
-    the results come back in the order of the arguments, every task is reported once, and a
-    task's exception propagates."""
-    import threading
-    barrier = threading.Barrier(2)
+    """The in-process executor's untimed stages (the references, the scoring) run on a
+    worker per CPU, forked processes here: two tasks of 1 s each overlap in time, in other
+    processes than this one; the results come back in the order of the arguments, every
+    task is reported once, a task's exception propagates, and a forked worker runs kernels
+    on its own row pool (this process's pool, made before the fork, has no threads there)."""
+    _kernel_rows(64)                       # this process's row pool exists before the fork
     seen = []
     ex = InProcessExecutor(untimed_threads=2)
-    assert ex.map_untimed(_meet, [(barrier, 3), (barrier, 4)],
-                          lambda i, r: seen.append((i, r))) == [9, 16]
-    assert sorted(seen) == [(0, 9), (1, 16)]
-    assert ex.map_untimed(_square, [(i,) for i in range(7)]) == [i * i for i in range(7)]
+    out = ex.map_untimed(_timed_square, [(3, 1.0), (4, 1.0)], lambda i, r: seen.append(i))
+    assert [o[0] for o in out] == [9, 16] and sorted(seen) == [0, 1]
+    (_, pid_a, a0, a1), (_, pid_b, b0, b1) = out
+    assert os.getpid() not in (pid_a, pid_b)
+    assert max(a0, b0) < min(a1, b1)       # side by side
+    assert [o[0] for o in ex.map_untimed(_timed_square, [(i, 0.0) for i in range(7)])] == \
+        [i * i for i in range(7)]
     with pytest.raises(ValueError, match="two"):
         ex.map_untimed(_fail_on_two, [(i,) for i in range(5)])
-    assert InProcessExecutor(untimed_threads=1).map_untimed(_square, [(5,)]) == [25]
+    assert ex.map_untimed(_kernel_rows, [(1000,), (999,)]) == [(1000, 1), (999, 1)]
+    assert InProcessExecutor(untimed_threads=1).map_untimed(_fail_on_two, [(5,)]) == [5]
 
 
 def test_tasks_take_and_give_picklable_data(tmp_path):
