@@ -348,15 +348,17 @@ def _write_outputs(scenes, jobs, todo, finished, refs, out_dir: Path, prog, repo
         entries = {sc.name: _copy_pictures(sc, jobs, refs, out_dir) for sc in scenes}
     assets = {"scenes": {}}
     views = {}
-    for sc in scenes:
-        entry = entries[sc.name]
-        img_dir = out_dir / "images" / slug(sc.name)
-        with prog.step(f"redrawing the difference maps of {sc.name} on one scale over its "
-                       f"methods, choosing its zoom window"):
-            scene_scaled_maps(entry, [(d, img_dir / slug(m.label)) for s2, m, d, _ in jobs
-                                      if s2 is sc])
+    names = ", ".join(sc.name for sc in scenes)
+    with prog.step(f"redrawing the difference maps of {names} on one scale per scene over its "
+                   f"methods, choosing the zoom windows"):
+        folders = [[(d, out_dir / "images" / slug(sc.name) / slug(m.label))
+                    for s2, m, d, _ in jobs if s2 is sc] for sc in scenes]
+        scales = run["executor"].map_untimed(scene_scaled_maps, [(f,) for f in folders])
+        for sc, sc_scales in zip(scenes, scales):
+            entry = entries[sc.name]
+            entry["scales"].update(sc_scales)
             views[sc.name] = scene_views_info(sc, entry, out_dir)
-        assets["scenes"][sc.name] = entry
+            assets["scenes"][sc.name] = entry
     with prog.step("writing results.json and results.csv (with the machine's environment)"):
         results = {
             "schema": "isobench.results", "schema_version": _schema_version(),

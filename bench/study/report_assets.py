@@ -10,12 +10,14 @@ from pathlib import Path
 from isobench.bench.study.scenes import Scene
 
 
-def scene_scaled_maps(entry: dict, folders: list[tuple[Path, Path]]) -> None:
+def scene_scaled_maps(folders: list[tuple[Path, Path]]) -> dict:
     """Draw a scene's difference maps with scales over all its methods
     (:func:`bench.study.pictures.scene_scales`) from the records' cached arrays
     (``maps.npz``, verified when the record was taken from the cache or just written) into
-    the output folder's picture folders; the scales go into ``entry["scales"]`` (the colour
-    bars)."""
+    the output folder's picture folders (``folders``: per method its record's folder and its
+    picture folder); returns the scales (the colour bars of the scene's entry; none for no
+    methods). A task of its own (picklable arguments and result): the scenes are drawn side
+    by side."""
     from isobench.bench.study.cache import read_npz_entry
     from isobench.bench.study.pictures import draw_difference_maps, scene_scales
     arrays = []
@@ -25,11 +27,11 @@ def scene_scaled_maps(entry: dict, folders: list[tuple[Path, Path]]) -> None:
             raise RuntimeError(f"cache entry {d}/maps.npz vanished or went bad during the run")
         arrays.append((a, sub))
     if not arrays:
-        return
+        return {}
     scales = scene_scales([a for a, _ in arrays])
-    entry["scales"].update(scales)
     for a, sub in arrays:
         draw_difference_maps(a, scales, sub)
+    return scales
 
 
 def scene_views_info(sc: Scene, entry: dict, out_dir: Path) -> dict:
