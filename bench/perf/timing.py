@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -46,11 +47,7 @@ def environment() -> dict:
            "processor": platform.processor() or platform.machine(), "cpus": os.cpu_count(),
            "numba_threads": numba.config.NUMBA_NUM_THREADS, "numpy": numpy.__version__,
            "numba": numba.__version__, "scipy": scipy.__version__}
-    try:
-        import vtk
-        env["vtk"] = vtk.vtkVersion.GetVTKVersion()
-    except ImportError:
-        env["vtk"] = None
+    env["vtk"] = _vtk_version()
     try:
         with open("/proc/cpuinfo") as fh:
             for line in fh:
@@ -60,6 +57,19 @@ def environment() -> dict:
     except OSError:
         pass
     return env
+
+
+def _vtk_version() -> str | None:
+    """VTK's version, or None where it is not installed: its own word where it is loaded,
+    else its distribution's (importing VTK to ask takes about a second)."""
+    vtk = sys.modules.get("vtk")
+    if vtk is not None:
+        return vtk.vtkVersion.GetVTKVersion()
+    from importlib import metadata
+    try:
+        return metadata.version("vtk")
+    except metadata.PackageNotFoundError:
+        return None
 
 
 def write_json(path, payload: dict) -> Path:
