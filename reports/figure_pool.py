@@ -3,7 +3,8 @@
 Matplotlib draws on one core and is not thread-safe, and the report's charts take seconds
 (the speed / accuracy small multiples most: a layout pass, the label placement's draw and the
 SVG's two). :class:`FigurePool` runs chart functions (module-level functions of
-:mod:`reports.figures` that take plain data and a path and write one SVG) in one helper
+:mod:`reports.figures` or :mod:`reports.history` that take plain data and a path and write
+one SVG) in one helper
 process, forked from the caller (so it starts at once, with matplotlib loaded, and sees the
 same styles: :func:`reports.figures.prime_styles` before the first submit), while the caller
 draws the rest. The charts are deterministic SVGs (fixed hash salt, no date), so a file is the

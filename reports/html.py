@@ -384,14 +384,22 @@ def _crops(scene: dict, a: dict, records: list[dict]) -> dict | None:
             "px": CROP_VIEW_PX}
 
 
-def _history_section(series: dict | None, out_dir: Path) -> dict | None:
-    """The history section's data: its chart and the steps beyond the recorded spread."""
+def _history_job(pool: FigurePool, series: dict | None, out_dir: Path):
+    """The history chart, submitted to ``pool`` (None without a history)."""
     if not series:
         return None
-    from isobench.reports.history import history_figure, history_steps
-    fig = history_figure(series, out_dir / "figures" / "history.svg")
+    from isobench.reports.history import history_figure
+    return pool.submit(history_figure, series, out_dir / "figures" / "history.svg")
+
+
+def _history_section(series: dict | None, out_dir: Path, job) -> dict | None:
+    """The history section's data: its chart (``job``, :func:`_history_job`) and the steps
+    beyond the recorded spread."""
+    if not series:
+        return None
+    from isobench.reports.history import history_steps
     runs = {p["run_id"] for pts in series.values() for p in pts}
-    return {"figure": Path(fig).relative_to(out_dir).as_posix(), "runs": len(runs),
+    return {"figure": _relative(job, out_dir), "runs": len(runs),
             "steps": history_steps(series)}
 
 
@@ -415,27 +423,28 @@ def render_report(results: dict, assets: dict, out_dir, history: dict | None = N
                              undefined=jinja2.StrictUndefined)
     by_scene = records_by_scene(results)
     prime_styles(results["records"])
-    with FigurePool() as pool:     # the helper draws the fronts while this process the rest
-        jobs = [_pareto_job(pool, sc, by_scene.get(sc["name"], []), out_dir)
-                for sc in results["scenes"]]
+    with FigurePool() as pool:     # the helper draws the fronts and the history chart while
+        jobs = [_pareto_job(pool, sc, by_scene.get(sc["name"], []), out_dir)   # this process
+                for sc in results["scenes"]]                                    # the rest
+        history_job = _history_job(pool, history, out_dir)
         scenes = []
         for k, (sc, job) in enumerate(zip(results["scenes"], jobs)):
             say(f"the charts and tables of {sc['name']} (scene {k + 1}/"
                 f"{len(results['scenes'])}: speed-error fronts, figures)")
             scenes.append(_scene_context(sc, by_scene.get(sc["name"], []), assets, out_dir,
                                          job))
+        say("the trade chart across scenes and the page index.html")
+        trade = trade_figure([by_scene.get(sc["name"], []) for sc in results["scenes"]],
+                             out_dir / "figures" / "trade.svg")
+        if history:
+            say("the history chart")
+        hist = _history_section(history, out_dir, history_job)
     cat = results["catalog"]
     env_ = results["environment"]
     run = results["run"]
     perf = perf_section(out_dir, env_)
-    if history:
-        say("the history chart")
-    hist = _history_section(history, out_dir)
     rotation = rotation_section([(sc["name"], by_scene.get(sc["name"], []))
                                  for sc in results["scenes"]], out_dir)
-    say("the trade chart across scenes and the page index.html")
-    trade = trade_figure([by_scene.get(sc["name"], []) for sc in results["scenes"]],
-                         out_dir / "figures" / "trade.svg")
     html = env.get_template("report.html").render(
         results=results, scenes=scenes, views=VIEWS, catalog=cat, paper=results["paper"],
         env_rows=_env_rows(env_), load_rows=_load_rows(run),
