@@ -167,15 +167,40 @@ class ProcessExecutor(Executor):
 
 
 def _init_untimed_worker(share: int) -> None:
-    """A worker of the untimed stages: its kernels on a row pool of every CPU (the workers'
-    tasks are of unequal length, and a row pool's idle threads block, so a worker left alone
-    at the end of a stage has the machine: the skull's reference, the longest task, took
-    6.6 s on one thread), OpenMP (FLIP's, loaded on its first use) on ``share`` threads
-    (its idle threads spin: with a team per CPU in each of two workers, FLIP took 2.3 times
-    as long)."""
+    """A worker of the untimed stages (forked): its kernels on a row pool of every CPU (the
+    workers' tasks are of unequal length, and a row pool's idle threads block, so a worker
+    left alone at the end of a stage has the machine), OpenMP (FLIP's) on ``share`` threads
+    where it loads in the worker (its idle threads spin: with a team per CPU in each of two
+    workers, FLIP took 2.3 times as long) and on one where it was loaded before the fork
+    (:func:`_single_threaded_openmp`)."""
     _limit_openmp(share)
+    _single_threaded_openmp()
     from isobench.methods.parallel import set_threads
     set_threads(available_cpus())
+
+
+#: the OpenMP runtimes' file names (GNU, LLVM, Intel)
+OPENMP_RUNTIMES = ("libgomp", "libomp", "libiomp")
+
+
+def _single_threaded_openmp() -> None:
+    # In a forked child an OpenMP runtime the parent loaded may hold a thread pool whose
+    # threads are not there: a parallel region of more than one thread then waits for them
+    # forever (FLIP in a worker forked after FLIP ran here hung so). A team of one needs
+    # none; a runtime loaded after the fork reads OMP_NUM_THREADS as usual.
+    import ctypes
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = {line.split(None, 5)[5].strip() for line in fh
+                     if len(line.split(None, 5)) == 6}
+    except OSError:
+        return
+    for path in sorted(paths):
+        if any(os.path.basename(path).startswith(n) for n in OPENMP_RUNTIMES):
+            try:
+                ctypes.CDLL(path).omp_set_num_threads(1)
+            except (OSError, AttributeError):
+                pass
 
 
 def _limit_openmp(threads: int) -> None:

@@ -333,6 +333,30 @@ def test_untimed_stage_runs_tasks_side_by_side_in_order():
     assert InProcessExecutor(untimed_threads=1).map_untimed(_fail_on_two, [(5,)]) == [5]
 
 
+FLIP_AFTER_FLIP = """
+import numpy as np
+from isobench.bench.study.executors import InProcessExecutor
+from isobench.metrics.image import flip_map
+a = np.random.default_rng(0).random((2, 32, 32, 3))
+def job(i):
+    return float(flip_map(a[i], a[i] * 0.9).mean())
+here = [job(0), job(1)]                       # OpenMP's pool starts in this process
+there = InProcessExecutor(untimed_threads=2).map_untimed(job, [(0,), (1,)])
+assert there == here, (there, here)
+"""
+
+
+def test_a_forked_worker_runs_flip_after_this_process_did():
+    """FLIP's OpenMP pool, started here, is not in a forked worker: the worker runs OpenMP
+    on one thread (executors._single_threaded_openmp) instead of waiting for the pool's
+    threads forever; the same values as here (a subprocess, so that a hang times out)."""
+    import subprocess
+    import sys
+    r = subprocess.run([sys.executable, "-c", FLIP_AFTER_FLIP], capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+
+
 def test_tasks_take_and_give_picklable_data(tmp_path):
     from isobench.bench.study import tasks as matrix
     [s] = load_scenes(_write(tmp_path, TINY.replace('"catmull-rom/tricubic", ', '')))
