@@ -97,9 +97,9 @@ def _matrix_arguments(p) -> None:
 
 def _run_args(p) -> None:
     p.add_argument("scenes", nargs="*", metavar="SCENE_OR_VOLUME",
-                   help="a scene .toml, a built-in scene (marschner-lobb, skull, headsq, ci), "
-                        "or a volume (phantom, known name or file; with --iso). Default: "
-                        "marschner-lobb and skull")
+                   help="a scene .toml, a built-in scene (marschner-lobb, skull, cthead, "
+                        "headsq, ci), or a volume (phantom, known name or file; with --iso). "
+                        "Default: marschner-lobb, skull and, where the data folder is, cthead")
     _matrix_arguments(p)
     p.add_argument("--no-report", action="store_true", help="skip index.html")
     p.add_argument("-o", "--output", required=True, metavar="DIR",
@@ -306,8 +306,9 @@ def run_check(args) -> int:
 
 
 COMMANDS = [
-    ("run", "run the method matrix on scenes (default: marschner-lobb and skull): results.json, "
-            "results.csv and an HTML report", _run_args, run_run),
+    ("run", "run the method matrix on scenes (default: marschner-lobb, skull and, with the "
+            "data, cthead): results.json, results.csv and an HTML report", _run_args,
+     run_run),
     ("check", "regression check: run a baseline's matrix and compare every metric (exit 0 "
               "pass, 1 warn, 2 fail)", _check_args, run_check),
 ]

@@ -209,14 +209,17 @@ def test_default_scenes_and_all_methods(monkeypatch, capsys, tmp_path):
         for r in ("trilinear", "catmull-rom", "hardy"):
             for t in ("trilinear", "tricubic"):
                 assert f"{r}/{t}" in labels
+        # the series (T factor, R^2, the mesh's factor) on marschner-lobb only (skull.toml
+        # says why)
+        swept = s.name == "marschner-lobb"
         assert "marching-cubes/embree@factor=1" in labels
-        assert "marching-cubes/embree@factor=2" in labels
-        assert "catmull-rom/tricubic@factor=3" in labels
-        assert any(lbl.startswith("hardy/tricubic@r2=") for lbl in labels)
+        assert ("marching-cubes/embree@factor=2" in labels) == swept
+        assert ("catmull-rom/tricubic@factor=3" in labels) == swept
+        assert any(lbl.startswith("hardy/tricubic@r2=") for lbl in labels) == swept
         cr = s.method("catmull-rom/tricubic")
-        assert set(cr.series) == {"matrix", "factor"}
+        assert set(cr.series) == ({"matrix", "factor"} if swept else {"matrix"})
         assert len(set(labels)) == len(labels)
-        assert s.frames >= 6 and s.size == (256, 256)          # methods.defaults.DEFAULT_SIZE
+        assert s.frames >= 4 and s.size == (256, 256)          # methods.defaults.DEFAULT_SIZE
 
 
 def test_parse_method_strings():
