@@ -35,10 +35,11 @@ MAX_BYTES = int(float(os.environ.get("ISOBENCH_MAX_BYTES", 32 * 2**30)))
 #: rows within this (ISOBENCH_BAND_BYTES; :func:`methods.casting.lazy.bands`), but of at least
 #: :data:`MIN_BAND_ROWS` cell rows. A band's buffer is touched whole (a page holds less than a
 #: row of T), so its first frame in a process pays a fault per page of it; a smaller band costs
-#: more bands. Measured (Marschner-Lobb 256^3 at 1024^2, catmull-rom/tricubic): first frame
-#: 1.00-1.10 s with 1 GiB, 0.80-0.85 s with 96 MiB, later frames 0.48-0.54 s with either, and
-#: 0.61 s with 64 MiB (29 bands).
-BAND_BYTES = int(float(os.environ.get("ISOBENCH_BAND_BYTES", 96 * 2**20)))
+#: more bands, each with its passes and its stencils' shared rows. Measured (Marschner-Lobb
+#: 256^3 at 1024^2, catmull-rom/tricubic; first frame, then the mean frame of a 12-frame
+#: animation): 1 GiB (2 bands) 1.00-1.10 s, 0.51 s; 256 MiB 0.88-0.92 s, 0.53 s; 192 MiB
+#: (9 bands) 0.85-0.86 s, 0.53 s; 96 MiB (18 bands) 0.80-0.85 s, 0.56 s.
+BAND_BYTES = int(float(os.environ.get("ISOBENCH_BAND_BYTES", 192 * 2**20)))
 #: The fewest cell rows of a band where T has that many (bands of fewer rows recompute more
 #: shared stencil rows and pay more per-band work: Marschner-Lobb 512^3 at 1024^2 takes
 #: 1.66 s a frame in bands of 7 rows, 1.44-1.50 s in bands of 32 or more)
