@@ -78,7 +78,9 @@ def test_second_run_into_a_locked_folder_exits_2(scene, tmp_path):
     assert (out / "results.json").is_file()
 
 
-SLOW = TINY.replace("size = [40, 40]", "size = [96, 96]").replace("frames = 2", "frames = 8")
+# long enough (about 15 s here) that the second run's start (about 2 s of Python and imports)
+# and its refusal fit well inside the first's run, also on a loaded machine
+SLOW = TINY.replace("size = [40, 40]", "size = [256, 256]").replace("frames = 2", "frames = 24")
 
 
 def test_two_isobench_runs_into_one_folder(tmp_path):
