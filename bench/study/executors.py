@@ -89,9 +89,9 @@ class InProcessExecutor(Executor):
 
     def map_untimed(self, fn, args_list, on_done=None):
         """The tasks on a pool of forked processes (:func:`_init_untimed_worker`), or of
-        threads where the system cannot fork; an
-        exception in one cancels those not started and propagates (after the running ones
-        end). A forked worker starts at once with what this process has loaded and made."""
+        threads where the system cannot fork; an exception in one cancels those not started
+        and propagates (after the running ones end). A forked worker starts at once with what
+        this process has loaded and made."""
         workers = min(getattr(self, "untimed_threads", None) or available_cpus(),
                       len(args_list))
         if workers <= 1:
@@ -213,8 +213,10 @@ def _limit_openmp(threads: int) -> None:
 
 
 def _init_worker(threads: int) -> None:
-    # the kernels run on methods.parallel's row pool (numba's own threads are not used)
+    # the kernels run on methods.parallel's row pool (numba's own threads are not used);
+    # the pool's workers are forked too
     _limit_openmp(threads)
+    _single_threaded_openmp()
     from isobench.methods.parallel import set_threads
     set_threads(threads)
     try:
