@@ -74,7 +74,7 @@ COLUMN_BYTES = 160
 
 def held_vertices(shape, itemsize: int, banded: bool = False) -> float:
     """The T vertices one render holds at once: all of T, or with ``banded`` (lazy T) a band of
-    of :data:`BAND_BYTES`, but at least the :data:`MIN_BAND_ROWS` cell rows and the 3 more rows
+    :data:`BAND_BYTES`, but at least the :data:`MIN_BAND_ROWS` cell rows and the 3 more rows
     their stencils read."""
     nk, nj, ni = (float(n) for n in shape)
     whole = nk * nj * ni

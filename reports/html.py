@@ -433,11 +433,11 @@ def render_report(results: dict, assets: dict, out_dir, history: dict | None = N
                 f"{len(results['scenes'])}: speed-error fronts, figures)")
             scenes.append(_scene_context(sc, by_scene.get(sc["name"], []), assets, out_dir,
                                          job))
+        if history:
+            say("the history chart")
         say("the trade chart across scenes and the page index.html")
         trade = trade_figure([by_scene.get(sc["name"], []) for sc in results["scenes"]],
                              out_dir / "figures" / "trade.svg")
-        if history:
-            say("the history chart")
         hist = _history_section(history, out_dir, history_job)
     cat = results["catalog"]
     env_ = results["environment"]

@@ -190,9 +190,8 @@ def _single_threaded_openmp() -> None:
     # none; a runtime loaded after the fork reads OMP_NUM_THREADS as usual.
     import ctypes
     try:
-        with open("/proc/self/maps") as fh:
-            paths = {line.split(None, 5)[5].strip() for line in fh
-                     if len(line.split(None, 5)) == 6}
+        with open("/proc/self/maps") as fh:             # the mapping's path: 6th field
+            paths = {f[5].strip() for f in (line.split(None, 5) for line in fh) if len(f) == 6}
     except OSError:
         return
     for path in sorted(paths):
