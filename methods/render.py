@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numba as nb
 import numpy as np
 
-from isobench.methods import registry, workspace
+from isobench.methods import registry, tgrid, workspace
 from isobench.methods.casting import lazy, sparse
 from isobench.methods.casting.bounds import (
     PREFIX_CAPACITY,
@@ -351,8 +351,9 @@ def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, sol
             t = time.perf_counter()
             rows = (v0, v1) if len(bands) > 1 else None
             if res.values is None:
-                # a few dozen vertices a row: 4 KiB pages (methods.workspace._allocate)
-                with workspace.small_pages():
+                # 4 KiB pages only for a T larger than a band (keep_t), of which few pages
+                # are touched (methods.workspace._allocate)
+                with workspace.small_pages(row_bytes * (v1 - v0) > tgrid.BAND_BYTES):
                     res.values = job.run((vfrom, vto), rows=rows)
             else:
                 res.values = job.run((vfrom, vto), res.values, rows=rows)

@@ -55,7 +55,10 @@ def _allocate(nbytes: int) -> np.ndarray:
     A 2 MiB page faults once where 4 KiB pages fault 512 times, but its first write zeroes all
     2 MiB: right for a T written whole, wrong for lazy T, which writes a few dozen vertices
     of each row. Measured here (ML 256^3 at 1024^2, first frame, T 1.7 GB): catmull-rom/tricubic
-    8.7 s with huge pages against 4.2 s with small ones. (numpy's own ``np.empty`` asks for huge
+    8.7 s with huge pages against 4.2 s with small ones. But a band of lazy T
+    (:data:`methods.tgrid.BAND_BYTES`) has most of its pages touched, rows of T being shorter
+    than a page: there 4 KiB pages fault 49152 times for 192 MiB (120 ms here, 2.5 us each),
+    2 MiB pages in 19 ms. (numpy's own ``np.empty`` asks for huge
     pages on Linux, so it is not used for either.) Private memory: shared anonymous memory
     would take no huge pages where the system's ``shmem_enabled`` is ``never``."""
     small = getattr(_PINNED, "small_pages", False)

@@ -12,8 +12,9 @@ Bernstein-Bezier coefficients, for trilinear c's 8 vertex values, for Hardy's mu
 A T cell's tracer stencil (offsets ``LO .. LO + N_TAPS - 1``)
 spans at most ``h sqrt(3) / factor`` world units, h = (N_TAPS-1)/2, from the cell's centre,
 hence only S cells within Chebyshev distance r = ceil(that) of the S cell holding the centre
-(S index units never exceed world units; the + 1 covers points on S's upper faces, which the
-resamplers clamp into the last cell). Over those, the union U of the
+(S index units never exceed world units; a point on S's upper face, which the resamplers clamp
+into the last cell, lies in the padding cell past it, whose interval holds that cell's).
+Over those, the union U of the
 intervals (with T's background for S cells outside S) holds all 64 (or 8) T values, so the T
 cell's interpolant lies within ``[mid(U) - W half(U), mid(U) + W half(U)]``, W the sum of the
 absolute Bernstein weights of the tracer, its declared overshoot factor
@@ -147,30 +148,34 @@ def why_dense(resampler: ResamplerSpec, tracer: TracerSpec, lazy: bool = False) 
 
 
 @nb.njit(cache=True, nogil=True)
-def _padded_intervals(z0, z1, s_lo, s_hi, pad, bg, lo, hi, zoff):
-    # plane z of lo / hi is plane z + zoff of the padded grid, whose cell (z, y, x) is S cell
-    # (z, y, x) - pad: S's interval, or for the padding the nearest edge cell's united with the
-    # background
+def _padded_tile(s_lo, s_hi, pad, bg, grid, zg, ya, xa, lo, hi):
+    # the entries (zg, ya + y, xa + x) of the padded grid of ``grid``'s shape, each index
+    # clamped to it (so the window's edges padded), into the 2-D lo / hi; cell (z, y, x) of
+    # the padded grid is S cell (z, y, x) - pad: S's interval, or for the padding the nearest
+    # edge cell's united with the background
     sz, sy, sx = s_lo.shape
-    for z in range(z0, z1):
-        zg = z + zoff
-        zz = min(max(zg - pad, 0), sz - 1)
-        for y in range(lo.shape[1]):
-            yy = min(max(y - pad, 0), sy - 1)
-            for x in range(lo.shape[2]):
-                xx = min(max(x - pad, 0), sx - 1)
-                a = s_lo[zz, yy, xx]
-                b = s_hi[zz, yy, xx]
-                if zz != zg - pad or yy != y - pad or xx != x - pad:
-                    a = min(a, bg)
-                    b = max(b, bg)
-                lo[z, y, x] = a
-                hi[z, y, x] = b
+    z = min(max(zg, 0), grid[0] - 1)
+    zz = min(max(z - pad, 0), sz - 1)
+    for y in range(lo.shape[0]):
+        yg = min(max(ya + y, 0), grid[1] - 1)
+        yy = min(max(yg - pad, 0), sy - 1)
+        edge = zz != z - pad or yy != yg - pad
+        for x in range(lo.shape[1]):
+            xg = min(max(xa + x, 0), grid[2] - 1)
+            xx = min(max(xg - pad, 0), sx - 1)
+            a = s_lo[zz, yy, xx]
+            b = s_hi[zz, yy, xx]
+            if edge or xx != xg - pad:
+                a = min(a, bg)
+                b = max(b, bg)
+            lo[y, x] = a
+            hi[y, x] = b
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
 def _ext_rows(u_lo, v_lo, u_hi, v_hi, o_lo, o_hi, n):
-    # o_lo = min(u_lo, v_lo), o_hi = max(u_hi, v_hi) over n entries (1-D rows: vectorised)
+    # o_lo = min(u_lo, v_lo), o_hi = max(u_hi, v_hi) over n entries; o is neither u nor v
+    # (LLVM vectorises that, not an update in place)
     for x in range(n):
         a = u_lo[x]
         b = v_lo[x]
@@ -180,106 +185,113 @@ def _ext_rows(u_lo, v_lo, u_hi, v_hi, o_lo, o_hi, n):
         o_hi[x] = a if a > b else b
 
 
-@nb.njit(cache=True, nogil=True)
-def _padded_rows(lo, hi, r, a_lo, a_hi):
-    # a's rows p = the rows p - r of the 2-D lo / hi, clamped (edge-padded by r rows each way)
-    n = lo.shape[0]
-    for p in range(n + 2 * r):
-        q = min(max(p - r, 0), n - 1)
-        a_lo[p, :] = lo[q, :]
-        a_hi[p, :] = hi[q, :]
+@nb.njit(cache=True, nogil=True, inline="always")
+def _into_out(m, last):
+    # fold m of ``last`` writes the output where an even number of folds follow it, else
+    # the scratch: no fold writes the row it reads, and the last writes the output
+    return (last - m) % 2 == 0
 
 
 @nb.njit(cache=True, nogil=True)
-def _doubled(a_lo, a_hi, b_lo, b_hi, w):
-    # a holds m_1, the padded rows; returns m_L for the largest power of two L <= w (in a or
-    # in b, the other scratch) and L (see _window_xy)
-    length = 1
-    while 2 * length <= w:
-        for p in range(a_lo.shape[0] - 2 * length + 1):
-            _ext_rows(a_lo[p], a_lo[p + length], a_hi[p], a_hi[p + length], b_lo[p], b_hi[p],
-                      a_lo.shape[1])
-        a_lo, b_lo = b_lo, a_lo
-        a_hi, b_hi = b_hi, a_hi
-        length *= 2
-    return a_lo, a_hi, length
+def _fold(rows_lo, rows_hi, w, out_lo, out_hi, t_lo, t_hi):
+    # out = the extremes of rows_lo[0 .. w-1] / rows_hi (2-D, C order) entry by entry
+    n = out_lo.shape[0]
+    if w == 1:
+        out_lo[:] = rows_lo[0, :n]
+        out_hi[:] = rows_hi[0, :n]
+        return
+    for m in range(1, w):
+        if m == 1:
+            s_lo, s_hi = rows_lo[0], rows_hi[0]
+        elif _into_out(m - 1, w - 1):
+            s_lo, s_hi = out_lo, out_hi
+        else:
+            s_lo, s_hi = t_lo, t_hi
+        if _into_out(m, w - 1):
+            _ext_rows(s_lo, rows_lo[m], s_hi, rows_hi[m], out_lo, out_hi, n)
+        else:
+            _ext_rows(s_lo, rows_lo[m], s_hi, rows_hi[m], t_lo, t_hi, n)
 
 
 @nb.njit(cache=True, nogil=True)
-def _window_xy(z0, z1, lo, hi, r, lo2, hi2):
-    # planes z0..z1-1 of lo2 / hi2: min of lo / max of hi over the (2r+1)^2 window in (y, x),
-    # clamped to the array (so the edges padded), each axis by doubling: m_L, the extremes
-    # of L consecutive entries of the padded axis, gives m_2L[p] = ext(m_L[p], m_L[p + L]),
-    # and the w = 2r + 1 entries from p are ext(m_L[p], m_L[p + w - L]) for the largest
-    # power of two L <= w (log2(w) passes of whole rows instead of w)
-    nz, ny, nx = lo.shape
+def _fold_shifts(p_lo, p_hi, w, out_lo, out_hi, t_lo, t_hi):
+    # out[x] = the extremes of p[x .. x + w - 1] (p: a row of at least n + w - 1 entries)
+    n = out_lo.shape[0]
+    if w == 1:
+        out_lo[:] = p_lo[:n]
+        out_hi[:] = p_hi[:n]
+        return
+    for m in range(1, w):
+        if m == 1:
+            s_lo, s_hi = p_lo[:n], p_hi[:n]
+        elif _into_out(m - 1, w - 1):
+            s_lo, s_hi = out_lo, out_hi
+        else:
+            s_lo, s_hi = t_lo, t_hi
+        if _into_out(m, w - 1):
+            _ext_rows(s_lo, p_lo[m:m + n], s_hi, p_hi[m:m + n], out_lo, out_hi, n)
+        else:
+            _ext_rows(s_lo, p_lo[m:m + n], s_hi, p_hi[m:m + n], t_lo, t_hi, n)
+
+
+@nb.njit(cache=True, nogil=True)
+def _active_tiles(t0, t1, s_lo, s_hi, pad, bg, r, iso, weight, active, tile_y, tile_x):
+    # tiles t0 .. t1-1 of (tile_y, tile_x) entries in (y, x) of the padded grid ``active``
+    # (_active_s_cells), each through every plane z: a plane of the tile and its r entries
+    # of halo windowed in y, then x, goes into a ring of the 2r + 1 planes the window along
+    # z reads, and the ring gives the tile's plane z - r; what a tile holds fits in L2
+    nz, ny, nx = active.shape
+    sz, sy, sx = s_lo.shape
+    grid = (nz, ny, nx)
     w = 2 * r + 1
-    a_lo = np.empty((ny + 2 * r, nx), lo.dtype)
-    a_hi = np.empty((ny + 2 * r, nx), hi.dtype)
-    b_lo = np.empty((ny + 2 * r, nx), lo.dtype)
-    b_hi = np.empty((ny + 2 * r, nx), hi.dtype)
-    ra_lo = np.empty(nx + 2 * r, lo.dtype)
-    ra_hi = np.empty(nx + 2 * r, hi.dtype)
-    rb_lo = np.empty(nx + 2 * r, lo.dtype)
-    rb_hi = np.empty(nx + 2 * r, hi.dtype)
-    for z in range(z0, z1):
-        _padded_rows(lo[z], hi[z], r, a_lo, a_hi)
-        m_lo, m_hi, length = _doubled(a_lo, a_hi, b_lo, b_hi, w)
-        off = w - length
-        for y in range(ny):
-            _ext_rows(m_lo[y], m_lo[y + off], m_hi[y], m_hi[y + off], ra_lo[r:r + nx],
-                      ra_hi[r:r + nx], nx)
-            for x in range(r):
-                ra_lo[x] = ra_lo[r]
-                ra_hi[x] = ra_hi[r]
-                ra_lo[nx + r + x] = ra_lo[nx + r - 1]
-                ra_hi[nx + r + x] = ra_hi[nx + r - 1]
-            cl, ch, tl, th = ra_lo, ra_hi, rb_lo, rb_hi
-            length = 1
-            while 2 * length <= w:
-                m = nx + 2 * r - 2 * length + 1
-                _ext_rows(cl[:m], cl[length:length + m], ch[:m], ch[length:length + m], tl, th,
-                          m)
-                cl, tl = tl, cl
-                ch, th = th, ch
-                length *= 2
-            _ext_rows(cl[:nx], cl[off:off + nx], ch[:nx], ch[off:off + nx], lo2[z, y],
-                      hi2[z, y], nx)
-
-
-@nb.njit(cache=True, nogil=True)
-def _window_z_and_test(y0, y1, lo2, hi2, r, pad, s_shape, iso, weight, active, zl, zoff):
-    # rows y0..y1-1: the window along z (by doubling, as _window_xy), then the test of the
-    # module docstring per cell: active[q] for the planes z = q + zl of lo2 / hi2, which are
-    # planes z + zoff of the padded grid
-    nz, ny, nx = lo2.shape
-    sz, sy, sx = s_shape[0], s_shape[1], s_shape[2]
-    w = 2 * r + 1
-    a_lo = np.empty((nz + 2 * r, nx), lo2.dtype)
-    a_hi = np.empty((nz + 2 * r, nx), hi2.dtype)
-    b_lo = np.empty((nz + 2 * r, nx), lo2.dtype)
-    b_hi = np.empty((nz + 2 * r, nx), hi2.dtype)
-    row_lo = np.empty(nx, lo2.dtype)
-    row_hi = np.empty(nx, hi2.dtype)
-    for y in range(y0, y1):
-        _padded_rows(lo2[:, y], hi2[:, y], r, a_lo, a_hi)
-        m_lo, m_hi, length = _doubled(a_lo, a_hi, b_lo, b_hi, w)
-        off = w - length
-        for q in range(active.shape[0]):
-            z = q + zl
-            zg = z + zoff
-            _ext_rows(m_lo[z], m_lo[z + off], m_hi[z], m_hi[z + off], row_lo, row_hi, nx)
-            for x in range(nx):
-                u_lo = np.float64(row_lo[x])
-                u_hi = np.float64(row_hi[x])
-                mid = 0.5 * (u_lo + u_hi)
-                half = 0.5 * (u_hi - u_lo) * weight
-                margin = 1e-6 * max(abs(u_lo), abs(u_hi))
-                top = mid + half + margin
-                act = iso >= mid - half - margin and iso <= top
-                near = (zg - pad < r or zg - pad > sz - 1 - r or y - pad < r
-                        or y - pad > sy - 1 - r or x - pad < r or x - pad > sx - 1 - r)
-                active[q, y, x] = act or (near and top >= iso)
+    n_tx = -(-nx // tile_x)
+    dt = s_lo.dtype
+    lo = np.empty((tile_y + 2 * r, tile_x + 2 * r), dt)
+    hi = np.empty((tile_y + 2 * r, tile_x + 2 * r), dt)
+    # per row of the tile, its w planes (so that a row's window along z reads one array)
+    ring_lo = np.empty((tile_y, w, tile_x), dt)
+    ring_hi = np.empty((tile_y, w, tile_x), dt)
+    yw_lo = np.empty(tile_x + 2 * r, dt)
+    yw_hi = np.empty(tile_x + 2 * r, dt)
+    t_lo = np.empty(tile_x + 2 * r, dt)
+    t_hi = np.empty(tile_x + 2 * r, dt)
+    u_lo = np.empty(tile_x, dt)
+    u_hi = np.empty(tile_x, dt)
+    for t in range(t0, t1):
+        y0 = (t // n_tx) * tile_y
+        x0 = (t % n_tx) * tile_x
+        th = min(tile_y, ny - y0)
+        tw = min(tile_x, nx - x0)
+        for q in range(-r, nz + r):
+            slot = (q + r) % w
+            _padded_tile(s_lo, s_hi, pad, bg, grid, q, y0 - r, x0 - r,
+                         lo[:th + 2 * r, :tw + 2 * r], hi[:th + 2 * r, :tw + 2 * r])
+            for y in range(th):
+                _fold(lo[y:y + w], hi[y:y + w], w, yw_lo[:tw + 2 * r], yw_hi[:tw + 2 * r],
+                      t_lo[:tw + 2 * r], t_hi[:tw + 2 * r])
+                _fold_shifts(yw_lo, yw_hi, w, ring_lo[y, slot, :tw], ring_hi[y, slot, :tw],
+                             t_lo[:tw], t_hi[:tw])
+            z = q - r
+            if z < 0:
+                continue
+            # the ring holds planes z - r .. z + r (clamped): the test of the module docstring
+            near_z = z - pad < r or z - pad > sz - 1 - r
+            for y in range(th):
+                _fold(ring_lo[y], ring_hi[y], w, u_lo[:tw], u_hi[:tw], t_lo[:tw], t_hi[:tw])
+                yg = y0 + y
+                near_y = near_z or yg - pad < r or yg - pad > sy - 1 - r
+                out = active[z, yg]
+                for x in range(tw):
+                    a = np.float64(u_lo[x])
+                    b = np.float64(u_hi[x])
+                    mid = 0.5 * (a + b)
+                    half = 0.5 * (b - a) * weight
+                    margin = 1e-6 * max(abs(a), abs(b))
+                    top = mid + half + margin
+                    act = (iso >= mid - half - margin) & (iso <= top)
+                    xg = x0 + x
+                    near = near_y | (xg - pad < r) | (xg - pad > sx - 1 - r)
+                    out[xg] = act | (near & (top >= iso))
 
 
 def s_intervals(s_bound, values, world_scale=(1.0, 1.0, 1.0), params=None):
@@ -325,11 +337,7 @@ def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0,
     return _ACTIVE.get(values, key, compute)
 
 
-#: planes of the padded grid per slab of :func:`_active_s_cells`
-ACTIVE_CHUNK = 64
-
-
-def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight, chunk=ACTIVE_CHUNK):
+def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight, tile=(32, None)):
     """The padded grid of S cells whose neighbourhood may hold the surface (module docstring).
 
     Cell (z, y, x) of the grid is S cell (z, y, x) - pad. Its interval is S's (the nearest edge
@@ -337,27 +345,19 @@ def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight, chunk=ACTIVE_CHUNK):
     cells within Chebyshev distance r (scipy.ndimage's minimum / maximum filter of size 2r + 1,
     mode "nearest", as separable passes); the cell is active where ``iso`` lies in
     ``[mid(U) - weight half(U), mid(U) + weight half(U)]`` widened by 1e-6 of U's magnitude, or,
-    within r of S's faces, where that range reaches above ``iso`` (a cap). Computed in slabs of
-    ``chunk`` planes (the result does not depend on it).
+    within r of S's faces, where that range reaches above ``iso`` (a cap). Computed in tiles of
+    ``tile`` (y, x) cells (None: whole rows, the fastest: long rows vectorise) through all
+    planes (:func:`_active_tiles`; the result does not depend on the tiles).
     """
     shape = tuple(n + 2 * pad for n in s_lo.shape)
     active = np.empty(shape, np.bool_)
-    chunk = max(int(chunk), 1)
-    # in slabs of planes, each with the r planes either side its window reads, so that the
-    # temporaries are a slab's, not four times S's
-    for z0 in range(0, shape[0], chunk):
-        z1 = min(z0 + chunk, shape[0])
-        p0, p1 = max(z0 - r, 0), min(z1 + r, shape[0])
-        planes = (p1 - p0,) + shape[1:]
-        lo = np.empty(planes, np.float32)
-        hi = np.empty(planes, np.float32)
-        run_rows(_padded_intervals, planes[0], s_lo, s_hi, pad, bg, lo, hi, p0)
-        lo2 = np.empty(planes, np.float32)
-        hi2 = np.empty(planes, np.float32)
-        run_rows(_window_xy, planes[0], lo, hi, r, lo2, hi2)
-        del lo, hi
-        run_rows(_window_z_and_test, planes[1], lo2, hi2, r, pad, np.array(s_lo.shape),
-                 float(iso), float(weight), active[z0:z1], z0 - p0, p0)
+    # tiles of even sizes, at most ``tile``
+    ty, tx = (shape[axis] if size is None else -(-shape[axis] // -(-shape[axis] // int(size)))
+              for axis, size in ((1, tile[0]), (2, tile[1])))
+    n_tiles = -(-shape[1] // ty) * -(-shape[2] // tx)
+    run_rows(_active_tiles, n_tiles, np.ascontiguousarray(s_lo, np.float32),
+             np.ascontiguousarray(s_hi, np.float32), pad, np.float32(bg), r, float(iso),
+             float(weight), active, ty, tx, chunk=1)
     return active
 
 
@@ -519,8 +519,9 @@ def _vertex_ranges(j0, j1, cstart, cstop, lo_off, n_taps, nk, vstart, vstop):
 def _radius(tracer, grid) -> int:
     """r of the module docstring: the S cells a T cell's stencil can reach from its centre's."""
     h = (tracer.N_TAPS - 1) / 2.0
-    # +1: the resamplers clamp a point on S's upper faces into the last cell
-    return int(math.ceil(h * math.sqrt(3.0) / grid.factor - 1e-12)) + 1
+    # a stencil point on S's upper face is clamped into the last cell: the padding cell it
+    # lies in holds that cell's interval (_padded_tile), so r needs no cell more for it
+    return int(math.ceil(h * math.sqrt(3.0) / grid.factor - 1e-12))
 
 
 def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: float,

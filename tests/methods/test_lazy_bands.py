@@ -104,15 +104,16 @@ def _active_by_scipy(s_lo, s_hi, pad, r, bg, iso, weight):
     return act | (near & (top >= iso))
 
 
-@pytest.mark.parametrize("chunk,r", [(1, 3), (5, 3), (64, 3), (1000, 3), (7, 1), (7, 2),
-                                     (7, 5), (3, 8)])
-def test_active_s_cells_by_slabs_match_their_definition(chunk, r):
-    # windows of 3 to 17 cells: powers of two and not, for the doubling passes
+@pytest.mark.parametrize("tile,r", [((1, 1), 3), ((5, 3), 3), ((4, 64), 3), ((1000, 1000), 3),
+                                    ((7, 5), 1), ((7, 5), 2),
+                                    ((7, 4), 5), ((3, 2), 8), ((32, 128), 0)])
+def test_active_s_cells_by_tiles_match_their_definition(tile, r):
+    # windows of 1 to 17 cells; tiles of one cell, of odd shapes, larger than the grid
     rng = np.random.default_rng(3)
     s_lo = rng.uniform(0, 1, (23, 17, 19)).astype(np.float32)
     s_hi = (s_lo + rng.uniform(0, 0.2, s_lo.shape)).astype(np.float32)
     pad = r + 1
-    got = sparse._active_s_cells(s_lo, s_hi, pad, r, np.float32(0.05), 0.6, 2.37, chunk)
+    got = sparse._active_s_cells(s_lo, s_hi, pad, r, np.float32(0.05), 0.6, 2.37, tile)
     want = _active_by_scipy(s_lo, s_hi, pad, r, np.float32(0.05), 0.6, 2.37)
     assert 0 < want.sum() < want.size
     np.testing.assert_array_equal(got, want)
