@@ -222,6 +222,11 @@ class SolverSpec:
     function: str
     description: str
     citation: str = ""
+    #: the solver finds no root of a cubic whose Bernstein coefficients on [0, 1] are all
+    #: beyond ``SEGMENT_MARGIN sum |c_i|`` on one side of 0, so the caster may pass such a
+    #: segment without calling it (:mod:`methods.casting.caster`, "Segment test"); the image
+    #: is then the same
+    bernstein_test: bool = False
 
     @property
     def module(self) -> str:
@@ -356,7 +361,7 @@ def _register_builtins() -> None:
         "catmull-rom", f"{resamplers}.catmull_rom:resample_catmull_rom",
         "tricubic Catmull-Rom spline, 64-point stencil",
         "LaMar, Hamann & Joy 1999, Secs. 3-4; Catmull & Rom 1974",
-        s_bound=f"{tracers}.tricubic:cell_bounds",        # hull of the 64 Bernstein coeffs
+        s_bound=f"{resamplers}.catmull_rom_bound:cell_bounds",   # 64 Bernstein coeffs' hull
         field=f"{fields}:CatmullRomField", bands=True))
     register_resampler(ResamplerSpec(
         "hardy", f"{resamplers}.hardy:resample_hardy",
@@ -407,8 +412,11 @@ def _register_builtins() -> None:
                        ("robust32", "robust with float32 coefficients"),
                        ("cardano32", "Cardan's formula in float32 arithmetic")):
         module = f"{roots}32" if name.endswith("32") else roots
+        # robust snaps |p| <= 4 eps sum |c_i| to a root, within the segment test's margin;
+        # the others' roundings are their own (the stress suite measures them)
         register_solver(SolverSpec(name, f"{module}:{name}_in", what,
-                                   "LaMar, Hamann & Joy 1999, Sec. 5"))
+                                   "LaMar, Hamann & Joy 1999, Sec. 5",
+                                   bernstein_test=name == "robust"))
 
 
 _register_builtins()

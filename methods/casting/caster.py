@@ -39,6 +39,15 @@ interpolant equals iso everywhere gives an identically zero segment (no isolated
 hit), and a T plane exactly at iso (iso equal to grid values) gives a root exactly at t = 0 of
 one cell and t = 1 of the previous one, so no crack opens between cells.
 
+*Segment test.* Before a cell's cubic ``p(t) = (c0 - iso) + c1 t + c2 t^2 + c3 t^3`` goes to
+the root solver, :func:`methods.casting.roots.bernstein_excludes_root` compares its Bernstein
+coefficients on [0, 1] (p there lies in their hull) with a margin above their rounding and
+the ``robust`` solver's zero: where they exclude a root, the cell is passed without a solve
+and the image is the same. A solver says whether that holds for it
+(:attr:`methods.registry.SolverSpec.bernstein_test`; the others keep their own rounding, which
+the stress suite measures). Most tested cells pass so (Marschner-Lobb, catmull-rom/tricubic:
+with interval skipping off, the trace takes 0.25 s instead of 0.45 s at 1024^2).
+
 The caster is specialised per (tracer, root solver) at build time: :func:`kernel_for` renders
 ``KERNEL_TEMPLATE`` with the tracer's module and the solver's function (as its
 :class:`~methods.registry.SolverSpec` names them) into a file in the kernel cache directory and
@@ -70,8 +79,13 @@ from {module} import dweights as _dweights
 from {module} import segment as _segment
 from {module} import weights as _weights
 from isobench.methods.casting.box import box_interval as _box_interval
+from isobench.methods.casting.roots import bernstein_excludes_root as _no_root
 from isobench.methods.resamplers.shared import clampi
 from {solver_module} import {solver_attr} as _solve
+
+
+#: the solver's SolverSpec.bernstein_test (module doc, "Segment test")
+SEGMENT_TEST = {segment_test}
 
 
 @nb.njit(cache=True)
@@ -207,7 +221,10 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                 hi_t = min(k_out - k, 1.0)
                 if hi_t < lo_t:
                     continue
-                n = _solve(c0 - iso, c1, c2, c3, lo_t, hi_t, roots)
+                d0 = c0 - iso
+                if SEGMENT_TEST and _no_root(d0, c1, c2, c3):
+                    continue                    # module doc, "Segment test"
+                n = _solve(d0, c1, c2, c3, lo_t, hi_t, roots)
                 if n > 0:
                     tt = roots[0]
                     mask[r, c] = True
@@ -282,7 +299,7 @@ def kernel_for(tracer_module: str, solver="robust"):
     template = getattr(importlib.import_module(tracer_module), "KERNEL_TEMPLATE", KERNEL_TEMPLATE)
     source = template.format(
         module=tracer_module, solver=solver.name, solver_module=solver.module,
-        solver_attr=solver.attribute,
+        solver_attr=solver.attribute, segment_test=bool(solver.bernstein_test),
         dependencies=_dependency_digest(tracer_module, solver.module))
     digest = hashlib.sha1(source.encode()).hexdigest()[:10]
     stem = re.sub(r"\W", "_", f"isobench_cast_{tracer_module}_{solver.name}_{digest}")

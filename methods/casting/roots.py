@@ -66,6 +66,27 @@ _MAGNITUDE_BITS = np.int64(9223372036854775807)
 # ---------------------------------------------------------------------------------------------
 
 
+#: the margin of :func:`bernstein_excludes_root`, relative to sum |c_i|
+SEGMENT_MARGIN = 16.0 * _EPS
+
+
+@numba.njit(cache=True, inline="always")
+def bernstein_excludes_root(c0, c1, c2, c3):
+    """Whether c0 + c1 t + c2 t^2 + c3 t^3 surely has no root in [0, 1], nor one that
+    :func:`robust_in` would report there: its Bernstein coefficients on [0, 1]
+    (c0, c0 + c1/3, c0 + (2 c1 + c2)/3, c0 + c1 + c2 + c3; the cubic lies in their hull) all
+    exceed m = ``SEGMENT_MARGIN`` sum |c_i|, or all lie below -m. Their rounding is below
+    3 eps sum |c_i|, so the exact ones exceed 13 eps sum |c_i|, and so does |p| on [0, 1],
+    beyond robust_in's rounding of p (3 eps sum |c_i|) and its zero (|p| <= 4 eps sum |c_i|
+    is a root). The caster's segment test (:mod:`methods.casting.caster`)."""
+    b1 = c0 + c1 / 3.0
+    b2 = c0 + (2.0 * c1 + c2) / 3.0
+    b3 = c0 + c1 + c2 + c3
+    m = SEGMENT_MARGIN * (abs(c0) + abs(c1) + abs(c2) + abs(c3))
+    return ((c0 > m and b1 > m and b2 > m and b3 > m)
+            or (c0 < -m and b1 < -m and b2 < -m and b3 < -m))
+
+
 @numba.njit(cache=True, error_model="numpy")
 def _emit_sorted_unique(r0, r1, r2, m, lo, hi, out):
     """Write those of the m candidate roots r0..r2 (m <= 3) in [lo, hi] to out, sorted, unique."""

@@ -40,19 +40,35 @@ def segment(g):
 
 @nb.njit(cache=True, nogil=True)
 def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
+    # per row (a, b) of cells: the extremes of the row's four vertex rows at each vertex of
+    # its range, then of two neighbouring vertices per cell (loops over whole rows into other
+    # arrays than they read, which LLVM vectorises)
     na, nb_, nc = t.shape
+    mn = np.empty(nc, t.dtype)
+    mx = np.empty(nc, t.dtype)
     for a in range(a0, a1):
         for b in range(nb_ - 1):
-            for c in range(start[a, b], stop[a, b]):
-                mn = t[a, b, c]
-                mx = mn
-                for da in range(2):
-                    for db in range(2):
-                        for dc in range(2):
-                            v = t[a + da, b + db, c + dc]
-                            mn = min(mn, v)
-                            mx = max(mx, v)
-                lo[a, b, c - base[a, b]], hi[a, b, c - base[a, b]] = widen(mn, mx)
+            c0 = start[a, b]
+            c1 = stop[a, b]
+            if c1 <= c0:
+                continue
+            n = c1 - c0 + 1
+            r00 = t[a, b, c0:c1 + 1]
+            r01 = t[a, b + 1, c0:c1 + 1]
+            r10 = t[a + 1, b, c0:c1 + 1]
+            r11 = t[a + 1, b + 1, c0:c1 + 1]
+            for x in range(n):
+                u = min(r00[x], r01[x])
+                v = min(r10[x], r11[x])
+                mn[x] = min(u, v)
+                u = max(r00[x], r01[x])
+                v = max(r10[x], r11[x])
+                mx[x] = max(u, v)
+            o = c0 - base[a, b]
+            row_lo = lo[a, b, o:o + n - 1]
+            row_hi = hi[a, b, o:o + n - 1]
+            for x in range(n - 1):
+                row_lo[x], row_hi[x] = widen(min(mn[x], mn[x + 1]), max(mx[x], mx[x + 1]))
 
 
 def cell_bounds(t: np.ndarray, start=None, stop=None, lo=None, hi=None, base=None):

@@ -109,3 +109,62 @@ def test_prefix_bounds_finds_the_first_candidate_in_a_sliding_window(seed, capac
             # every kept interval is the full computation's, at k - base
             np.testing.assert_array_equal(lo[j, i, :d - b], full_lo[j, i, b:d])
             np.testing.assert_array_equal(hi[j, i, :d - b], full_hi[j, i, b:d])
+
+
+def _bernstein_extremes(t):
+    """Per cell of t, the min and max of its clamped patch's 64 Bernstein coefficients
+    (float64 numpy, from BB_FROM_VALUES)."""
+    shape = tuple(n - 1 for n in t.shape)
+    idx = np.meshgrid(*[np.arange(n) for n in shape], indexing="ij")
+    taps = [np.clip(c[..., None] + np.arange(-1, 3), 0, m - 1) for c, m in zip(idx, t.shape)]
+    v = t.astype(float)[taps[0][..., :, None, None], taps[1][..., None, :, None],
+                        taps[2][..., None, None, :]]
+    b = np.einsum("ap,bq,cr,...pqr->...abc", BB_FROM_VALUES, BB_FROM_VALUES, BB_FROM_VALUES, v)
+    return b.min(axis=(-3, -2, -1)), b.max(axis=(-3, -2, -1))
+
+
+@settings(max_examples=30, deadline=None)
+@given(shape=st.tuples(st.integers(2, 6), st.integers(2, 6), st.integers(2, 40)),
+       offset=st.sampled_from([0.0, 1000.0, -3.0e4]), scale=st.sampled_from([1.0, 1e-3, 50.0]),
+       seed=st.integers(0, 2**31 - 1))
+def test_catmull_rom_s_bound_in_float32_holds_the_bernstein_hull_within_its_margin(
+        shape, offset, scale, seed):
+    # float32 rounding stays inside the widening (ROUNDING u max|S|), which is all the slack
+    from isobench.methods.resamplers.catmull_rom_bound import ROUNDING, cell_bounds
+    rng = np.random.default_rng(seed)
+    t = (offset + scale * rng.standard_normal(shape)).astype(np.float32)
+    lo, hi = cell_bounds(t)
+    b_lo, b_hi = _bernstein_extremes(t)
+    # the widening, and the float32 rounding of the widened values
+    slack = (ROUNDING * 2.0**-24 * np.abs(t).max()
+             + 2 * np.spacing(np.float32(max(np.abs(b_lo).max(), np.abs(b_hi).max()))))
+    assert (lo <= b_lo).all() and (hi >= b_hi).all()
+    assert (lo >= b_lo - slack).all() and (hi <= b_hi + slack).all()
+
+
+def test_catmull_rom_s_bound_of_a_constant_is_the_constant():
+    from isobench.methods.resamplers.catmull_rom_bound import cell_bounds
+    lo, hi = cell_bounds(np.zeros((3, 4, 5), np.float32))
+    assert (lo == 0).all() and (hi == 0).all()
+
+
+@settings(max_examples=40, deadline=None)
+@given(shape=st.tuples(st.integers(2, 5), st.integers(2, 5), st.integers(2, 40)),
+       seed=st.integers(0, 2**31 - 1))
+def test_trilinear_bounds_of_windows_stored_from_a_base_are_the_whole_rows_bounds(shape,
+                                                                                   seed):
+    rng = np.random.default_rng(seed)
+    t = rng.standard_normal(shape).astype(np.float32)
+    whole_lo, whole_hi = linear_bounds(t)
+    cells = shape[2] - 1
+    start = rng.integers(0, cells, (shape[0] - 1, shape[1] - 1))
+    stop = np.minimum(start + rng.integers(1, cells + 1, start.shape), cells)
+    base = start - np.minimum(rng.integers(0, 3, start.shape), start)
+    lo = np.full(whole_lo.shape, np.nan, np.float32)
+    hi = lo.copy()
+    linear_bounds(t, start, stop, lo, hi, base)
+    for a, b in np.ndindex(*start.shape):
+        cells_ab = slice(start[a, b], stop[a, b])
+        at = slice(start[a, b] - base[a, b], stop[a, b] - base[a, b])
+        np.testing.assert_array_equal(lo[a, b, at], whole_lo[a, b, cells_ab])
+        np.testing.assert_array_equal(hi[a, b, at], whole_hi[a, b, cells_ab])

@@ -463,3 +463,31 @@ def test_solve_cubic_rejects_bad_interval():
         solve_cubic(1.0, 2.0, 3.0, 4.0, 1.0, 0.0)
     with pytest.raises(InputError, match="2\\*\\*300"):
         solve_cubic(1.0, 2.0, 3.0, 4.0, 0.0, 1e100)
+
+
+@settings(max_examples=400, deadline=None)
+@given(r=st.lists(st.floats(-0.5, 1.5), min_size=1, max_size=3),
+       scale=st.floats(1e-6, 1e6), shift=st.floats(-1e-12, 1e-12),
+       bump=st.sampled_from([0.0, 1e-18, 1e-15, 1e-12, 1e-6]))
+def test_where_the_bernstein_test_excludes_a_root_the_robust_solver_finds_none(r, scale, shift,
+                                                                                bump):
+    # cubics with roots in and near [0, 1], grazing ones among them (double roots lifted by a
+    # tiny bump): the test may only exclude what robust_in does not report
+    from isobench.methods.casting.roots import bernstein_excludes_root
+    c = np.polynomial.polynomial.polyfromroots(r) * scale
+    c = np.concatenate([c, np.zeros(4 - len(c))])
+    c[0] += shift + bump * scale
+    out = np.empty(3)
+    if bernstein_excludes_root(*c):
+        assert robust_in(*c, 0.0, 1.0, out) == 0
+
+
+def test_the_bernstein_test_excludes_cubics_clear_of_zero_and_keeps_crossings():
+    from isobench.methods.casting.roots import bernstein_excludes_root
+    assert bernstein_excludes_root(1.0, 0.0, 1.0, 0.0)            # 1 + t^2
+    assert bernstein_excludes_root(-2.0, 1.0, 0.0, -0.5)          # below 0 on [0, 1]
+    assert not bernstein_excludes_root(-0.5, 1.0, 0.0, 0.0)       # crosses at 0.5
+    assert not bernstein_excludes_root(0.0, 1.0, 0.0, 0.0)        # a root at 0
+    assert not bernstein_excludes_root(0.0, 0.0, 0.0, 0.0)
+    # positive on [0, 1] with a Bernstein coefficient below 0: not excluded (the hull is loose)
+    assert not bernstein_excludes_root(0.1, -1.0, 2.6, 0.0)      # min 0.004 at t = 0.19
