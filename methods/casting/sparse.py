@@ -173,65 +173,61 @@ def _padded_tile(s_lo, s_hi, pad, bg, grid, zg, ya, xa, lo, hi):
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
-def _ext_rows(u_lo, v_lo, u_hi, v_hi, o_lo, o_hi, n):
-    # o_lo = min(u_lo, v_lo), o_hi = max(u_hi, v_hi) over n entries; o is neither u nor v
-    # (LLVM vectorises that, not an update in place)
+def _ext4(s_lo, s_hi, a_lo, a_hi, b_lo, b_hi, c_lo, c_hi, d_lo, d_hi, o_lo, o_hi, n):
+    # o = the extremes of s, a, b, c, d entry by entry, o none of them (four taps a loop,
+    # held in registers: LLVM vectorises that, where it does not an update in place)
     for x in range(n):
-        a = u_lo[x]
-        b = v_lo[x]
-        o_lo[x] = a if a < b else b
-        a = u_hi[x]
-        b = v_hi[x]
-        o_hi[x] = a if a > b else b
-
-
-@nb.njit(cache=True, nogil=True, inline="always")
-def _into_out(m, last):
-    # fold m of ``last`` writes the output where an even number of folds follow it, else
-    # the scratch: no fold writes the row it reads, and the last writes the output
-    return (last - m) % 2 == 0
-
-
-@nb.njit(cache=True, nogil=True)
-def _fold(rows_lo, rows_hi, w, out_lo, out_hi, t_lo, t_hi):
-    # out = the extremes of rows_lo[0 .. w-1] / rows_hi (2-D, C order) entry by entry
-    n = out_lo.shape[0]
-    if w == 1:
-        out_lo[:] = rows_lo[0, :n]
-        out_hi[:] = rows_hi[0, :n]
-        return
-    for m in range(1, w):
-        if m == 1:
-            s_lo, s_hi = rows_lo[0], rows_hi[0]
-        elif _into_out(m - 1, w - 1):
-            s_lo, s_hi = out_lo, out_hi
-        else:
-            s_lo, s_hi = t_lo, t_hi
-        if _into_out(m, w - 1):
-            _ext_rows(s_lo, rows_lo[m], s_hi, rows_hi[m], out_lo, out_hi, n)
-        else:
-            _ext_rows(s_lo, rows_lo[m], s_hi, rows_hi[m], t_lo, t_hi, n)
+        lo = s_lo[x]
+        hi = s_hi[x]
+        u = a_lo[x]
+        lo = lo if lo < u else u
+        u = b_lo[x]
+        lo = lo if lo < u else u
+        u = c_lo[x]
+        lo = lo if lo < u else u
+        u = d_lo[x]
+        lo = lo if lo < u else u
+        v = a_hi[x]
+        hi = hi if hi > v else v
+        v = b_hi[x]
+        hi = hi if hi > v else v
+        v = c_hi[x]
+        hi = hi if hi > v else v
+        v = d_hi[x]
+        hi = hi if hi > v else v
+        o_lo[x] = lo
+        o_hi[x] = hi
 
 
 @nb.njit(cache=True, nogil=True)
-def _fold_shifts(p_lo, p_hi, w, out_lo, out_hi, t_lo, t_hi):
-    # out[x] = the extremes of p[x .. x + w - 1] (p: a row of at least n + w - 1 entries)
+def _fold(rows_lo, rows_hi, w, out_lo, out_hi, t_lo, t_hi, shifts):
+    # out = the extremes of w rows entry by entry: rows_lo[0 .. w-1] / rows_hi (2-D, C order),
+    # or with ``shifts`` the rows p[m .. m + n - 1] of the 1-D rows_lo[0] / rows_hi[0] (p
+    # holding at least n + w - 1 entries), in blocks of four taps; a block past the last
+    # tap repeats it (an extreme taken twice is the same), and the blocks alternate between
+    # out and the scratch t so that the last writes out
     n = out_lo.shape[0]
-    if w == 1:
-        out_lo[:] = p_lo[:n]
-        out_hi[:] = p_hi[:n]
-        return
-    for m in range(1, w):
-        if m == 1:
-            s_lo, s_hi = p_lo[:n], p_hi[:n]
-        elif _into_out(m - 1, w - 1):
-            s_lo, s_hi = out_lo, out_hi
+    last = w - 1
+    blocks = max(-(-last // 4), 1)
+    for blk in range(blocks):
+        into_out = (blocks - 1 - blk) % 2 == 0
+        d_lo, d_hi = (out_lo, out_hi) if into_out else (t_lo, t_hi)
+        if blk == 0:
+            s_lo, s_hi = rows_lo[0, :n], rows_hi[0, :n]
         else:
-            s_lo, s_hi = t_lo, t_hi
-        if _into_out(m, w - 1):
-            _ext_rows(s_lo, p_lo[m:m + n], s_hi, p_hi[m:m + n], out_lo, out_hi, n)
+            s_lo, s_hi = (t_lo, t_hi) if into_out else (out_lo, out_hi)
+        q0 = min(4 * blk + 1, last)
+        q1 = min(4 * blk + 2, last)
+        q2 = min(4 * blk + 3, last)
+        q3 = min(4 * blk + 4, last)
+        if shifts:
+            _ext4(s_lo, s_hi, rows_lo[0, q0:q0 + n], rows_hi[0, q0:q0 + n],
+                  rows_lo[0, q1:q1 + n], rows_hi[0, q1:q1 + n], rows_lo[0, q2:q2 + n],
+                  rows_hi[0, q2:q2 + n], rows_lo[0, q3:q3 + n], rows_hi[0, q3:q3 + n], d_lo,
+                  d_hi, n)
         else:
-            _ext_rows(s_lo, p_lo[m:m + n], s_hi, p_hi[m:m + n], t_lo, t_hi, n)
+            _ext4(s_lo, s_hi, rows_lo[q0], rows_hi[q0], rows_lo[q1], rows_hi[q1], rows_lo[q2],
+                  rows_hi[q2], rows_lo[q3], rows_hi[q3], d_lo, d_hi, n)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -268,16 +264,17 @@ def _active_tiles(t0, t1, s_lo, s_hi, pad, bg, r, iso, weight, active, tile_y, t
                          lo[:th + 2 * r, :tw + 2 * r], hi[:th + 2 * r, :tw + 2 * r])
             for y in range(th):
                 _fold(lo[y:y + w], hi[y:y + w], w, yw_lo[:tw + 2 * r], yw_hi[:tw + 2 * r],
-                      t_lo[:tw + 2 * r], t_hi[:tw + 2 * r])
-                _fold_shifts(yw_lo, yw_hi, w, ring_lo[y, slot, :tw], ring_hi[y, slot, :tw],
-                             t_lo[:tw], t_hi[:tw])
+                      t_lo[:tw + 2 * r], t_hi[:tw + 2 * r], False)
+                _fold(yw_lo.reshape(1, -1), yw_hi.reshape(1, -1), w, ring_lo[y, slot, :tw],
+                      ring_hi[y, slot, :tw], t_lo[:tw], t_hi[:tw], True)
             z = q - r
             if z < 0:
                 continue
             # the ring holds planes z - r .. z + r (clamped): the test of the module docstring
             near_z = z - pad < r or z - pad > sz - 1 - r
             for y in range(th):
-                _fold(ring_lo[y], ring_hi[y], w, u_lo[:tw], u_hi[:tw], t_lo[:tw], t_hi[:tw])
+                _fold(ring_lo[y], ring_hi[y], w, u_lo[:tw], u_hi[:tw], t_lo[:tw], t_hi[:tw],
+                      False)
                 yg = y0 + y
                 near_y = near_z or yg - pad < r or yg - pad > sy - 1 - r
                 out = active[z, yg]
