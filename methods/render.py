@@ -28,6 +28,7 @@ from isobench.methods.casting.sparse import SparsePlan
 from isobench.methods.errors import InputError
 from isobench.methods.gradients import central_gradient, check_gradient, sparse_holds_central
 from isobench.methods.hits import HitBuffer
+from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import ray_major
 from isobench.methods.shading import Material, shade
 from isobench.methods.tgrid import DEFAULT_FACTOR, TGrid, make_tgrid
@@ -402,14 +403,15 @@ def normals_from_t_gradient(grad: np.ndarray, mask: np.ndarray) -> np.ndarray:
     flipped to face the viewer; a zero gradient gives (0, 0, 1); pixels without a hit get 0.
     """
     out = np.zeros(mask.shape + (3,), np.float32)
-    _eye_normals(np.ascontiguousarray(grad, np.float64), np.ascontiguousarray(mask), out)
+    run_rows(_eye_normals, mask.shape[0], np.ascontiguousarray(grad, np.float64),
+             np.ascontiguousarray(mask), out)
     return out
 
 
-@nb.njit(cache=True)
-def _eye_normals(grad, mask, out):
+@nb.njit(cache=True, nogil=True)
+def _eye_normals(r0, r1, grad, mask, out):
     h, w = mask.shape
-    for r in range(h):
+    for r in range(r0, r1):
         for c in range(w):
             if not mask[r, c]:
                 continue

@@ -14,6 +14,7 @@ import numba as nb
 import numpy as np
 
 from isobench.methods.hits import HitBuffer
+from isobench.methods.parallel import run_rows
 
 
 @dataclass(frozen=True)
@@ -29,23 +30,24 @@ class Material:
 def shade(hits: HitBuffer, material: Material = Material()) -> np.ndarray:
     """Linear RGB image (H, W, 3) float32 of a hit buffer (module docstring)."""
     rgb = np.empty(hits.mask.shape + (3,), np.float32)
-    _shade(np.ascontiguousarray(hits.mask), np.ascontiguousarray(hits.normal[..., 2]),
-           np.asarray(material.albedo, np.float64), float(material.ambient),
-           float(material.diffuse), float(material.specular), float(material.shininess),
-           np.clip(np.asarray(material.background, np.float64), 0.0, 1.0), rgb)
+    run_rows(_shade, rgb.shape[0], np.ascontiguousarray(hits.mask), hits.normal,
+             np.asarray(material.albedo, np.float64), float(material.ambient),
+             float(material.diffuse), float(material.specular), float(material.shininess),
+             np.clip(np.asarray(material.background, np.float64), 0.0, 1.0), rgb)
     return rgb
 
 
-@nb.njit(cache=True)
-def _shade(mask, nz, albedo, ambient, diffuse, specular, shininess, background, rgb):
+@nb.njit(cache=True, nogil=True)
+def _shade(r0, r1, mask, normal, albedo, ambient, diffuse, specular, shininess, background,
+           rgb):
     h, w = mask.shape
-    for r in range(h):
+    for r in range(r0, r1):
         for c in range(w):
             if not mask[r, c]:
                 for ch in range(3):
                     rgb[r, c, ch] = background[ch]
                 continue
-            n = min(max(np.float64(nz[r, c]), 0.0), 1.0)
+            n = min(max(np.float64(normal[r, c, 2]), 0.0), 1.0)
             spec = specular * n ** shininess
             for ch in range(3):
                 rgb[r, c, ch] = min(max(albedo[ch] * (ambient + diffuse * n) + spec, 0.0), 1.0)
