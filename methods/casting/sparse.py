@@ -7,8 +7,10 @@ and then resample, bound and trace only those (cost grows with the surface, not 
 Exactness. Let a resampler's value at a point of S cell c lie within c's interval
 [lo_c, hi_c], the resampler's declared *S-side bound*
 (:attr:`methods.registry.ResamplerSpec.s_bound`; for Catmull-Rom the hull of c's 64
-Bernstein-Bezier coefficients, for trilinear c's 8 vertex values, for Hardy's multiquadric
-``c [s_lo, s_hi] +- r Lambda`` of c's 64 stencil values, :mod:`methods.resamplers.hardy_bound`).
+Bernstein-Bezier coefficients, in float32 with its rounding bound,
+:mod:`methods.resamplers.catmull_rom_bound`, for trilinear c's 8 vertex values, for Hardy's
+multiquadric ``c [s_lo, s_hi] +- r Lambda`` of c's 64 stencil values,
+:mod:`methods.resamplers.hardy_bound`).
 A T cell's tracer stencil (offsets ``LO .. LO + N_TAPS - 1``)
 spans at most ``h sqrt(3) / factor`` world units, h = (N_TAPS-1)/2, from the cell's centre,
 hence only S cells within Chebyshev distance r = ceil(that) of the S cell holding the centre
