@@ -361,8 +361,10 @@ def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight, tile=(32, None)):
 
 
 #: blocks of 2**BLOCK_SHIFT S cells a side (:func:`coarse_active`): the plan's scan crosses an
-#: inactive block in one step (16 cells: the fastest of 4-64 on Marschner-Lobb 256^3)
-BLOCK_SHIFT = 4
+#: inactive block in one step (32 cells: the fastest of 8-64 on Marschner-Lobb 256^3 at
+#: 1024^2, one thread: 117-125 ms against 131-132 for 16 with catmull-rom, 112-116 against
+#: 153-155 with trilinear)
+BLOCK_SHIFT = 5
 
 
 @nb.njit(cache=True, nogil=True)

@@ -94,8 +94,9 @@ def _first_last_by_numpy(active, pad, a, shape):
                          ids=["oblique", "axis", "yaw90", "wide"])
 @pytest.mark.parametrize("density", [0.0002, 0.002, 0.3])
 def test_the_block_skipping_scan_finds_the_definitions_first_and_last_cells(view, density):
-    # small blobs of active cells in a large inactive grid, so whole blocks are crossed in one
-    # step; the scan's ranges are the brute-force first and last active cells
+    # cells active at random in one part of a grid, none in the other half (along x), so
+    # whole blocks are crossed in one step there; the scan's ranges are the brute-force first
+    # and last active cells
     from isobench.methods.tgrid import make_tgrid
     from isobench.methods.volume import make_volume
     rng = np.random.default_rng(7)
@@ -103,6 +104,7 @@ def test_the_block_skipping_scan_finds_the_definitions_first_and_last_cells(view
     grid = make_tgrid(vol, view, 1.5)
     pad = 3
     active = rng.random(tuple(n - 1 + 2 * pad for n in vol.shape)) < density
+    active[:, :, active.shape[2] // 2:] = False
     coarse = sparse_module.coarse_active(active)
     nk, nj, ni = grid.shape
     w0, w1 = sparse_module._k_windows(active.shape, pad, grid.t_to_s, nk, nj, ni)
@@ -117,6 +119,6 @@ def test_the_block_skipping_scan_finds_the_definitions_first_and_last_cells(view
     first, last = _first_last_by_numpy(active, pad, grid.t_to_s, grid.shape)
     first, last = np.where(seen, first, 0), np.where(seen, last, 0)
     assert 0 < (last > first).sum()
-    assert (~coarse).any() == (density < 0.01)       # blocks to skip; none at 0.3
+    assert (~coarse).any() and coarse.any()          # blocks to skip, and to walk
     np.testing.assert_array_equal(start, first)
     np.testing.assert_array_equal(stop, last)
