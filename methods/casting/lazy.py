@@ -95,7 +95,8 @@ class Windows:
     rays have walked ``[start, walked)`` (module doc, step 4), and per row of T vertices the
     range ``[vert_start, done)`` of vertices resampled so far; ``vertices``: their count;
     ``cast_start``, ``cast_stop``: the cells the next pass casts per column (``[walked, end)``
-    of the windows that grew, all windows at first; an empty range elsewhere)."""
+    of the windows that grew, all windows at first; an empty range elsewhere); ``cast_rows``:
+    per row of columns, whether the next pass may cast any of its columns (False: none)."""
 
     def __init__(self, plan: SparsePlan, lo_off: int, n_taps: int, nk: int,
                  seen: np.ndarray, initial: int = INITIAL_WINDOW, growth: int = GROWTH,
@@ -111,6 +112,7 @@ class Windows:
         self.end = np.where(live, end, self.start)
         self.walked = self.start.copy()
         self.cast_start, self.cast_stop = self.start.copy(), self.end.copy()
+        self.cast_rows = np.ones(self.start.shape[0], np.bool_)
         self.growth = max(int(growth), 2)
         nj, ni = self.start.shape[0] + 1, self.start.shape[1] + 1
         self.done = np.empty((nj, ni), np.int64)
@@ -131,7 +133,7 @@ class Windows:
     def grow(self, columns: np.ndarray) -> bool:
         """Grow the windows of ``columns`` (bool, cell-column shape) that end before
         ``stop`` (the next pass casts their new cells, :attr:`cast_start`); whether any grew."""
-        grew = np.empty(self.start.shape[0], np.bool_)
+        grew = self.cast_rows
         run_rows(_grow, self.start.shape[0], columns, self.start, self.stop, self.end,
                  self.walked, self.growth, self.initial, self.cast_start, self.cast_stop, grew)
         return bool(grew.any())
@@ -182,10 +184,13 @@ def _grow(j0, j1, columns, start, stop, end, walked, growth, initial, cast_start
 
 
 @nb.njit(cache=True, nogil=True)
-def _todo(r0, r1, cast_start, cast_stop, pj, pi, hit, resume, todo, rows):
+def _todo(r0, r1, cast_start, cast_stop, cast_rows, pj, pi, hit, resume, todo, rows):
     # the pixels this pass casts: inside T, in a column cast this pass, without a hit yet
     for r in range(r0, r1):
         rows[r] = False
+        if pj[r] < 0 or not cast_rows[pj[r]]:
+            todo[r] = False
+            continue
         for c in range(pi.shape[0]):
             j, i = pj[r], pi[c]
             t = (j >= 0 and i >= 0 and cast_stop[j, i] > cast_start[j, i]
@@ -368,8 +373,8 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
         resample(*windows.new_vertices())
         windows.passes += 1
         resume = hits is not None
-        run_rows(_todo, len(pj), windows.cast_start, windows.cast_stop, pj, pi,
-                 hits.mask if resume else todo, resume, todo, rows)
+        run_rows(_todo, len(pj), windows.cast_start, windows.cast_stop, windows.cast_rows, pj,
+                 pi, hits.mask if resume else todo, resume, todo, rows)
         # after the first pass only the image rows and columns with a pixel to resume
         new = cast(windows.cast_start, windows.cast_stop,
                    (rows, todo.any(axis=0)) if resume else None)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from isobench.methods import per_volume
 from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import clampi
 
@@ -115,7 +116,8 @@ def cell_bounds(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     v = np.ascontiguousarray(values, np.float32)
     if min(v.shape) < 2:
         raise ValueError(f"S of shape {v.shape}: expected at least 2 samples per axis")
-    scale = float(np.max(np.abs(v))) if v.size else 0.0
+    lo_s, hi_s = per_volume.value_range(v)          # kept: the frame has read S's range
+    scale = max(abs(lo_s), abs(hi_s))
     # the float32 of (value -+ margin) moves it by half an ulp of the value at most, within
     # the margin's slack (the rounding bound is a third of it)
     margin = ROUNDING * 2.0**-24 * scale
