@@ -188,8 +188,9 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     keep their face's normal either way). ``ranges``: per column of cells the k range
     ``(start, stop)`` to walk, within the sparse plan's (lazy T, :mod:`methods.casting.lazy`);
     default the plan's, or with no plan every cell that can differ from the background.
-    ``rays``: (rows (H,), columns (W,)) bool, the image rows and columns to cast (default
-    all); the other pixels are left without a hit. ``band``: ``(v0, v1)``, ``resampled.values``
+    ``rays``: (rows, columns), int indices of the image rows (within ``rows``) and columns
+    to cast (default all): the hit buffer then holds those pixels alone, ``(len(rows),
+    len(columns))``. ``band``: ``(v0, v1)``, ``resampled.values``
     holds only T's vertex rows ``v0 .. v1-1`` along j (a band of lazy T,
     :mod:`methods.casting.lazy`); then ``ranges`` are given for the band's cell rows
     ``v0 .. v1-2``. ``rows`` (a slice of the image rows, default all): the pixels cast, whose
@@ -241,8 +242,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     if rows is not None:
         jrow = jrow[rows]
     if rays is not None:
-        # the caster skips a ray outside T, as it does a NaN coordinate
-        jrow, icol = np.where(rays[0], jrow, np.nan), np.where(rays[1], icol, np.nan)
+        jrow, icol = jrow[rays[0]], icol[rays[1]]
     h, w = len(jrow), len(icol)
     mask = np.zeros((h, w), bool)
     kpos = np.full((h, w), np.nan)

@@ -200,22 +200,25 @@ def _todo(r0, r1, cast_start, cast_stop, cast_rows, pj, pi, hit, resume, todo, r
 
 
 @nb.njit(cache=True, nogil=True)
-def _merge(todo, pj, pi, resume, mask, depth, normal, tested, skipped, n_mask, n_depth,
-           n_normal, n_tested, n_skipped, pending):
-    # the pixels cast (todo) take the pass's hit, their counters add the pass's (module doc,
-    # step 4); the columns of those still without a hit are pending
-    for r in range(todo.shape[0]):
-        for c in range(todo.shape[1]):
+def _merge(todo, at_r, at_c, pj, pi, resume, mask, depth, normal, tested, skipped, n_mask,
+           n_depth, n_normal, n_tested, n_skipped, pending):
+    # the pass cast the pixels (at_r[a], at_c[b]) into its buffers' (a, b): those of them to
+    # do take the pass's hit, their counters add the pass's (module doc, step 4); the columns
+    # of those still without a hit are pending
+    for a in range(at_r.shape[0]):
+        r = at_r[a]
+        for b in range(at_c.shape[0]):
+            c = at_c[b]
             if not todo[r, c]:
                 continue
             if resume:
-                mask[r, c] = n_mask[r, c]
-                depth[r, c] = n_depth[r, c]
+                mask[r, c] = n_mask[a, b]
+                depth[r, c] = n_depth[a, b]
                 for q in range(3):
-                    normal[r, c, q] = n_normal[r, c, q]
-                tested[r, c] += n_tested[r, c]
-                skipped[r, c] += n_skipped[r, c]
-            if not n_mask[r, c]:
+                    normal[r, c, q] = n_normal[a, b, q]
+                tested[r, c] += n_tested[a, b]
+                skipped[r, c] += n_skipped[a, b]
+            if not n_mask[a, b]:
                 pending[pj[r], pi[c]] = True
 
 
@@ -360,13 +363,15 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
     """Resample and cast window by window until every ray hit or reached its column's end
     (module doc). ``pj`` (H,), ``pi`` (W,): each pixel's cell column (:func:`pixel_columns`);
     ``resample(vfrom, vto)`` computes the T vertices ``[vfrom, vto)`` of each vertex row;
-    ``cast(cstart, cstop, rays)`` casts the pixels of ``rays`` (image rows, columns: bool;
-    None: all) with those cell ranges and returns its hit buffer. Returns the merged hit
+    ``cast(cstart, cstop, rays)`` casts the pixels of ``rays`` (image rows, columns: int
+    indices; None: all) with those cell ranges and returns its hit buffer, of those pixels
+    alone (``(len(rows), len(columns))``). Returns the merged hit
     buffer, with the counters of every pass summed in ``stats`` (``lazy_passes``,
     ``cells_windowed``, ``vertices_resampled``)."""
     pj, pi = np.ascontiguousarray(pj, np.int64), np.ascontiguousarray(pi, np.int64)
     todo = np.empty((len(pj), len(pi)), np.bool_)
     rows = np.empty(len(pj), np.bool_)
+    all_r, all_c = np.arange(len(pj)), np.arange(len(pi))
     hits = None
     totals: dict = {}
     while True:
@@ -375,16 +380,21 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
         resume = hits is not None
         run_rows(_todo, len(pj), windows.cast_start, windows.cast_stop, windows.cast_rows, pj,
                  pi, hits.mask if resume else todo, resume, todo, rows)
-        # after the first pass only the image rows and columns with a pixel to resume
-        new = cast(windows.cast_start, windows.cast_stop,
-                   (rows, todo.any(axis=0)) if resume else None)
+        # after the first pass only the image rows and columns with a pixel to resume, into
+        # a buffer of theirs alone (a pass then costs what it casts)
+        if resume:
+            at_r = np.flatnonzero(rows)
+            at_c = np.flatnonzero(todo[at_r].any(axis=0))
+        else:
+            at_r, at_c = all_r, all_c
+        new = cast(windows.cast_start, windows.cast_stop, (at_r, at_c) if resume else None)
         add_stats(totals, new.stats)
         if hits is None:
             hits = new
         pending = np.zeros(windows.start.shape, np.bool_)
-        _merge(todo, pj, pi, resume, hits.mask, hits.depth, hits.normal, hits.cells_tested,
-               hits.cells_skipped, new.mask, new.depth, new.normal, new.cells_tested,
-               new.cells_skipped, pending)
+        _merge(todo, at_r, at_c, pj, pi, resume, hits.mask, hits.depth, hits.normal,
+               hits.cells_tested, hits.cells_skipped, new.mask, new.depth, new.normal,
+               new.cells_tested, new.cells_skipped, pending)
         if not windows.grow(pending):
             break
     totals.update(lazy_passes=windows.passes, cells_windowed=windows.cells,
