@@ -62,10 +62,11 @@ from isobench.methods.resamplers.shared import cell_and_fraction
 
 #: cells in a column's first window
 INITIAL_WINDOW = 32
-#: how many times longer a column's next window is: a pass costs ~10 ms of whole-image work at
-#: 1024^2 whatever it casts, and the vertices of longer windows add little (Marschner-Lobb
+#: how many times longer a column's next window is: a pass has costs over all the band's
+#: columns whatever it casts, and the vertices of longer windows add little (Marschner-Lobb
 #: 256^3 at 1024^2, catmull-rom/tricubic: 17.8 M vertices in 9 passes doubling, 18.3 M in 5
-#: growing 8 times; 0.87 -> 0.72 s a frame)
+#: growing 8 times, 0.87 -> 0.72 s a frame, before bands; with bands, first windows of 8-32
+#: cells growing 4-16 times all take 8.0-8.5 M vertices and the same time within the spread)
 GROWTH = 8
 
 
