@@ -138,7 +138,7 @@ class _ResampleJob:
             sparse_plan = sparse.box_plan(volume, grid, tracer, seen)
         elif planned:
             sparse_plan = sparse.plan(volume, grid, spec, tracer, float(sparse_for[0]),
-                                      background, params, seen)
+                                      background, params, seen, defer_stops=lazy)
         return cls(volume, spec, params, dtype, grid, background, sparse_plan, note,
                    value_range, seen)
 

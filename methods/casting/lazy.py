@@ -30,6 +30,14 @@ nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells
    a cap only inside the range). Only the pixels still without a hit take the pass's result
    (another pixel of the same column keeps its hit).
 
+The plan defers its stops (:class:`methods.casting.sparse.SparsePlan`, ``defer_stops``):
+finding a column's stop is a scan from the far end of its cells, most of a plan's cost, and a
+stop matters only to a column that grows. So a first window ends at ``initial`` cells or at
+an upper bound of the stop, and :meth:`Windows.grow` first settles the exact stops of the
+columns it may grow (Marschner-Lobb 256^3 at 1024^2: 8 k of 336 k columns trilinear, 51 k of
+382 k catmull-rom). Cells between a stop and its bound cannot hold the surface (the plan
+proved it), so a first window that reaches into them finds the same hits.
+
 So the image is the dense one bit for bit (tested: :mod:`tests.methods.test_lazy`), every
 cell a ray walks is walked and bounded once, and T holds only the vertices some ray's walk
 reads, plus at most GROWTH - 1 times as many again from the last growth.
@@ -104,7 +112,10 @@ class Windows:
                  first: tuple[np.ndarray, np.ndarray] | None = None):
         # first: each column's first window (first_windows); default [cell_start, + initial)
         self.start = plan.cell_start if first is None else first[0]
-        self.stop = plan.cell_stop
+        # the plan's stops, exact where settled (SparsePlan.settle_stops: grow settles those
+        # of the columns it may grow; a bound of a stop only lengthens a first window)
+        self.plan = plan
+        self.stop = plan.stops
         self.lo_off, self.n_taps, self.nk = int(lo_off), int(n_taps), int(nk)
         live = seen & (self.stop > self.start)
         self.initial = int(initial)
@@ -134,6 +145,7 @@ class Windows:
     def grow(self, columns: np.ndarray) -> bool:
         """Grow the windows of ``columns`` (bool, cell-column shape) that end before
         ``stop`` (the next pass casts their new cells, :attr:`cast_start`); whether any grew."""
+        self.plan.settle_stops(columns & (self.end < self.stop))
         grew = self.cast_rows
         run_rows(_grow, self.start.shape[0], columns, self.start, self.stop, self.end,
                  self.walked, self.growth, self.initial, self.cast_start, self.cast_stop, grew)
@@ -301,7 +313,7 @@ def first_windows(plan: SparsePlan, a: np.ndarray, values: np.ndarray, iso: floa
     start, end = np.empty_like(plan.cell_start), np.empty_like(plan.cell_start)
     values = np.ascontiguousarray(values)
     run_rows(_first_windows, start.shape[0], a, np.asarray(values.shape, np.float64), values,
-             float(iso), plan.cell_start, plan.cell_stop, int(initial), int(jb), float(reach),
+             float(iso), plan.cell_start, plan.stops, int(initial), int(jb), float(reach),
              bool(caps), start, end)
     return start, end
 

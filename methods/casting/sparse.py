@@ -63,10 +63,18 @@ _WARNED: set = set()
 class SparsePlan:
     """Per-row ranges of the T cells and vertices to model (see module docstring). The vertex
     ranges are made from the cell ranges when first read (lazy T makes its own, from its
-    windows, and reads only the cells')."""
+    windows, and reads only the cells').
+
+    A plan for lazy T may *defer its stops* (:func:`plan`, ``defer_stops``): ``stops`` then
+    holds, per column not yet *settled*, an upper bound of its stop (the end of the cells
+    whose centre may lie on the padded grid), and :meth:`settle_stops` finds the exact ones
+    of the columns asked for (the backward scan of :func:`_cell_ranges`, most of a plan's
+    cost, which lazy T needs only for the columns whose rays do not hit in their first
+    window). :attr:`cell_stop` settles them all."""
 
     cell_start: np.ndarray      # (nj-1, ni-1) int64
-    cell_stop: np.ndarray
+    #: per column its stop, or where deferred and not settled an upper bound of it
+    stops: np.ndarray
     active_s_cells: int
     radius: int
     tracer_module: str
@@ -78,6 +86,35 @@ class SparsePlan:
     _vertices: tuple | None = None
     #: (plan, v0, v1): this is ``plan.rows(v0, v1)`` (:meth:`rows`)
     _rows_of: tuple | None = None
+    #: deferred stops (:meth:`settle_stops`): (settled (nj-1, ni-1) bool, the scan's arguments)
+    _deferred: tuple | None = None
+
+    @property
+    def cell_stop(self) -> np.ndarray:
+        """Per column the end of its range: one past the last cell that may hold the surface
+        (every stop settled, :meth:`settle_stops`)."""
+        self.settle_stops()
+        return self.stops
+
+    def settle_stops(self, columns: np.ndarray | None = None, _row0: int = 0) -> None:
+        """Make the deferred stops of ``columns`` (bool, this plan's column shape; default
+        all) exact in :attr:`stops` (:func:`_settle_stops`)."""
+        if self._rows_of is not None:
+            plan, v0, _ = self._rows_of
+            if columns is None:
+                columns = np.ones(self.cell_start.shape, np.bool_)
+            plan.settle_stops(columns, v0)
+            return
+        if self._deferred is None:
+            return
+        settled, scan = self._deferred
+        every = columns is None
+        rows = self.cell_start.shape[0] if every else columns.shape[0]
+        run_rows(_settle_stops, rows, _row0, every,
+                 np.ones((1, 1), np.bool_) if every else columns, *scan, self.cell_start,
+                 self.stops, settled)
+        if every:
+            self._deferred = None
 
     def vertex_ranges(self) -> tuple[np.ndarray, np.ndarray]:
         """Per row of T vertices the k range ``[start, stop)`` the stencils of the plan's
@@ -115,7 +152,7 @@ class SparsePlan:
 
     def rows(self, v0: int, v1: int) -> SparsePlan:
         """The plan of T's vertex rows ``v0 .. v1-1`` along j and their cell rows (views)."""
-        return SparsePlan(self.cell_start[v0:v1 - 1], self.cell_stop[v0:v1 - 1],
+        return SparsePlan(self.cell_start[v0:v1 - 1], self.stops[v0:v1 - 1],
                           self.active_s_cells, self.radius, self.tracer_module, self.bounded,
                           self.nk, _rows_of=(self, v0, v1))
 
@@ -479,9 +516,9 @@ def _first_active(active, coarse, r, a, j, i, k_from, k_to, step):
 
 
 @nb.njit(cache=True, nogil=True)
-def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, seen, start, stop):
+def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, seen, exact, start, stop):
     # per row the first and the last cell of its window that may hold the surface (none for
-    # a row not seen)
+    # a row not seen); without ``exact``, the window's end for the stop (deferred)
     for j in range(j0, j1):
         for i in range(start.shape[1]):
             first = -1
@@ -492,9 +529,43 @@ def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, seen, start, st
                 start[j, i] = 0
                 stop[j, i] = 0
                 continue
-            last = _first_active(active, coarse, r, a, j, i, window1[j, i] - 1, first, -1)
             start[j, i] = first
-            stop[j, i] = max(last, first) + 1
+            if exact:
+                last = _first_active(active, coarse, r, a, j, i, window1[j, i] - 1, first, -1)
+                stop[j, i] = max(last, first) + 1
+            else:
+                stop[j, i] = window1[j, i]
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _extended(start, stop, near, nk):
+    # the stop of a range [start, stop) extended as _plan_of extends it (start: extended)
+    if start < near:
+        stop = max(stop, min(near, nk - 1))
+    if stop > nk - 1 - near:
+        stop = nk - 1
+    return stop
+
+
+@nb.njit(cache=True, nogil=True)
+def _settle_stops(r0, r1, row0, every, columns, active, coarse, r, a, window1, near, nk,
+                  start, stop, settled):
+    # rows row0 + r0 .. row0 + r1 - 1 of the plan: the exact stops of the columns asked for
+    # (columns[j - row0, i], or every column), as _cell_ranges and _plan_of make them. The
+    # backward scan may end at the extended start instead of the first active cell: the last
+    # active cell lies at or after both, and where none lies after it, max(last, start) + 1
+    # extends the same way (the front rule takes it to ``near`` at least)
+    for jr in range(r0, r1):
+        j = jr + row0
+        for i in range(start.shape[1]):
+            if settled[j, i] or not (every or columns[jr, i]):
+                continue
+            settled[j, i] = True
+            s = start[j, i]
+            if stop[j, i] <= s:
+                continue
+            last = _first_active(active, coarse, r, a, j, i, window1[j, i] - 1, s, -1)
+            stop[j, i] = _extended(s, max(last, s) + 1, near, nk)
 
 
 @nb.njit(cache=True, nogil=True)
@@ -527,13 +598,14 @@ def _radius(tracer, grid) -> int:
 
 def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: float,
          background: float, params: dict | None = None,
-         seen: np.ndarray | None = None) -> SparsePlan | None:
+         seen: np.ndarray | None = None, defer_stops: bool = False) -> SparsePlan | None:
     """The sparse plan for one view, or None where the pair declares no bound
     (:func:`why_dense`). ``params``: the resampler's given parameters (its S-side bound may
     depend on them, :func:`s_intervals`; the others take their defaults). ``seen`` (bool per
     row of T cells; default all): the rows to plan, the others get an empty range (lazy T
     plans the rows some pixel's ray runs through, :func:`methods.casting.lazy.seen_columns`:
-    the caster walks no others, and their stencils read no other rows' vertices)."""
+    the caster walks no others, and their stencils read no other rows' vertices).
+    ``defer_stops``: the stops are found when asked for (:class:`SparsePlan`; for lazy T)."""
     if why_dense(resampler, tracer_spec) is not None:
         return None
     tracer = importlib.import_module(tracer_spec.module)
@@ -543,7 +615,8 @@ def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: f
                                         np.float32(background), float(iso),
                                         float(tracer_spec.overshoot), volume.world_scale,
                                         resolved)
-    return _plan_of(active, coarse, count, r, grid, tracer_spec.module, seen=seen)
+    return _plan_of(active, coarse, count, r, grid, tracer_spec.module, seen=seen,
+                    defer_stops=defer_stops)
 
 
 def box_plan(volume, grid, tracer_spec: TracerSpec, seen: np.ndarray | None = None) -> SparsePlan:
@@ -559,10 +632,12 @@ def box_plan(volume, grid, tracer_spec: TracerSpec, seen: np.ndarray | None = No
 
 
 def _plan_of(active, coarse, count: int, r, grid, tracer_module: str, bounded: bool = True,
-             seen: np.ndarray | None = None) -> SparsePlan:
+             seen: np.ndarray | None = None, defer_stops: bool = False) -> SparsePlan:
     """The plan's ranges from the padded grid ``active`` of S cells (pad ``r + 1``), its
     blocks ``coarse`` (:func:`coarse_active`) and ``count``, its active cells, for the rows
-    ``seen`` (default all)."""
+    ``seen`` (default all); ``defer_stops``: see :class:`SparsePlan` (the extensions below
+    then apply to the upper bounds, and again to each exact stop, :func:`_extended`: a start
+    they move is the same either way, as the exact stop moves it too)."""
     tracer = importlib.import_module(tracer_module)
     pad = r + 1
     nk, nj, ni = grid.shape
@@ -572,7 +647,7 @@ def _plan_of(active, coarse, count: int, r, grid, tracer_module: str, bounded: b
     if seen is None:
         seen = np.ones(cstart.shape, np.bool_)
     run_rows(_cell_ranges, nj - 1, active, coarse, pad, grid.t_to_s, window0, window1, seen,
-             cstart, cstop)
+             not defer_stops, cstart, cstop)
     # a range that reaches within N_TAPS cells of T's ends is extended to the end, so that the
     # caster's background cells (methods.casting.caster) read only computed cell intervals
     near = tracer.N_TAPS
@@ -583,4 +658,9 @@ def _plan_of(active, coarse, count: int, r, grid, tracer_module: str, bounded: b
     back = live & (cstop > nk - 1 - near)
     cstop[back] = nk - 1
     cstart[back] = np.minimum(cstart[back], max(nk - 1 - near, 0))
-    return SparsePlan(cstart, cstop, count, r, tracer_module, bounded, nk)
+    deferred = None
+    if defer_stops:
+        scan = (active, coarse, pad, np.ascontiguousarray(grid.t_to_s, np.float64), window1,
+                near, nk)
+        deferred = (np.zeros(cstart.shape, np.bool_), scan)
+    return SparsePlan(cstart, cstop, count, r, tracer_module, bounded, nk, _deferred=deferred)

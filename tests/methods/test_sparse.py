@@ -114,11 +114,48 @@ def test_the_block_skipping_scan_finds_the_definitions_first_and_last_cells(view
     seen = np.zeros(start.shape, bool)
     seen[::2] = True
     seen[:, ::3] = True
-    sparse_module._cell_ranges(0, nj - 1, active, coarse, pad, grid.t_to_s, w0, w1, seen, start,
-                               stop)
+    sparse_module._cell_ranges(0, nj - 1, active, coarse, pad, grid.t_to_s, w0, w1, seen, True,
+                               start, stop)
     first, last = _first_last_by_numpy(active, pad, grid.t_to_s, grid.shape)
     first, last = np.where(seen, first, 0), np.where(seen, last, 0)
     assert 0 < (last > first).sum()
     assert (~coarse).any() and coarse.any()          # blocks to skip, and to walk
     np.testing.assert_array_equal(start, first)
     np.testing.assert_array_equal(stop, last)
+
+
+@pytest.mark.parametrize("resampler,tracer", [("catmull-rom", "tricubic"),
+                                              ("trilinear", "trilinear")])
+def test_deferred_stops_settle_to_the_exact_plans(resampler, tracer):
+    # lazy T's plan defers its stops: unsettled, each bounds the exact stop from above;
+    # settled through band views, column by column, each is the exact plan's, extensions
+    # at T's ends included
+    from isobench.methods.registry import get_resampler, get_tracer
+    from isobench.methods.tgrid import make_tgrid
+    ph = get_phantom("marschner-lobb")
+    vol = ph.volume()
+    grid = make_tgrid(vol, View(-120, 75, 200, 8, 8), 1.5)
+    args = (vol, grid, get_resampler(resampler), get_tracer(tracer), ph.default_iso,
+            float(vol.values.min()))
+    exact = sparse_module.plan(*args)
+    deferred = sparse_module.plan(*args, defer_stops=True)
+    want = exact.cell_stop
+    live = want > exact.cell_start
+    nk = grid.shape[0]
+    assert live.any() and (exact.cell_start[live] == 0).any() and (want[live] == nk - 1).any()
+    np.testing.assert_array_equal(deferred.cell_start, exact.cell_start)
+    assert ((deferred.stops > deferred.cell_start) == live).all()
+    assert (deferred.stops >= want).all() and (deferred.stops[live] > want[live]).any()
+    rng = np.random.default_rng(3)
+    rows = deferred.cell_start.shape[0]
+    asked = np.zeros(want.shape, bool)
+    for v0 in range(0, rows, 7):
+        v1 = min(v0 + 7, rows) + 1
+        band = deferred.rows(v0, v1)
+        mask = rng.random(band.cell_start.shape) < 0.3
+        band.settle_stops(mask)
+        asked[v0:v1 - 1] |= mask
+    np.testing.assert_array_equal(deferred.stops[asked], want[asked])
+    assert (deferred.stops >= want).all()
+    assert deferred.vertices == exact.vertices       # settles every other stop
+    np.testing.assert_array_equal(deferred.stops, want)
