@@ -127,8 +127,9 @@ PREFIX_CAPACITY = 2 * PREFIX_CHUNK + PREFIX_TAIL
 @nb.njit(cache=True, nogil=True)
 def _prefix_start(j0, j1, cstart, cstop, walked, span, first, state, base, s, e, stop, live):
     # the first window of each walked row (the others: the empty range [0, 0), finished)
+    # (a row's flag is written once: its neighbours' are other threads', on one cache line)
     for j in range(j0, j1):
-        live[j] = False
+        row_live = False
         for i in range(cstart.shape[1]):
             a = cstart[j, i] if walked[j, i] else 0
             b = cstop[j, i] if walked[j, i] else 0
@@ -138,7 +139,8 @@ def _prefix_start(j0, j1, cstart, cstop, walked, span, first, state, base, s, e,
             e[j, i] = min(a + span, b)
             state[j, i] = 2 if e[j, i] <= a else 0
             stop[j, i] = a if state[j, i] == 2 else e[j, i]
-            live[j] = live[j] or state[j, i] != 2
+            row_live |= state[j, i] != 2
+        live[j] = row_live
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -183,14 +185,15 @@ def _advance(j0, j1, cell_lo, cell_hi, iso, base, s, e, cstop, first, state, chu
     # empty: its stop was set to s when it finished) and whether the row goes on.
     cap = cell_lo.shape[2]
     for j in range(j0, j1):
-        live[j] = False
+        row_live = False
         for i in range(s.shape[1]):
             if state[j, i] == 2:
                 continue
             _advance_cell_row(j, i, cell_lo, cell_hi, iso, base, s, e, cstop, first, state,
                               chunk, tail, cap)
             stop[j, i] = s[j, i] if state[j, i] == 2 else e[j, i]
-            live[j] = live[j] or state[j, i] != 2
+            row_live |= state[j, i] != 2
+        live[j] = row_live
 
 
 def prefix_bounds(cell_bounds, t: np.ndarray, cstart: np.ndarray, cstop: np.ndarray,

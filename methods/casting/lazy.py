@@ -180,9 +180,10 @@ def _new_vertices(j0, j1, start, end, lo_off, n_taps, nk, first, done, vfrom, vt
 @nb.njit(cache=True, nogil=True)
 def _grow(j0, j1, columns, start, stop, end, walked, growth, initial, cast_start, cast_stop,
           grew):
-    # a window shorter than the first (a cap's, first_windows) grows as the first
+    # a window shorter than the first (a cap's, first_windows) grows as the first; the
+    # row's flag is written once (its neighbours' are other threads', on the same cache line)
     for j in range(j0, j1):
-        grew[j] = False
+        any_grew = False
         for i in range(start.shape[1]):
             if columns[j, i] and end[j, i] < stop[j, i]:
                 walked[j, i] = end[j, i]
@@ -190,26 +191,31 @@ def _grow(j0, j1, columns, start, stop, end, walked, growth, initial, cast_start
                 end[j, i] = min(start[j, i] + length, stop[j, i])
                 cast_start[j, i] = walked[j, i]
                 cast_stop[j, i] = end[j, i]
-                grew[j] = True
+                any_grew = True
             else:
                 cast_start[j, i] = start[j, i]
                 cast_stop[j, i] = start[j, i]
+        grew[j] = any_grew
 
 
 @nb.njit(cache=True, nogil=True)
 def _todo(r0, r1, cast_start, cast_stop, cast_rows, pj, pi, hit, resume, todo, rows):
-    # the pixels this pass casts: inside T, in a column cast this pass, without a hit yet
+    # the pixels this pass casts: inside T, in a column cast this pass, without a hit yet;
+    # the row's flag is written once (as _grow's)
     for r in range(r0, r1):
-        rows[r] = False
-        if pj[r] < 0 or not cast_rows[pj[r]]:
+        j = pj[r]
+        if j < 0 or not cast_rows[j]:
             todo[r] = False
+            rows[r] = False
             continue
+        any_t = False
         for c in range(pi.shape[0]):
-            j, i = pj[r], pi[c]
-            t = (j >= 0 and i >= 0 and cast_stop[j, i] > cast_start[j, i]
+            i = pi[c]
+            t = (i >= 0 and cast_stop[j, i] > cast_start[j, i]
                  and not (resume and hit[r, c]))
             todo[r, c] = t
-            rows[r] = rows[r] or t
+            any_t |= t
+        rows[r] = any_t
 
 
 @nb.njit(cache=True, nogil=True)
