@@ -406,13 +406,24 @@ BLOCK_SHIFT = 5
 
 @nb.njit(cache=True, nogil=True)
 def _coarse_rows(z0, z1, active, coarse):
+    # per row of a block, the OR of its bytes (a reduction LLVM vectorises), skipped for a
+    # block already known active
     nz, ny, nx = active.shape
+    bytes_ = active.view(np.uint8)
+    size = 1 << BLOCK_SHIFT
     for bz in range(z0, z1):
         for z in range(bz << BLOCK_SHIFT, min((bz + 1) << BLOCK_SHIFT, nz)):
             for y in range(ny):
-                for x in range(nx):
-                    if active[z, y, x]:
-                        coarse[bz, y >> BLOCK_SHIFT, x >> BLOCK_SHIFT] = True
+                row = bytes_[z, y]
+                by = y >> BLOCK_SHIFT
+                for bx in range(coarse.shape[2]):
+                    if coarse[bz, by, bx]:
+                        continue
+                    any_ = np.uint8(0)
+                    for x in range(bx * size, min((bx + 1) * size, nx)):
+                        any_ |= row[x]
+                    if any_:
+                        coarse[bz, by, bx] = True
 
 
 def coarse_active(active: np.ndarray) -> np.ndarray:

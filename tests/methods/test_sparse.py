@@ -159,3 +159,16 @@ def test_deferred_stops_settle_to_the_exact_plans(resampler, tracer):
     assert (deferred.stops >= want).all()
     assert deferred.vertices == exact.vertices       # settles every other stop
     np.testing.assert_array_equal(deferred.stops, want)
+
+
+@pytest.mark.parametrize("shape", [(70, 45, 97), (5, 70, 33), (1, 1, 1), (40, 3, 100)])
+@pytest.mark.parametrize("density", [0.0, 0.0005, 0.2, 1.0])
+def test_coarse_blocks_are_the_any_of_their_cells(shape, density):
+    # numpy's reduction over blocks of 2**BLOCK_SHIFT cells (the last ones partial)
+    rng = np.random.default_rng(11)
+    active = rng.random(shape) < density
+    size = 1 << sparse_module.BLOCK_SHIFT
+    padded = np.pad(active, [(0, -n % size) for n in shape])
+    blocks = padded.reshape([x for n in padded.shape for x in (n // size, size)])
+    np.testing.assert_array_equal(sparse_module.coarse_active(active),
+                                  blocks.any(axis=(1, 3, 5)))
