@@ -526,10 +526,26 @@ def _first_active(active, coarse, r, a, j, i, k_from, k_to, step):
     return -1
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _extended(start, stop, near, nk):
+    # a range [start, stop) that reaches within ``near`` cells of T's ends (nk vertices)
+    # extended to the end, so that the caster's background cells (methods.casting.caster)
+    # read only computed cell intervals; near 0: unchanged
+    if start < near:
+        start = 0
+        stop = max(stop, min(near, nk - 1))
+    if stop > nk - 1 - near:
+        stop = nk - 1
+        start = min(start, max(nk - 1 - near, 0))
+    return start, stop
+
+
 @nb.njit(cache=True, nogil=True)
-def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, seen, exact, start, stop):
+def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, seen, exact, near, nk, start,
+                 stop):
     # per row the first and the last cell of its window that may hold the surface (none for
-    # a row not seen); without ``exact``, the window's end for the stop (deferred)
+    # a row not seen), extended (_extended); without ``exact``, the window's end for the
+    # stop (deferred)
     for j in range(j0, j1):
         for i in range(start.shape[1]):
             first = -1
@@ -540,32 +556,23 @@ def _cell_ranges(j0, j1, active, coarse, r, a, window0, window1, seen, exact, st
                 start[j, i] = 0
                 stop[j, i] = 0
                 continue
-            start[j, i] = first
             if exact:
                 last = _first_active(active, coarse, r, a, j, i, window1[j, i] - 1, first, -1)
-                stop[j, i] = max(last, first) + 1
+                end = max(last, first) + 1
             else:
-                stop[j, i] = window1[j, i]
-
-
-@nb.njit(cache=True, nogil=True, inline="always")
-def _extended(start, stop, near, nk):
-    # the stop of a range [start, stop) extended as _plan_of extends it (start: extended)
-    if start < near:
-        stop = max(stop, min(near, nk - 1))
-    if stop > nk - 1 - near:
-        stop = nk - 1
-    return stop
+                end = window1[j, i]
+            start[j, i], stop[j, i] = _extended(first, end, near, nk)
 
 
 @nb.njit(cache=True, nogil=True)
 def _settle_stops(r0, r1, row0, every, columns, active, coarse, r, a, window1, near, nk,
                   start, stop, settled):
     # rows row0 + r0 .. row0 + r1 - 1 of the plan: the exact stops of the columns asked for
-    # (columns[j - row0, i], or every column), as _cell_ranges and _plan_of make them. The
-    # backward scan may end at the extended start instead of the first active cell: the last
-    # active cell lies at or after both, and where none lies after it, max(last, start) + 1
-    # extends the same way (the front rule takes it to ``near`` at least)
+    # (columns[j - row0, i], or every column), as _cell_ranges makes them. The backward scan
+    # may end at the extended start instead of the first active cell: the last active cell
+    # lies at or after both, and where none lies after it, max(last, start) + 1 extends the
+    # same way (the front rule takes it to ``near`` at least); a start the bound's extension
+    # moved, the exact stop's moves too
     for jr in range(r0, r1):
         j = jr + row0
         for i in range(start.shape[1]):
@@ -576,7 +583,7 @@ def _settle_stops(r0, r1, row0, every, columns, active, coarse, r, a, window1, n
             if stop[j, i] <= s:
                 continue
             last = _first_active(active, coarse, r, a, j, i, window1[j, i] - 1, s, -1)
-            stop[j, i] = _extended(s, max(last, s) + 1, near, nk)
+            stop[j, i] = _extended(s, max(last, s) + 1, near, nk)[1]
 
 
 @nb.njit(cache=True, nogil=True)
@@ -646,9 +653,9 @@ def _plan_of(active, coarse, count: int, r, grid, tracer_module: str, bounded: b
              seen: np.ndarray | None = None, defer_stops: bool = False) -> SparsePlan:
     """The plan's ranges from the padded grid ``active`` of S cells (pad ``r + 1``), its
     blocks ``coarse`` (:func:`coarse_active`) and ``count``, its active cells, for the rows
-    ``seen`` (default all); ``defer_stops``: see :class:`SparsePlan` (the extensions below
-    then apply to the upper bounds, and again to each exact stop, :func:`_extended`: a start
-    they move is the same either way, as the exact stop moves it too)."""
+    ``seen`` (default all), each extended to T's end where it reaches within the tracer's
+    stencil of it (:func:`_extended`); ``defer_stops``: see :class:`SparsePlan` (the
+    extensions then apply to the upper bounds, and again to each exact stop)."""
     tracer = importlib.import_module(tracer_module)
     pad = r + 1
     nk, nj, ni = grid.shape
@@ -657,18 +664,9 @@ def _plan_of(active, coarse, count: int, r, grid, tracer_module: str, bounded: b
     window0, window1 = _k_windows(active.shape, pad, grid.t_to_s, nk, nj, ni)
     if seen is None:
         seen = np.ones(cstart.shape, np.bool_)
-    run_rows(_cell_ranges, nj - 1, active, coarse, pad, grid.t_to_s, window0, window1, seen,
-             not defer_stops, cstart, cstop)
-    # a range that reaches within N_TAPS cells of T's ends is extended to the end, so that the
-    # caster's background cells (methods.casting.caster) read only computed cell intervals
     near = tracer.N_TAPS
-    live = cstop > cstart
-    front = live & (cstart < near)
-    cstart[front] = 0
-    cstop[front] = np.maximum(cstop[front], min(near, nk - 1))
-    back = live & (cstop > nk - 1 - near)
-    cstop[back] = nk - 1
-    cstart[back] = np.minimum(cstart[back], max(nk - 1 - near, 0))
+    run_rows(_cell_ranges, nj - 1, active, coarse, pad, grid.t_to_s, window0, window1, seen,
+             not defer_stops, near, nk, cstart, cstop)
     deferred = None
     if defer_stops:
         scan = (active, coarse, pad, np.ascontiguousarray(grid.t_to_s, np.float64), window1,

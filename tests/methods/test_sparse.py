@@ -114,8 +114,9 @@ def test_the_block_skipping_scan_finds_the_definitions_first_and_last_cells(view
     seen = np.zeros(start.shape, bool)
     seen[::2] = True
     seen[:, ::3] = True
+    # near 0: the ranges unextended
     sparse_module._cell_ranges(0, nj - 1, active, coarse, pad, grid.t_to_s, w0, w1, seen, True,
-                               start, stop)
+                               0, nk, start, stop)
     first, last = _first_last_by_numpy(active, pad, grid.t_to_s, grid.shape)
     first, last = np.where(seen, first, 0), np.where(seen, last, 0)
     assert 0 < (last > first).sum()
