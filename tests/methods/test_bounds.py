@@ -1,6 +1,7 @@
 """Cell bounds of both tracers contain their interpolants (paper Sections 3 and 5)."""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -43,28 +44,6 @@ def test_tricubic_bounds_equal_bernstein_extremes():
         tol = 2e-6 * np.abs(b).max()
         assert b.min() - tol <= lo[k, j, i] <= b.min()
         assert b.max() <= hi[k, j, i] <= b.max() + tol
-
-
-@settings(max_examples=40, deadline=None)
-@given(shape=st.tuples(st.integers(2, 5), st.integers(2, 5), st.integers(2, 40)),
-       seed=st.integers(0, 2**31 - 1))
-def test_tricubic_bounds_of_windows_are_the_whole_rows_bounds(shape, seed):
-    # each row's cells [start, stop) alone (windows of one cell to the whole row, at T's ends
-    # and inside) get the bounds those cells get when every cell is computed
-    rng = np.random.default_rng(seed)
-    t = rng.standard_normal(shape).astype(np.float32)
-    whole_lo, whole_hi = cubic_bounds(t)
-    cells = shape[2] - 1
-    start = rng.integers(0, cells, (shape[0] - 1, shape[1] - 1))
-    stop = np.minimum(start + rng.integers(1, cells + 1, start.shape), cells)
-    lo = np.full(whole_lo.shape, np.nan, np.float32)
-    hi = lo.copy()
-    cubic_bounds(t, start, stop, lo, hi)
-    inside = np.arange(cells) >= start[..., None]
-    inside &= np.arange(cells) < stop[..., None]
-    np.testing.assert_array_equal(lo[inside], whole_lo[inside])
-    np.testing.assert_array_equal(hi[inside], whole_hi[inside])
-    assert np.isnan(lo[~inside]).all()
 
 
 def test_trilinear_bounds_are_corner_extremes():
@@ -148,23 +127,30 @@ def test_catmull_rom_s_bound_of_a_constant_is_the_constant():
     assert (lo == 0).all() and (hi == 0).all()
 
 
+@pytest.mark.parametrize("bounds", [cubic_bounds, linear_bounds], ids=["tricubic", "trilinear"])
 @settings(max_examples=40, deadline=None)
 @given(shape=st.tuples(st.integers(2, 5), st.integers(2, 5), st.integers(2, 40)),
        seed=st.integers(0, 2**31 - 1))
-def test_trilinear_bounds_of_windows_stored_from_a_base_are_the_whole_rows_bounds(shape,
-                                                                                   seed):
+def test_bounds_of_windows_stored_from_a_base_are_the_whole_rows_bounds(bounds, shape, seed):
+    # each row's cells [start, stop) alone (windows of one cell to the whole row, at T's ends
+    # and inside), stored at their own index or from a base at or before start, get the
+    # bounds those cells get when every cell is computed; nothing else is written
     rng = np.random.default_rng(seed)
     t = rng.standard_normal(shape).astype(np.float32)
-    whole_lo, whole_hi = linear_bounds(t)
+    whole_lo, whole_hi = bounds(t)
     cells = shape[2] - 1
     start = rng.integers(0, cells, (shape[0] - 1, shape[1] - 1))
     stop = np.minimum(start + rng.integers(1, cells + 1, start.shape), cells)
-    base = start - np.minimum(rng.integers(0, 3, start.shape), start)
-    lo = np.full(whole_lo.shape, np.nan, np.float32)
-    hi = lo.copy()
-    linear_bounds(t, start, stop, lo, hi, base)
-    for a, b in np.ndindex(*start.shape):
-        cells_ab = slice(start[a, b], stop[a, b])
-        at = slice(start[a, b] - base[a, b], stop[a, b] - base[a, b])
-        np.testing.assert_array_equal(lo[a, b, at], whole_lo[a, b, cells_ab])
-        np.testing.assert_array_equal(hi[a, b, at], whole_hi[a, b, cells_ab])
+    for base in (None, start - np.minimum(rng.integers(0, 3, start.shape), start)):
+        lo = np.full(whole_lo.shape, np.nan, np.float32)
+        hi = lo.copy()
+        bounds(t, start, stop, lo, hi, base)
+        at0 = np.zeros(start.shape, np.int64) if base is None else base
+        written = np.zeros(lo.shape, bool)
+        for a, b in np.ndindex(*start.shape):
+            cells_ab = slice(start[a, b], stop[a, b])
+            at = slice(start[a, b] - at0[a, b], stop[a, b] - at0[a, b])
+            np.testing.assert_array_equal(lo[a, b, at], whole_lo[a, b, cells_ab])
+            np.testing.assert_array_equal(hi[a, b, at], whole_hi[a, b, cells_ab])
+            written[a, b, at] = True
+        assert np.isnan(lo[~written]).all() and np.isnan(hi[~written]).all()
