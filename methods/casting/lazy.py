@@ -390,7 +390,6 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
     pj, pi = np.ascontiguousarray(pj, np.int64), np.ascontiguousarray(pi, np.int64)
     todo = np.empty((len(pj), len(pi)), np.bool_)
     rows = np.empty(len(pj), np.bool_)
-    all_r, all_c = np.arange(len(pj)), np.arange(len(pi))
     hits = None
     totals: dict = {}
     while True:
@@ -405,7 +404,7 @@ def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cas
             at_r = np.flatnonzero(rows)
             at_c = np.flatnonzero(todo[at_r].any(axis=0))
         else:
-            at_r, at_c = all_r, all_c
+            at_r, at_c = np.arange(len(pj)), np.arange(len(pi))
         new = cast(windows.cast_start, windows.cast_stop, (at_r, at_c) if resume else None)
         add_stats(totals, new.stats)
         if hits is None:
