@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 from isobench.methods import registry, tgrid, workspace
-from isobench.methods.casting import lazy, sparse
+from isobench.methods.casting import caps, lazy, sparse
 from isobench.methods.casting.bounds import (
     PREFIX_CAPACITY,
     active_ranges,
@@ -177,7 +177,7 @@ class CastResult:
 def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
          skip: bool = True, gradient: str = "analytic", ranges=None,
          rays=None, band: tuple[int, int] | None = None, rows: slice | None = None,
-         counters: bool = True, **params) -> HitBuffer:
+         counters: bool = True, sure: np.ndarray | None = None, **params) -> HitBuffer:
     """Cast one axis-aligned ray per pixel through T and return the hit buffer.
 
     Sections 5-6 of the paper; see :mod:`methods.casting.caster`. ``skip`` turns interval skipping
@@ -195,7 +195,9 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     :mod:`methods.casting.lazy`); then ``ranges`` are given for the band's cell rows
     ``v0 .. v1-2``. ``rows`` (a slice of the image rows, default all): the pixels cast, whose
     hit buffer is returned. ``counters`` False leaves the image's counts (cells tested and
-    skipped, pixels hit) out of ``hits.stats`` (lazy T counts its merged hit buffer). A
+    skipped, pixels hit) out of ``hits.stats`` (lazy T counts its merged hit buffer).
+    ``sure`` (bool per column of cells, as the ranges): the columns whose rays' caps are sure
+    (:func:`methods.casting.caps.sure_columns`), recorded as caps without reading T. A
     tracer that declares a ``prefilter`` (:class:`~methods.registry.TracerSpec`) traces the
     prefiltered T; that time counts as bounds.
     ``params``: the tracer's declared parameters; a tracer module with ``kernel_args`` passes
@@ -251,6 +253,10 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     skipped = np.zeros((h, w), np.int32)
     need = np.zeros(cstart.shape, np.uint8)
     walkers = np.zeros((h, w), np.uint8)
+    sure = np.zeros((0, 0), np.bool_) if sure is None else np.ascontiguousarray(sure, np.bool_)
+    if sure.size and sure.shape != cstart.shape:
+        raise InputError(f"sure: expected a flag per column of cells {cstart.shape}, "
+                         f"got {sure.shape}")
     geometry = (np.ascontiguousarray(grid.t_to_s),
                 np.ascontiguousarray(grid.plane.camera_to_world),
                 np.asarray(resampled.source_shape, np.float64))
@@ -258,7 +264,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     def trace(cell_lo, cell_hi, first, done, base, caps_only):
         run_kernel(kernel, h, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol,
                    float(iso), PROFILE_SNAP, bool(skip), *geometry, mask, kpos, grad, tested,
-                   skipped, need, walkers, caps_only, v0, nj_all, *extra)
+                   skipped, need, walkers, caps_only, v0, nj_all, sure, *extra)
 
     # first pass: the caps, and which columns other rays walk (methods.casting.caster, "Two passes")
     none = np.full(cstart.shape, -1, np.int64)
@@ -302,7 +308,7 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
                       gradient: str = "analytic", background: float | None = None,
                       initial_window: int = lazy.INITIAL_WINDOW, keep_t: bool = False,
                       growth: int = lazy.GROWTH, guess_caps: bool = True,
-                      **params) -> tuple[Resampled, HitBuffer]:
+                      sure_caps: bool = True, **params) -> tuple[Resampled, HitBuffer]:
     """Lazy T: resample and cast window by window, front to back, only the cells the rays
     reach up to their first hit (:mod:`methods.casting.lazy`); the hit buffer is
     :func:`cast`'s of :func:`resample` with ``sparse_for=(iso, tracer)``, bit for bit. A
@@ -319,16 +325,19 @@ def resample_and_cast(volume: Volume, view: View, iso: float, method="catmull-ro
     ``initial_window``, ``growth``: a column's first window and how many times longer each
     next one is (:data:`methods.casting.lazy.INITIAL_WINDOW`, :data:`~methods.casting.lazy.
     GROWTH`); ``guess_caps``: the columns whose rays likely end at a cap start with their entry
-    cells only (:func:`methods.casting.lazy.first_windows`). The image does not depend on
-    these three."""
+    cells only (:func:`methods.casting.lazy.first_windows`); ``sure_caps``: the rays whose cap
+    S's intervals prove are recorded without T, and the columns of such rays alone get no
+    window (:mod:`methods.casting.caps`; a bounded plan only). The image does not depend on
+    these four."""
     with workspace.frame():             # what the frame derives from S, read once
         return _resample_and_cast(volume, view, iso, method, tracer, factor, precision, solver,
                                   gradient, background, initial_window, keep_t, growth,
-                                  guess_caps, **params)
+                                  guess_caps, sure_caps, **params)
 
 
 def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, solver, gradient,
-                       background, initial_window, keep_t, growth, guess_caps, **params):
+                       background, initial_window, keep_t, growth, guess_caps, sure_caps,
+                       **params):
     t0 = time.perf_counter()
     job = _ResampleJob.of(volume, view, method, factor, precision, background, (iso, tracer),
                           params, lazy=True, banded=not keep_t)
@@ -343,6 +352,11 @@ def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, sol
     pj, pi = lazy.pixel_columns(jrow, nj), lazy.pixel_columns(icol, ni)
     res = Resampled(None, grid, job.spec.name, time.perf_counter() - t0, job.background, plan,
                     volume.shape, job.note, job.value_range)
+    # the columns whose rays' caps S's intervals prove (methods.casting.caps): no T for them
+    sure = None
+    if sure_caps and plan.shells is not None:
+        sure = caps.sure_columns(plan, grid, volume.shape, iso,
+                                 registry.get_tracer(tracer).overshoot, module.LO, module.N_TAPS)
     row_bytes = ni * nk * np.dtype(job.dtype).itemsize
     bands = (lazy.bands(nj, row_bytes, module.LO, module.N_TAPS)
              if job.spec.bands and not keep_t else [(0, nj - 1, 0, nj)])
@@ -364,7 +378,8 @@ def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, sol
     def cast_window(v0, v1, rows):
         def run(cstart, cstop, rays):
             return cast(res, iso, tracer, solver, True, gradient, ranges=(cstart, cstop),
-                        rays=rays, band=(v0, v1), rows=rows, counters=False)
+                        rays=rays, band=(v0, v1), rows=rows, counters=False,
+                        sure=None if sure is None else sure[v0:v1 - 1])
         return run
 
     hits = HitBuffer.empty(len(jrow), len(icol))
@@ -382,7 +397,8 @@ def _resample_and_cast(volume, view, iso, method, tracer, factor, precision, sol
         seen[c0 - v0:c1 - v0] = job.seen[c0:c1]
         band_plan = plan.rows(v0, v1)
         first = lazy.first_windows(band_plan, grid.t_to_s, volume.values, iso, initial_window,
-                                   v0, guess_caps)
+                                   v0, guess_caps,
+                                   None if sure is None else sure[v0:v1 - 1])
         windows = lazy.Windows(band_plan, module.LO, module.N_TAPS, nk, seen, initial_window,
                                growth, first)
         band = lazy.trace_lazily(windows, pj[rows] - v0, pi, resample_more(v0, v1),

@@ -95,6 +95,7 @@ from isobench.methods.tracers.trilinear import segment as _segment_l
 from isobench.methods.tracers.trilinear import weights as _weights_l
 from {module} import BRICK
 from isobench.methods.casting.box import box_interval as _box_interval
+from isobench.methods.casting.box import record_cap as _record_cap
 from isobench.methods.resamplers.shared import clampi
 from {solver_module} import {solver_attr} as _solve
 
@@ -182,7 +183,7 @@ def _gradient(t, k, lo, tt, jidx, iidx, wj, dwj, wi, dwi, wk, dwk, g, cubic):
 @nb.njit(cache=True, nogil=True)
 def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol, iso, snap,
          skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only, jb,
-         nj_all, deg):
+         nj_all, sure, deg):
     # The shared kernel's contract (methods.casting.caster), plus deg: the degree of every
     # brick of B^3 cells (1 trilinear, 0 tricubic), indexed [j0 // B, i0 // B, k // B].
     ni, nk = t.shape[1], t.shape[2]
@@ -239,6 +240,9 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
             k_in, k_out, face = _box_interval(a, s_shape, jf, fi)
             k_in = max(k_in, 0.0)
             k_out = min(k_out, nk - 1.0)
+            if caps_only and sure.shape[0] > 0 and sure[jcell, i0] and k_out >= k_in:
+                _record_cap(r, c, k_in, face, m, mask, kpos, grad)
+                continue
             if k_range1 <= k_range0 or k_out < k_in:
                 continue
             _weights_c(fi - i0, wic)
@@ -255,14 +259,7 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                                        wjl, wil, pl, hl, gl, stamp, iso, snap)
                 tt = k_in - k_cell
                 if c0 + tt * (c1 + tt * (c2 + tt * c3)) > iso:
-                    mask[r, c] = True
-                    kpos[r, c] = k_in
-                    if face < 0:
-                        grad[r, c, 0] = 1.0
-                    else:
-                        grad[r, c, 0] = m[face, 0]
-                        grad[r, c, 1] = m[face, 1]
-                        grad[r, c, 2] = m[face, 2]
+                    _record_cap(r, c, k_in, face, m, mask, kpos, grad)
                     continue
             if caps_only:
                 need[jcell, i0] = 1

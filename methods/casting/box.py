@@ -36,3 +36,18 @@ def box_interval(a, s_shape, jf, fi):
             axis = d
         k_out = min(k_out, k1)
     return k_in, k_out, axis
+
+
+@nb.njit(cache=True, inline="always")
+def record_cap(r, c, k_in, face, m, mask, kpos, grad):
+    """Record pixel (r, c)'s hit at its cap: at ``k_in`` on the face of S axis ``face`` (-1:
+    T's first plane), with the face's normal in T index axes (``m``: camera_to_world) or T's k
+    axis."""
+    mask[r, c] = True
+    kpos[r, c] = k_in
+    if face < 0:
+        grad[r, c, 0] = 1.0     # entering through T's first plane
+    else:
+        grad[r, c, 0] = m[face, 0]
+        grad[r, c, 1] = m[face, 1]
+        grad[r, c, 2] = m[face, 2]

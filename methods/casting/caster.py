@@ -26,6 +26,10 @@ enters the box, the ray hits the face itself (a *cap*, normal: the face's). T ho
 extension of S just outside the box (:mod:`methods.resamplers.shared`), so no jump to a background
 value makes the cubic interpolants overshoot near S's faces.
 
+*Sure caps.* A column whose rays' caps S's own intervals prove (lazy T,
+:mod:`methods.casting.caps`) is flagged in ``sure``: the first pass records those caps as it
+records any cap, without reading T, which lazy T then never computes there.
+
 *Two passes.* A first pass of the kernel finds the caps and marks the columns of cells that
 some other ray must walk; intervals are computed only for those columns; the second pass walks
 the other rays. (Where the solid meets S's faces most rays end at a cap: Marschner-Lobb's
@@ -79,6 +83,7 @@ from {module} import dweights as _dweights
 from {module} import segment as _segment
 from {module} import weights as _weights
 from isobench.methods.casting.box import box_interval as _box_interval
+from isobench.methods.casting.box import record_cap as _record_cap
 from isobench.methods.casting.roots import bernstein_excludes_root as _no_root
 from isobench.methods.resamplers.shared import clampi
 from {solver_module} import {solver_attr} as _solve
@@ -118,7 +123,7 @@ def _profile(t, k, jidx, iidx, wj, wi, prof, have, stamp, iso, snap, g):
 @nb.njit(cache=True, nogil=True)
 def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, icol, iso, snap,
          skip, a, m, s_shape, mask, kpos, grad, tested, skipped, need, walk, caps_only, jb,
-         nj_all):
+         nj_all, sure):
     # t is T in ray-major layout (j, i, k); cell bounds are (j, i, k) cells; first[j, i] is the
     # column's first candidate cell (-1: the column interval excludes iso). The cells of a
     # column that can hold the surface at all lie in [cstart, cstop) (a sparse plan's range,
@@ -129,7 +134,9 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
     # and need[j, i] are set for the rays that must walk their cells and for their columns
     # ("Two passes"); otherwise only the rays with walk[r, c] set are traced. T has nj_all
     # rows along j; t and the cell arrays (cstart .. cell_hi, need) hold its rows from jb on
-    # (a band of T, lazy T's methods.casting.lazy; jb 0: all of them).
+    # (a band of T, lazy T's methods.casting.lazy; jb 0: all of them). sure (a cell array
+    # too, or empty): the columns whose rays' caps are sure (methods.casting.caps), recorded
+    # in the first pass without reading T.
     ni, nk = t.shape[1], t.shape[2]
     nj = nj_all
     height = jrow.shape[0]
@@ -168,6 +175,9 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
             k_in, k_out, face = _box_interval(a, s_shape, jf, fi)
             k_in = max(k_in, 0.0)
             k_out = min(k_out, nk - 1.0)
+            if caps_only and sure.shape[0] > 0 and sure[jcell, i0] and k_out >= k_in:
+                _record_cap(r, c, k_in, face, m, mask, kpos, grad)
+                continue
             if k_range1 <= k_range0 or k_out < k_in:
                 continue                        # outside S's box or the plan's range
             _weights(fi - i0, wi)
@@ -183,14 +193,7 @@ def cast(r0, r1, t, cell_lo, cell_hi, first, done, base, cstart, cstop, jrow, ic
                 c0, c1, c2, c3 = _segment(g)
                 tt = k_in - k_cell
                 if c0 + tt * (c1 + tt * (c2 + tt * c3)) > iso:
-                    mask[r, c] = True
-                    kpos[r, c] = k_in
-                    if face < 0:
-                        grad[r, c, 0] = 1.0     # entering through T's first plane
-                    else:
-                        grad[r, c, 0] = m[face, 0]
-                        grad[r, c, 1] = m[face, 1]
-                        grad[r, c, 2] = m[face, 2]
+                    _record_cap(r, c, k_in, face, m, mask, kpos, grad)
                     continue
             if caps_only:
                 need[jcell, i0] = 1

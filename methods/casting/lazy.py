@@ -10,7 +10,9 @@ nearest hit ends the ray). Lazy T computes T front to back in *windows* of cells
    ``end = min(start + initial, cell_stop)``, or, where its rays likely end at a cap (S above
    the isovalue where they enter S's box), only as far as their entry cells; ``start`` is
    ``cell_start``, or just before the column's rays enter S's box where that is later
-   (:func:`first_windows`); the columns no pixel reads get none;
+   (:func:`first_windows`); the columns no pixel reads get none, nor those whose every ray
+   ends at a cap that S's intervals prove (:mod:`methods.casting.caps`: the caster records
+   those caps without T);
 2. the T vertices the windows' stencils read are resampled: per row of vertices the union of
    its stencil neighbours' windows, ``[vert_start, vert_end)`` (:func:`sparse._vertex_ranges`).
    The start is fixed after the first pass and the end only grows, so each row's computed range
@@ -260,11 +262,13 @@ def _trilinear(values, z, y, x):
 
 @nb.njit(cache=True, nogil=True)
 def _first_windows(j0, j1, a, s_shape, values, iso, cstart, cstop, initial, jb, reach, caps,
-                   start, end):
+                   sure, start, end):
     for j in range(j0, j1):
         for i in range(cstart.shape[1]):
             s = cstart[j, i]
             e = min(s + initial, cstop[j, i])
+            if sure.shape[0] > 0 and sure[j, i]:
+                e = s                           # every ray's cap is sure: no window
             start[j, i] = s
             end[j, i] = e
             if e <= s:
@@ -293,8 +297,8 @@ def _first_windows(j0, j1, a, s_shape, values, iso, cstart, cstop, initial, jb, 
 
 
 def first_windows(plan: SparsePlan, a: np.ndarray, values: np.ndarray, iso: float,
-                  initial: int = INITIAL_WINDOW, jb: int = 0,
-                  caps: bool = True) -> tuple[np.ndarray, np.ndarray]:
+                  initial: int = INITIAL_WINDOW, jb: int = 0, caps: bool = True,
+                  sure: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Per column of ``plan`` (T's cell rows from ``jb`` on) its first window
     ``[start, end)``:
 
@@ -312,15 +316,19 @@ def first_windows(plan: SparsePlan, a: np.ndarray, values: np.ndarray, iso: floa
     it differs from the centre's by at most ``reach``, the largest of
     ``(|a[d, 1]| + |a[d, 2]|) / (2 |a[d, 0]|)``. The cap is a guess: a column whose rays find
     no cap grows as from a first window (:meth:`Windows.grow`), so the image does not depend
-    on it; it spares resampling ``initial`` cells for rays that need their entry cell only."""
+    on it; it spares resampling ``initial`` cells for rays that need their entry cell only.
+    ``sure`` (bool per column, or None): the columns whose every ray has a sure cap
+    (:func:`methods.casting.caps.sure_columns`: the caster records those without T), which get
+    the empty window ``[cell_start, cell_start)``."""
     a = np.ascontiguousarray(a, np.float64)
-    reach = max((abs(a[d, 1]) + abs(a[d, 2])) / (2.0 * abs(a[d, 0]))
-                for d in range(3) if a[d, 0] != 0.0) if np.any(a[:, 0] != 0.0) else 0.0
+    with np.errstate(over="ignore"):        # a k step of ~1e-300 along an axis: reach inf
+        reach = max((abs(a[d, 1]) + abs(a[d, 2])) / (2.0 * abs(a[d, 0]))
+                    for d in range(3) if a[d, 0] != 0.0) if np.any(a[:, 0] != 0.0) else 0.0
     start, end = np.empty_like(plan.cell_start), np.empty_like(plan.cell_start)
     values = np.ascontiguousarray(values)
     run_rows(_first_windows, start.shape[0], a, np.asarray(values.shape, np.float64), values,
              float(iso), plan.cell_start, plan.stops, int(initial), int(jb), float(reach),
-             bool(caps), start, end)
+             bool(caps), np.zeros((0, 0), np.bool_) if sure is None else sure, start, end)
     return start, end
 
 

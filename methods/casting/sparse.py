@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from isobench.methods.casting.caps import FaceShells, face_shells
 from isobench.methods.parallel import run_rows
 from isobench.methods.per_volume import PerVolume
 from isobench.methods.registry import PluginWarning, ResamplerSpec, TracerSpec, resolve
@@ -88,6 +89,9 @@ class SparsePlan:
     _rows_of: tuple | None = None
     #: deferred stops (:meth:`settle_stops`): (settled (nj-1, ni-1) bool, the scan's arguments)
     _deferred: tuple | None = None
+    #: S's intervals next to its faces (:class:`methods.casting.caps.FaceShells`; None for the
+    #: box plan): the rays' sure caps (:func:`methods.casting.caps.sure_caps`)
+    shells: FaceShells | None = None
 
     @property
     def cell_stop(self) -> np.ndarray:
@@ -154,7 +158,7 @@ class SparsePlan:
         """The plan of T's vertex rows ``v0 .. v1-1`` along j and their cell rows (views)."""
         return SparsePlan(self.cell_start[v0:v1 - 1], self.stops[v0:v1 - 1],
                           self.active_s_cells, self.radius, self.tracer_module, self.bounded,
-                          self.nk, _rows_of=(self, v0, v1))
+                          self.nk, _rows_of=(self, v0, v1), shells=self.shells)
 
 
 def box_applies(resampler: ResamplerSpec, tracer: TracerSpec) -> bool:
@@ -353,7 +357,8 @@ _ACTIVE = PerVolume(entries=32, max_bytes=2**30)
 def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0, 1.0),
                 params=None):
     """:func:`_active_s_cells` of S's intervals (the resampler's ``s_bound``,
-    :func:`s_intervals`), its blocks (:func:`coarse_active`) and its count of active cells,
+    :func:`s_intervals`), its blocks (:func:`coarse_active`), its count of active cells and
+    the intervals next to S's faces (:func:`methods.casting.caps.face_shells`),
     kept per S, isovalue, stencil reach, spacing and parameters
     (:class:`methods.per_volume.PerVolume`): they do not depend on the view, so the frames of
     an animation share them."""
@@ -368,7 +373,8 @@ def _active_for(values, s_bound, pad, r, bg, iso, weight, world_scale=(1.0, 1.0,
         # or, farther out, the background (methods.resamplers.shared): their interval is the
         # union of both
         active = _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight)
-        return active, coarse_active(active), int(np.count_nonzero(active))
+        return (active, coarse_active(active), int(np.count_nonzero(active)),
+                face_shells(s_lo, s_hi))
 
     return _ACTIVE.get(values, key, compute)
 
@@ -629,12 +635,14 @@ def plan(volume, grid, resampler: ResamplerSpec, tracer_spec: TracerSpec, iso: f
     tracer = importlib.import_module(tracer_spec.module)
     r = _radius(tracer, grid)
     resolved = resampler.resolve_params(dict(params or {}), volume.world_scale)
-    active, coarse, count = _active_for(volume.values, resampler.s_bound, r + 1, r,
-                                        np.float32(background), float(iso),
-                                        float(tracer_spec.overshoot), volume.world_scale,
-                                        resolved)
-    return _plan_of(active, coarse, count, r, grid, tracer_spec.module, seen=seen,
-                    defer_stops=defer_stops)
+    active, coarse, count, shells = _active_for(volume.values, resampler.s_bound, r + 1, r,
+                                                np.float32(background), float(iso),
+                                                float(tracer_spec.overshoot),
+                                                volume.world_scale, resolved)
+    out = _plan_of(active, coarse, count, r, grid, tracer_spec.module, seen=seen,
+                   defer_stops=defer_stops)
+    out.shells = shells
+    return out
 
 
 def box_plan(volume, grid, tracer_spec: TracerSpec, seen: np.ndarray | None = None) -> SparsePlan:
