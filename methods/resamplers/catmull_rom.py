@@ -18,6 +18,7 @@ from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import (
     band_shape,
     clamp_reach,
+    edge_padded,
     logical,
     prepare,
     resample_rows,
@@ -33,7 +34,7 @@ def resample_catmull_rom(values, t_to_s, shape, background=None, dtype=np.float3
     """
     src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    padded = per_volume.derived("catmull-rom padded", src, lambda: np.pad(src, 1, mode="edge"))
+    padded = per_volume.derived("catmull-rom padded", src, lambda: edge_padded(src, 1))
     run_rows(resample_rows, out.shape[0], padded, 1, True, a, bg,
              clamp_reach(a), kstart, kstop, out, row0)
     return logical(out)

@@ -35,7 +35,13 @@ from isobench.methods.resamplers.separable import (
     separable_rows,
     window_extrema,
 )
-from isobench.methods.resamplers.shared import band_shape, logical, prepare, vertex_ranges
+from isobench.methods.resamplers.shared import (
+    band_shape,
+    edge_padded,
+    logical,
+    prepare,
+    vertex_ranges,
+)
 
 TAPS = 6
 LO = -2
@@ -130,7 +136,7 @@ def resample_lanczos3(values, t_to_s, shape, background=None, dtype=np.float32,
     """
     src, a, bg, out = prepare(values, t_to_s, band_shape(shape, row0, rows), background, dtype)
     kstart, kstop = vertex_ranges(out, ranges)
-    padded = per_volume.derived("lanczos padded", src, lambda: np.pad(src, -LO, mode="edge"))
+    padded = per_volume.derived("lanczos padded", src, lambda: edge_padded(src, -LO))
     resample_separable(_rows, padded, a, bg, out, kstart, kstop, row0)
     return logical(out)
 

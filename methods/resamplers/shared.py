@@ -21,6 +21,7 @@ import numpy as np
 from isobench.methods import workspace
 from isobench.methods.catmull_rom import weights4
 from isobench.methods.errors import InputError
+from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.stencil import tensor_stencil
 
 INSIDE_EPS = 1e-6
@@ -138,6 +139,29 @@ def resample_rows(j0, j1, src, pad, cubic, a, bg, reach, kstart, kstop, out, row
                     else:
                         out[j, i, k0 + m] = tensor_stencil(flat, off[m], sy_, sz_, (1.0 - w, w),
                                                            (1.0 - v, v), (1.0 - u, u))
+
+
+@nb.njit(cache=True, nogil=True)
+def _edge_rows(z0, z1, src, pad, out):
+    nz, ny, nx = src.shape
+    for zo in range(z0, z1):
+        zs = clampi(zo - pad, nz)
+        for yo in range(out.shape[1]):
+            row = src[zs, clampi(yo - pad, ny)]
+            dst = out[zo, yo]
+            for x in range(pad):
+                dst[x] = row[0]
+                dst[pad + nx + x] = row[nx - 1]
+            dst[pad:pad + nx] = row
+
+
+def edge_padded(values: np.ndarray, pad: int) -> np.ndarray:
+    """``values`` padded by ``pad`` edge samples per side: ``np.pad(values, pad, mode="edge")``,
+    in parallel over planes (:func:`methods.parallel.run_rows`)."""
+    values = np.ascontiguousarray(values)
+    out = np.empty(tuple(n + 2 * pad for n in values.shape), values.dtype)
+    run_rows(_edge_rows, out.shape[0], values, int(pad), out)
+    return out
 
 
 def band_shape(shape, row0: int, rows: int | None):

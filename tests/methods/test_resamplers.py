@@ -7,6 +7,7 @@ from scipy.interpolate import RBFInterpolator
 from isobench.methods.catmull_rom import M_C
 from isobench.methods.render import resample
 from isobench.methods.resamplers.hardy import default_r2, hardy_matrix, stencil_sites
+from isobench.methods.resamplers.shared import edge_padded
 from isobench.methods.tgrid import make_tgrid
 from isobench.methods.view import View
 from isobench.methods.volume import make_volume
@@ -141,3 +142,13 @@ def test_background_is_outside_value():
     res = resample(vol, View(45, 35, 0), "catmull-rom", 1.0, background=-7.0)
     assert res.values[0, 0, 0] == np.float32(-7.0)
     assert (res.values == np.float32(-7.0)).mean() > 0.05
+
+
+@pytest.mark.parametrize("shape", [(2, 3, 4), (5, 1, 7), (9, 8, 2)])
+@pytest.mark.parametrize("pad", [1, 2, 3])
+@pytest.mark.parametrize("dtype", [np.float32, np.float64, np.int16])
+def test_edge_padded_is_numpys_edge_pad(shape, pad, dtype):
+    values = (np.random.default_rng(3).random(shape) * 100).astype(dtype)
+    got = edge_padded(values, pad)
+    assert got.dtype == values.dtype
+    np.testing.assert_array_equal(got, np.pad(values, pad, mode="edge"))
