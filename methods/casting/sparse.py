@@ -90,7 +90,7 @@ class SparsePlan:
     #: deferred stops (:meth:`settle_stops`): (settled (nj-1, ni-1) bool, the scan's arguments)
     _deferred: tuple | None = None
     #: S's intervals next to its faces (:class:`methods.casting.caps.FaceShells`; None for the
-    #: box plan): the rays' sure caps (:func:`methods.casting.caps.sure_caps`)
+    #: box plan): the rays' sure caps (:func:`methods.casting.caps.sure_columns`)
     shells: FaceShells | None = None
 
     @property
