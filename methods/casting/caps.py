@@ -71,6 +71,32 @@ class FaceShells:
         return int(self.lo.nbytes + self.hi.nbytes)
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _layer(row_lo, row_hi, lo, hi, f, q, u):
+    # layer q of shell f at row u (its cells along the fastest axis): the row's intervals
+    # united with layer q - 1's
+    for x in range(row_lo.shape[0]):
+        a = row_lo[x]
+        b = row_hi[x]
+        if q > 0:
+            a = min(a, lo[f, q - 1, u, x])
+            b = max(b, hi[f, q - 1, u, x])
+        lo[f, q, u, x] = a
+        hi[f, q, u, x] = b
+
+
+@nb.njit(cache=True, nogil=True)
+def _z_shells(y0, y1, s_lo, s_hi, lo, hi):
+    # the shells of the z faces (0, 1) in S's cell rows y0 .. y1-1
+    depth = lo.shape[1]
+    cz = s_lo.shape[0]
+    for y in range(y0, y1):
+        for side in range(2):
+            for q in range(depth):
+                z = q if side == 0 else cz - 1 - q
+                _layer(s_lo[z, y], s_hi[z, y], lo, hi, side, q, y)
+
+
 @nb.njit(cache=True, nogil=True)
 def _side_shells(z0, z1, s_lo, s_hi, lo, hi):
     # the shells of the y and x faces (2 .. 5) in S's cell planes z0 .. z1-1: each plane's
@@ -81,14 +107,7 @@ def _side_shells(z0, z1, s_lo, s_hi, lo, hi):
         for side in range(2):
             for q in range(depth):
                 y = q if side == 0 else cy - 1 - q
-                for x in range(cx):
-                    a = s_lo[z, y, x]
-                    b = s_hi[z, y, x]
-                    if q > 0:
-                        a = min(a, lo[2 + side, q - 1, z, x])
-                        b = max(b, hi[2 + side, q - 1, z, x])
-                    lo[2 + side, q, z, x] = a
-                    hi[2 + side, q, z, x] = b
+                _layer(s_lo[z, y], s_hi[z, y], lo, hi, 2 + side, q, z)
         for y in range(cy):
             row_lo = s_lo[z, y]
             row_hi = s_hi[z, y]
@@ -101,25 +120,6 @@ def _side_shells(z0, z1, s_lo, s_hi, lo, hi):
                     b = max(b, row_hi[x])
                     lo[4 + side, q, z, y] = a
                     hi[4 + side, q, z, y] = b
-
-
-@nb.njit(cache=True, nogil=True)
-def _z_shells(y0, y1, s_lo, s_hi, lo, hi):
-    # the shells of the z faces (0, 1) in S's cell rows y0 .. y1-1
-    depth = lo.shape[1]
-    cz, cy, cx = s_lo.shape
-    for y in range(y0, y1):
-        for side in range(2):
-            for q in range(depth):
-                z = q if side == 0 else cz - 1 - q
-                for x in range(cx):
-                    a = s_lo[z, y, x]
-                    b = s_hi[z, y, x]
-                    if q > 0:
-                        a = min(a, lo[side, q - 1, y, x])
-                        b = max(b, hi[side, q - 1, y, x])
-                    lo[side, q, y, x] = a
-                    hi[side, q, y, x] = b
 
 
 def face_shells(s_lo: np.ndarray, s_hi: np.ndarray, depth: int = SHELL_DEPTH) -> FaceShells:
