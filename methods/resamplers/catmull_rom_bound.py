@@ -46,19 +46,56 @@ def _fold_hull(em, s_mn, s_mx, d_mn, d_mx, n):
         d_mx[x] = a if a > hi else hi
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _hull_group(e, m0, out_mn, out_mx, t_mn, t_mx, nc):
+    # the extremes over the Bernstein rows e[m0], e[m0 + 4], e[m0 + 8], e[m0 + 12] (one y
+    # index q = m0, every z index) of each cell's x hull: the interior by four folds ending
+    # in out, the end cells with their outer neighbours clamped
+    for x in range(nc):
+        out_mn[x] = np.inf
+        out_mx[x] = -np.inf
+    _fold_hull(e[m0], out_mn, out_mx, t_mn, t_mx, nc)
+    _fold_hull(e[m0 + 4], t_mn, t_mx, out_mn, out_mx, nc)
+    _fold_hull(e[m0 + 8], out_mn, out_mx, t_mn, t_mx, nc)
+    _fold_hull(e[m0 + 12], t_mn, t_mx, out_mn, out_mx, nc)
+    for x in (0, nc - 2):
+        c_lo = np.float32(np.inf)
+        c_hi = np.float32(-np.inf)
+        for m in range(m0, 16, 4):
+            em = e[m]
+            u0 = em[max(x - 1, 0)]
+            u1 = em[x]
+            u2 = em[x + 1]
+            u3 = em[min(x + 2, nc - 1)]
+            b1 = u1 + (u2 - u0) * _SIXTH
+            b2 = u2 - (u3 - u1) * _SIXTH
+            c_lo = min(c_lo, min(min(u1, u2), min(b1, b2)))
+            c_hi = max(c_hi, max(max(u1, u2), max(b1, b2)))
+        out_mn[x] = c_lo
+        out_mx[x] = c_hi
+
+
 @nb.njit(cache=True, nogil=True)
 def _hull_rows(a0, a1, v, margin, lo, hi):
     # cells (a, b, 0 .. nc-2) of S (z, y, x) for a in [a0, a1): the Bernstein coefficients
-    # along z and y per vertex of the row (e[4 p + q]), then the hull along x per cell
+    # along z and y per vertex of the row (e[4 p + q], p along z, q along y), then the hull
+    # along x per cell, in four groups of one q each. A row's q = 3 coefficients are the
+    # next row's q = 0 (both the y row b + 1's samples, converted along z alike), so that
+    # group's extremes carry to the next row instead of being computed again
     na, nb_, nc = v.shape
     g = np.empty((4, 4, nc), np.float32)
     e = np.empty((16, nc), np.float32)
-    mn = np.empty(nc, np.float32)
-    mx = np.empty(nc, np.float32)
-    mn2 = np.empty(nc, np.float32)
-    mx2 = np.empty(nc, np.float32)
+    # each group's extremes in arrays of their own (so that LLVM knows they do not overlap
+    # and vectorises the folds), and a scratch pair
+    mn0, mx0 = np.empty(nc, np.float32), np.empty(nc, np.float32)
+    mn1, mx1 = np.empty(nc, np.float32), np.empty(nc, np.float32)
+    mn2, mx2 = np.empty(nc, np.float32), np.empty(nc, np.float32)
+    mn3, mx3 = np.empty(nc, np.float32), np.empty(nc, np.float32)
+    t_mn, t_mx = np.empty(nc, np.float32), np.empty(nc, np.float32)
     for a in range(a0, a1):
+        carried = False
         for b in range(nb_ - 1):
+            q_from = 1 if carried else 0
             for p in range(4):
                 ap = clampi(a - 1 + p, na)
                 r0 = v[ap, clampi(b - 1, nb_)]
@@ -70,42 +107,28 @@ def _hull_rows(a0, a1, v, margin, lo, hi):
                     g[p, 1, x] = r1[x] + (r2[x] - r0[x]) * _SIXTH
                     g[p, 2, x] = r2[x] - (r3[x] - r1[x]) * _SIXTH
                     g[p, 3, x] = r2[x]
-            for q in range(4):
+            for q in range(q_from, 4):
                 for x in range(nc):
                     e[q, x] = g[1, q, x]
                     e[4 + q, x] = g[1, q, x] + (g[2, q, x] - g[0, q, x]) * _SIXTH
                     e[8 + q, x] = g[2, q, x] - (g[3, q, x] - g[1, q, x]) * _SIXTH
                     e[12 + q, x] = g[2, q, x]
-            for x in range(nc):
-                mn[x] = np.inf
-                mx[x] = -np.inf
-            # 16 folds alternating between two pairs: after them, mn / mx
-            for m in range(16):
-                if m % 2 == 0:
-                    _fold_hull(e[m], mn, mx, mn2, mx2, nc)
-                else:
-                    _fold_hull(e[m], mn2, mx2, mn, mx, nc)
-            # the end cells, their outer neighbours clamped
-            for x in (0, nc - 2):
-                c_lo = np.float32(np.inf)
-                c_hi = np.float32(-np.inf)
-                for m in range(16):
-                    em = e[m]
-                    u0 = em[max(x - 1, 0)]
-                    u1 = em[x]
-                    u2 = em[x + 1]
-                    u3 = em[min(x + 2, nc - 1)]
-                    b1 = u1 + (u2 - u0) * _SIXTH
-                    b2 = u2 - (u3 - u1) * _SIXTH
-                    c_lo = min(c_lo, min(min(u1, u2), min(b1, b2)))
-                    c_hi = max(c_hi, max(max(u1, u2), max(b1, b2)))
-                mn[x] = c_lo
-                mx[x] = c_hi
+            if carried:                          # the last row's q = 3 group is this q = 0
+                mn0, mn3 = mn3, mn0
+                mx0, mx3 = mx3, mx0
+            else:
+                _hull_group(e, 0, mn0, mx0, t_mn, t_mx, nc)
+            _hull_group(e, 1, mn1, mx1, t_mn, t_mx, nc)
+            _hull_group(e, 2, mn2, mx2, t_mn, t_mx, nc)
+            _hull_group(e, 3, mn3, mx3, t_mn, t_mx, nc)
+            carried = True
             out_lo = lo[a, b]
             out_hi = hi[a, b]
             for x in range(nc - 1):
-                out_lo[x] = np.float32(np.float64(mn[x]) - margin)
-                out_hi[x] = np.float32(np.float64(mx[x]) + margin)
+                mn = min(min(mn0[x], mn1[x]), min(mn2[x], mn3[x]))
+                mx = max(max(mx0[x], mx1[x]), max(mx2[x], mx3[x]))
+                out_lo[x] = np.float32(np.float64(mn) - margin)
+                out_hi[x] = np.float32(np.float64(mx) + margin)
 
 
 def cell_bounds(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
