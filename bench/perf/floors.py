@@ -7,11 +7,14 @@ spread (:func:`bench.study.spread.spread`: median, min, max) and the load averag
 before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
 
 * *first frame*, n^3 at size^2 (default 256^3, 1024^2), in a process whose kernels are
-  loaded (a small warm-up render) but with nothing kept from an earlier frame
+  loaded (one untimed frame of the same view and size first: a small warm-up frame leaves
+  some of lazy T's paths, its bands and growing passes, to load on the first large frame,
+  0.63 s against 0.50 s after it, catmull-rom) but with nothing kept from an earlier frame
   (:func:`methods.workspace.release` and :func:`methods.per_volume.forget` before each
   run): catmull-rom/tricubic and trilinear/trilinear against the plain mesh pipeline
   (:func:`bench.study.mesh_peers.skimage_mesh`: marching cubes with its own normals, Embree
-  build, one trace). Floors: <= 1/3 and <= 1/5 of the mesh's time;
+  build, one trace; also run once untimed first, its first run being slower too, 1.78 s
+  against 1.5 s). Floors: <= 1/3 and <= 1/5 of the mesh's time;
 * *per frame of a 24-frame animation* (0.5 degree yaw steps; the frame buffers and the plan's
   S intervals are kept from frame to frame): each method's mean frame against the mesh built
   once and re-traced (build / frames + the mean re-trace). Floor: within 2x;
@@ -66,12 +69,13 @@ def _timed(fn, repeats: int) -> tuple[dict, list]:
 
 
 def first_frames(vol, iso, view, repeats: int) -> list[dict]:
-    """The first-frame rows: each method (kernels loaded, buffers released before each run)
-    and the plain mesh pipeline (build + one trace)."""
+    """The first-frame rows: each method (kernels loaded by an untimed frame, buffers and
+    per-volume data released before each run) and the plain mesh pipeline (build + one trace,
+    after an untimed run of it)."""
     from isobench.bench.study.mesh_peers import skimage_mesh
     rows = []
     for rs, tr in METHODS:
-        render(vol, iso, View(*VIEW, 16, 16), rs, tr)              # kernels loaded
+        render(vol, iso, view, rs, tr)              # kernels loaded, every path of the frame
 
         def frame(rs=rs, tr=tr):
             workspace.release()
@@ -91,6 +95,7 @@ def first_frames(vol, iso, view, repeats: int) -> list[dict]:
         mesh = skimage_mesh(vol, iso)
         mesh.trace(view)
         return mesh
+    mesh_frame()                                    # the same for the mesh pipeline
     before = load()
     s, meshes = _timed(mesh_frame, repeats)
     rows.append({"method": "mesh: skimage + embree", "seconds": s, "load": [before, load()],
