@@ -96,9 +96,11 @@ def seen_columns(grid) -> np.ndarray:
     nk, nj, ni = grid.shape
     jrow, icol = grid.pixel_t_coords()
     pj, pi = pixel_columns(jrow, nj), pixel_columns(icol, ni)
-    seen = np.zeros((nj - 1, ni - 1), np.bool_)
-    seen[np.ix_(pj[pj >= 0], pi[pi >= 0])] = True
-    return seen
+    rows = np.zeros(nj - 1, np.bool_)
+    cols = np.zeros(ni - 1, np.bool_)
+    rows[pj[pj >= 0]] = True
+    cols[pi[pi >= 0]] = True
+    return rows[:, None] & cols[None, :]         # every pixel row's cells with every column's
 
 
 class Windows:

@@ -245,3 +245,20 @@ def test_reuse_pins_the_array_in_its_own_thread_only():
         t.join()
         assert other[0] is not a
     assert workspace.empty("T", a.shape, a.dtype) is not a
+
+
+@pytest.mark.parametrize("view", [View(30, 20, 0, 97, 64), View(0, 0, 0, 37, 91),
+                                  View(-120, 75, 200, 20, 20)])
+@pytest.mark.parametrize("factor", [1.0, 2.8])
+def test_seen_columns_are_the_cells_of_every_pixel_row_with_every_pixel_column(view, factor):
+    vol = make_volume(np.zeros((20, 24, 28), np.float32))
+    grid = make_tgrid(vol, view, factor)
+    nk, nj, ni = grid.shape
+    jrow, icol = grid.pixel_t_coords()
+    pj, pi = pixel_columns(jrow, nj), pixel_columns(icol, ni)
+    want = np.zeros((nj - 1, ni - 1), bool)
+    for j in pj[pj >= 0]:
+        for i in pi[pi >= 0]:
+            want[j, i] = True
+    assert want.any()
+    np.testing.assert_array_equal(seen_columns(grid), want)
