@@ -23,7 +23,7 @@ half(U), mid(U) + W half(U)]``, W the tracer's overshoot factor
 magnitudes (above T's float32 rounding, the caster's float64 profile sums and its snapping of
 values within 64 eps of iso), the caster's cap test passes whatever T holds: the cap is *sure*.
 The caster then records it as it records any cap, without reading T
-(:func:`methods.render.cast`, ``caps``), and a column whose every ray has a sure cap needs no
+(:func:`methods.render.cast`, ``sure``), and a column whose every ray has a sure cap needs no
 window. A ray is sure only where its entry cell lies in the plan's range of its column, where
 the sparse plan's caster tests its cap (the plan keeps the cells near S's faces whose range
 reaches above iso), so the image is the sparse plan's bit for bit (tested).
