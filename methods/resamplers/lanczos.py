@@ -144,7 +144,7 @@ def resample_lanczos3(values, t_to_s, shape, background=None, dtype=np.float32,
 def cell_bounds(values):
     """The S-side bound: per S cell, ``[m - W h, m + W h]`` of its 6^3 stencil (module
     docstring), float32 rounded outward."""
-    lo, hi = window_extrema(np.pad(np.asarray(values, np.float64), -LO, mode="edge"), TAPS)
+    lo, hi = window_extrema(edge_padded(np.asarray(values, np.float64), -LO), TAPS)
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     w = overshoot()
     return outward_float32(mid - w * half, mid + w * half)
@@ -152,5 +152,5 @@ def cell_bounds(values):
 
 def lanczos_field(volume):
     """S's Lanczos-3 interpolant as a :class:`methods.field.Field` (world points)."""
-    return SeparableField(np.pad(np.asarray(volume.values, np.float64), -LO, mode="edge"), -LO,
+    return SeparableField(edge_padded(np.asarray(volume.values, np.float64), -LO), -LO,
                           weights_and_derivatives, volume.world_scale)
