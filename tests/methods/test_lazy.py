@@ -124,7 +124,10 @@ def test_a_first_window_holds_the_entry_cell_of_every_ray_of_its_column(yaw, pit
             for dj, di in points:
                 k_in, k_out, _ = box_interval(a, shape, j + dj, i + di)
                 if k_out >= k_in:
-                    assert start[j, i] <= int(np.floor(max(k_in, 0.0))) < end[j, i]
+                    # the entry cell (a ray that meets S only on T's last plane, k_in = nk - 1,
+                    # at a view along an axis, has no cell there: T's last is the nearest)
+                    entry = min(int(np.floor(max(k_in, 0.0))), nk - 2)
+                    assert start[j, i] <= entry < end[j, i]
             assert 0 <= start[j, i] < end[j, i] <= min(start[j, i] + INITIAL_WINDOW, nk - 1)
     assert guessed > 0
 
