@@ -18,6 +18,7 @@ import weakref
 import zlib
 from collections import OrderedDict
 
+import numba as nb
 import numpy as np
 
 from isobench.methods import workspace
@@ -121,10 +122,35 @@ def derived(name: str, values: np.ndarray, make):
 _RANGES = PerVolume(entries=16, max_bytes=2**20)
 
 
+@nb.njit(cache=True, nogil=True)
+def _plane_ranges(z0, z1, values, lo, hi):
+    # per plane its least and greatest value, NaN where it holds a NaN (numpy's min and max);
+    # a NaN test of its own, as the comparisons pass over NaN and so vectorise
+    for z in range(z0, z1):
+        flat = values[z].ravel()
+        a = flat[0]
+        b = flat[0]
+        nan = False
+        for v in flat:
+            a = v if v < a else a
+            b = v if v > b else b
+            nan |= v != v
+        lo[z] = np.nan if nan else a
+        hi[z] = np.nan if nan else b
+
+
 def value_range(values: np.ndarray) -> tuple[float, float]:
-    """S's (min, max) as floats, kept per S (C-contiguous; another array is read anew)."""
+    """S's (min, max) as floats, as numpy's ``values.min()`` and ``values.max()`` give them (NaN
+    if S holds one), kept per S (C-contiguous; another array is read anew). Computed per plane
+    in parallel (:func:`methods.parallel.run_rows`)."""
     def make():
-        return float(values.min()), float(values.max())
+        if (values.ndim != 3 or values.size == 0 or values.dtype.kind not in "iuf"
+                or not values.flags.c_contiguous):
+            return float(values.min()), float(values.max())
+        lo = np.empty(values.shape[0])
+        hi = np.empty(values.shape[0])
+        run_rows(_plane_ranges, values.shape[0], values, lo, hi)
+        return float(lo.min()), float(hi.max())
     if not values.flags.c_contiguous:
         return make()
     return _RANGES.get(values, "value range", make)

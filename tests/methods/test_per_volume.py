@@ -3,7 +3,9 @@
 import gc
 
 import numpy as np
+import pytest
 
+from isobench.methods import per_volume
 from isobench.methods.per_volume import PerVolume
 
 
@@ -124,3 +126,25 @@ def test_a_volume_s_range_is_kept_and_follows_a_change_in_place():
     assert vol.value_range == (0.0, 99.0)
     vol.values[1, 1, 1] = -1.0
     assert vol.value_range == (-1.0, 26.0)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64, np.uint8, np.int16, np.uint16])
+@pytest.mark.parametrize("shape", [(2, 2, 2), (3, 5, 7), (40, 9, 33)])
+def test_s_range_per_plane_in_parallel_is_numpy_s(dtype, shape):
+    rng = np.random.default_rng(sum(shape))
+    s = (rng.standard_normal(shape) * 90).astype(dtype)
+    per_volume.forget()
+    assert per_volume.value_range(s) == (float(s.min()), float(s.max()))
+    per_volume.forget()
+    # the extremes on S's first and last values (of its first and last planes)
+    info = np.iinfo(dtype) if np.dtype(dtype).kind in "iu" else None
+    s.flat[0], s.flat[-1] = (info.max, info.min) if info else (1e3, -1e3)
+    assert per_volume.value_range(s) == (float(s.min()), float(s.max()))
+
+
+def test_s_range_is_nan_where_s_holds_a_nan_as_numpy_s():
+    s = np.random.default_rng(1).standard_normal((9, 8, 7)).astype(np.float32)
+    s[4, 3, 2] = np.nan
+    per_volume.forget()
+    lo, hi = per_volume.value_range(s)
+    assert np.isnan(lo) and np.isnan(hi) and np.isnan(s.min()) and np.isnan(s.max())
