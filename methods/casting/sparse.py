@@ -53,7 +53,7 @@ import numba as nb
 import numpy as np
 
 from isobench.methods.casting.caps import FaceShells, face_shells
-from isobench.methods.parallel import run_rows
+from isobench.methods.parallel import run_rows, threads
 from isobench.methods.per_volume import PerVolume
 from isobench.methods.registry import PluginWarning, ResamplerSpec, TracerSpec, resolve
 
@@ -393,9 +393,13 @@ def _active_s_cells(s_lo, s_hi, pad, r, bg, iso, weight, tile=(32, None)):
     """
     shape = tuple(n + 2 * pad for n in s_lo.shape)
     active = np.empty(shape, np.bool_)
-    # tiles of even sizes, at most ``tile``
-    ty, tx = (shape[axis] if size is None else -(-shape[axis] // -(-shape[axis] // int(size)))
-              for axis, size in ((1, tile[0]), (2, tile[1])))
+    # tiles of even sizes, at most ``tile``; along y as many as a multiple of the threads
+    # where x is whole (9 tiles on 2 threads take 5 tiles' time, 10 take 5 smaller ones')
+    parts = [1 if size is None else -(-shape[axis] // int(size))
+             for axis, size in ((1, tile[0]), (2, tile[1]))]
+    if parts[0] > 1 and parts[1] == 1:
+        parts[0] = min(-(-parts[0] // threads()) * threads(), shape[1])
+    ty, tx = (-(-shape[axis] // n) for axis, n in ((1, parts[0]), (2, parts[1])))
     n_tiles = -(-shape[1] // ty) * -(-shape[2] // tx)
     run_rows(_active_tiles, n_tiles, np.ascontiguousarray(s_lo, np.float32),
              np.ascontiguousarray(s_hi, np.float32), pad, np.float32(bg), r, float(iso),
