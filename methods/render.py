@@ -247,7 +247,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
         jrow, icol = jrow[rays[0]], icol[rays[1]]
     h, w = len(jrow), len(icol)
     mask = np.zeros((h, w), bool)
-    kpos = np.full((h, w), np.nan)
+    kpos = np.empty((h, w))                  # read only where mask (depth_of_hits)
     grad = np.zeros((h, w, 3))
     tested = np.zeros((h, w), np.int32)
     skipped = np.zeros((h, w), np.int32)
@@ -289,7 +289,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
     if gradient == "central":
         central_gradient(values, jrow, icol, kpos, mask & ~caps, grad, v0, nj_all)
     t2 = time.perf_counter()
-    hits = HitBuffer(mask, grid.depth_of_k(kpos), normals_from_t_gradient(grad, mask),
+    hits = HitBuffer(mask, grid.depth_of_hits(kpos, mask), normals_from_t_gradient(grad, mask),
                      tested, skipped)
     hits.stats = {"sparse": ("on" if plan is not None and plan.bounded
                              else resampled.sparse_note or "off"),

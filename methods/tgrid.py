@@ -21,10 +21,12 @@ import math
 import os
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 
 from isobench.methods.defaults import DEFAULT_FACTOR  # noqa: F401 - re-exported
 from isobench.methods.errors import InputError
+from isobench.methods.parallel import run_rows
 from isobench.methods.view import ImagePlane, View
 from isobench.methods.volume import Volume
 
@@ -117,6 +119,22 @@ class TGrid:
     def depth_of_k(self, k):
         """Image depth (S voxel units from the image plane) of fractional T index ``k``."""
         return self.origin[0] + np.asarray(k) / self.factor + self.plane.radius
+
+    def depth_of_hits(self, kpos: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """:meth:`depth_of_k` of ``kpos`` (float64, per pixel) where ``mask``, NaN elsewhere
+        (where ``kpos`` is not read: it may be left unset there), per image row in parallel."""
+        depth = np.empty(mask.shape)
+        run_rows(_depth_rows, mask.shape[0], np.ascontiguousarray(kpos, np.float64),
+                 np.ascontiguousarray(mask, np.bool_), float(self.origin[0]),
+                 float(self.factor), float(self.plane.radius), depth)
+        return depth
+
+
+@nb.njit(cache=True, nogil=True)
+def _depth_rows(r0, r1, kpos, mask, origin, factor, radius, depth):
+    for r in range(r0, r1):
+        for c in range(mask.shape[1]):
+            depth[r, c] = origin + kpos[r, c] / factor + radius if mask[r, c] else np.nan
 
 
 def make_tgrid(volume: Volume, view: View, factor: float = DEFAULT_FACTOR,

@@ -338,9 +338,29 @@ def first_windows(plan: SparsePlan, a: np.ndarray, values: np.ndarray, iso: floa
 HIT_FIELDS = ("mask", "depth", "normal", "cells_tested", "cells_skipped")
 
 
+@nb.njit(cache=True, nogil=True)
+def _copy_rows_of(r0, r1, mask, depth, normal, tested, skipped, to_mask, to_depth, to_normal,
+                  to_tested, to_skipped):
+    for r in range(r0, r1):
+        to_mask[r] = mask[r]
+        to_depth[r] = depth[r]
+        to_normal[r] = normal[r]
+        to_tested[r] = tested[r]
+        to_skipped[r] = skipped[r]
+
+
 def copy_hits(into: HitBuffer, at, new: HitBuffer, take=slice(None)) -> None:
     """``into[at] = new[take]`` for every per-pixel array (:data:`HIT_FIELDS`): ``at`` and
-    ``take`` index the image (a bool mask of pixels, or a slice of rows)."""
+    ``take`` index the image (a bool mask of pixels, or a slice of rows). Whole buffers into
+    a slice of rows, C-ordered (a band's hits into the image's) are copied in parallel over
+    the rows."""
+    dst = [getattr(into, name)[at] for name in HIT_FIELDS]
+    src = [getattr(new, name)[take] for name in HIT_FIELDS]
+    rows = isinstance(at, slice) and take == slice(None)
+    if rows and all(d.shape == s.shape and d.dtype == s.dtype and d.flags.c_contiguous
+                    and s.flags.c_contiguous for d, s in zip(dst, src)):
+        run_rows(_copy_rows_of, len(src[0]), *src, *dst)
+        return
     for name in HIT_FIELDS:
         getattr(into, name)[at] = getattr(new, name)[take]
 
@@ -379,13 +399,35 @@ def add_stats(totals: dict, stats: dict) -> None:
             totals[key] = value
 
 
+@nb.njit(cache=True, nogil=True)
+def _count_rows(r0, r1, mask, tested, skipped, out):
+    # per image row: pixels hit, cells tested, cells skipped, pixels that skipped and tested none
+    for r in range(r0, r1):
+        hit = 0
+        n_tested = 0
+        n_skipped = 0
+        only_skipped = 0
+        for c in range(mask.shape[1]):
+            hit += mask[r, c]
+            n_tested += tested[r, c]
+            n_skipped += skipped[r, c]
+            only_skipped += (tested[r, c] == 0) & (skipped[r, c] > 0)
+        out[r, 0] = hit
+        out[r, 1] = n_tested
+        out[r, 2] = n_skipped
+        out[r, 3] = only_skipped
+
+
 def final_stats(totals: dict, hits: HitBuffer, n_bands: int = 1) -> dict:
-    """``totals`` with the image's counters taken from its hit buffer."""
-    return {**totals, "pixels_hit": int(hits.mask.sum()),
-            "cells_tested": int(hits.cells_tested.sum()),
-            "cells_skipped": int(hits.cells_skipped.sum()),
-            "columns_skipped": int(((hits.cells_tested == 0) & (hits.cells_skipped > 0)).sum()),
-            "bands": n_bands}
+    """``totals`` with the image's counters taken from its hit buffer: ``pixels_hit``,
+    ``cells_tested``, ``cells_skipped`` and ``columns_skipped`` (the pixels whose ray skipped
+    cells and tested none), counted per image row in parallel."""
+    per_row = np.empty((hits.shape[0], 4), np.int64)
+    run_rows(_count_rows, hits.shape[0], hits.mask, hits.cells_tested, hits.cells_skipped,
+             per_row)
+    hit, tested, skipped, only_skipped = (int(n) for n in per_row.sum(axis=0))
+    return {**totals, "pixels_hit": hit, "cells_tested": tested, "cells_skipped": skipped,
+            "columns_skipped": only_skipped, "bands": n_bands}
 
 
 def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cast) -> HitBuffer:

@@ -92,6 +92,21 @@ def test_depth_is_measured_from_image_plane():
     np.testing.assert_allclose(r.hits.normal[hit], [[0, 0, 1]] * hit.sum(), atol=1e-6)
 
 
+def test_hit_depths_are_depth_of_k_where_hit_and_nan_elsewhere():
+    # kpos unset (any value, NaN, inf) where there is no hit: the caster leaves it so
+    from isobench.methods.tgrid import make_tgrid
+    from isobench.methods.volume import make_volume
+    grid = make_tgrid(make_volume(np.zeros((9, 10, 11))), View(20, 30, 40, 16, 16), 1.7)
+    rng = np.random.default_rng(5)
+    kpos = rng.uniform(0.0, grid.shape[0] - 1.0, (37, 23))
+    mask = rng.random(kpos.shape) < 0.5
+    kpos[~mask] = rng.choice([np.nan, np.inf, -1e300, 3.0], int((~mask).sum()))
+    got = grid.depth_of_hits(kpos, mask)
+    want = np.where(mask, grid.depth_of_k(kpos), np.nan)
+    np.testing.assert_array_equal(got, want)          # bit for bit, NaN where no hit
+    assert np.isnan(got[~mask]).all() and np.isfinite(got[mask]).all()
+
+
 @pytest.mark.parametrize("tracer", ["tricubic", "trilinear"])
 def test_deep_surface_beyond_interval_capacity_renders_as_without_skipping(tracer):
     # a sphere of radius 8 at the centre of a 100^3 box, dense T at factor 2: a ray crosses at

@@ -11,12 +11,16 @@ from isobench.bench.study.spread import bit_identical
 from isobench.bench.volumes.phantoms import PHANTOMS, get_phantom
 from isobench.methods.casting.box import box_interval
 from isobench.methods.casting.lazy import (
+    HIT_FIELDS,
     INITIAL_WINDOW,
+    copy_hits,
+    final_stats,
     first_windows,
     pixel_columns,
     seen_columns,
 )
 from isobench.methods.casting.sparse import SparsePlan
+from isobench.methods.hits import HitBuffer
 from isobench.methods.render import cast, render, resample, resample_and_cast
 from isobench.methods.shading import shade
 from isobench.methods.tgrid import make_tgrid
@@ -265,3 +269,41 @@ def test_seen_columns_are_the_cells_of_every_pixel_row_with_every_pixel_column(v
             want[j, i] = True
     assert want.any()
     np.testing.assert_array_equal(seen_columns(grid), want)
+
+
+def _random_hits(rng, h, w):
+    hits = HitBuffer(rng.random((h, w)) < 0.4, rng.standard_normal((h, w)),
+                     rng.standard_normal((h, w, 3)).astype(np.float32),
+                     rng.integers(0, 3, (h, w)).astype(np.int32),
+                     rng.integers(0, 3, (h, w)).astype(np.int32))
+    hits.depth[~hits.mask] = np.nan
+    return hits
+
+
+@pytest.mark.parametrize("h,w", [(1, 1), (3, 7), (67, 45)])
+def test_an_image_s_counters_are_numpy_s_sums(h, w):
+    hits = _random_hits(np.random.default_rng(h * w), h, w)
+    got = final_stats({"lazy_passes": 2}, hits, 3)
+    tested, skipped = hits.cells_tested, hits.cells_skipped
+    assert got == {"lazy_passes": 2, "pixels_hit": int(np.count_nonzero(hits.mask)),
+                   "cells_tested": int(tested.sum()), "cells_skipped": int(skipped.sum()),
+                   "columns_skipped": int(np.count_nonzero((tested == 0) & (skipped > 0))),
+                   "bands": 3}
+
+
+@pytest.mark.parametrize("at,take", [(slice(5, 17), slice(None)), (slice(0, 12), slice(None)),
+                                     (slice(3, 9), slice(2, 8)), ("mask", "mask")])
+def test_copying_hits_is_numpy_s_assignment(at, take):
+    # a band's whole buffer into rows (in parallel), and the general cases numpy indexes
+    rng = np.random.default_rng(7)
+    image = _random_hits(rng, 30, 11)
+    pixels = rng.random((30, 11)) < 0.5
+    at, take = (pixels, pixels) if at == "mask" else (at, take)
+    n_new = 30 if isinstance(take, np.ndarray) else 12
+    new = _random_hits(rng, n_new, 11)
+    want = {name: getattr(image, name).copy() for name in HIT_FIELDS}
+    for name in HIT_FIELDS:
+        want[name][at] = getattr(new, name)[take]
+    copy_hits(image, at, new, take)
+    for name in HIT_FIELDS:
+        np.testing.assert_array_equal(getattr(image, name), want[name])
