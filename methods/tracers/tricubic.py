@@ -82,7 +82,8 @@ def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
                 mn[x] = np.inf
                 mx[x] = -np.inf
             # interior cells need local vertices x-1 .. x+2; the window's ends are T's ends or
-            # hold the needed neighbours, so clamping to the window is clamping to T. The
+            # hold the needed neighbours, so clamping to the window is clamping to T (and its
+            # end cells x = 0 and n - 2 are the range's only at T's ends). The
             # interior's fold writes other arrays than it reads (LLVM vectorises that, not an
             # update in place), alternating between two pairs; after 16 folds, mn / mx
             for m in range(16):
@@ -99,15 +100,20 @@ def _bounds_kernel(a0, a1, t, start, stop, base, lo, hi):
                     d_mx[x] = a_x if a_x > hi_x else hi_x
                 for end in range(2 if n > 2 else 1):
                     x = 0 if end == 0 else n - 2
+                    if x < x0 or x >= x1:
+                        continue            # not a cell of the row's range
                     lo_x, hi_x = _hull(em[max(x - 1, 0)], em[x], em[x + 1],
                                        em[min(x + 2, n - 1)])
                     a_x = s_mn[x]
                     d_mn[x] = a_x if a_x < lo_x else lo_x
                     a_x = s_mx[x]
                     d_mx[x] = a_x if a_x > hi_x else hi_x
+            # through 1-D views of the row (LLVM vectorises that, not the 3-D stores)
             o = v0 - base[a, b]
-            for x in range(x0, x1):
-                lo[a, b, o + x], hi[a, b, o + x] = widen(mn[x], mx[x])
+            row_lo = lo[a, b, o + x0:o + x1]
+            row_hi = hi[a, b, o + x0:o + x1]
+            for x in range(x1 - x0):
+                row_lo[x], row_hi[x] = widen(mn[x0 + x], mx[x0 + x])
 
 
 def cell_bounds(t: np.ndarray, start=None, stop=None, lo=None, hi=None, base=None):
