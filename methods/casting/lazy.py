@@ -65,7 +65,7 @@ import numpy as np
 
 from isobench.methods import tgrid
 from isobench.methods.casting.box import box_interval
-from isobench.methods.casting.sparse import SparsePlan, _vertex_ranges
+from isobench.methods.casting.sparse import SparsePlan, _vertex_range_row
 from isobench.methods.hits import HitBuffer
 from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import cell_and_fraction
@@ -142,7 +142,8 @@ class Windows:
         vfrom, vto = np.empty_like(self.done), np.empty_like(self.done)
         counts = np.empty(self.done.shape[0], np.int64)
         run_rows(_new_vertices, self.done.shape[0], self.start, self.end, self.lo_off,
-                 self.n_taps, self.nk, self.passes == 0, self.done, vfrom, vto, counts)
+                 self.n_taps, self.nk, self.passes == 0, self.cast_rows, self.done, vfrom, vto,
+                 counts)
         self.vertices += int(counts.sum())
         return vfrom, vto
 
@@ -162,12 +163,26 @@ class Windows:
 
 
 @nb.njit(cache=True, nogil=True)
-def _new_vertices(j0, j1, start, end, lo_off, n_taps, nk, first, done, vfrom, vto, counts):
+def _new_vertices(j0, j1, start, end, lo_off, n_taps, nk, first, grew, done, vfrom, vto,
+                  counts):
     # per vertex row the stencils' range [vs, ve) of the windows (sparse._vertex_ranges), and
     # its part not yet resampled; a row's start is fixed after the first pass (module doc,
-    # step 2)
+    # step 2). After the first pass, a vertex row none of whose stencil cell rows grew
+    # (``grew``, per row of cells) keeps its range: nothing new, the empty range [0, 0)
+    ncj = start.shape[0]
+    s_col = np.empty(start.shape[1], np.int64)
+    e_col = np.empty(start.shape[1], np.int64)
     for j in range(j0, j1):
-        _vertex_ranges(j, j + 1, start, end, lo_off, n_taps, nk, vfrom, vto)
+        if not first:
+            changed = False
+            for cj in range(max(j - lo_off - n_taps + 1, 0), min(j - lo_off, ncj - 1) + 1):
+                changed |= grew[cj]
+            if not changed:
+                vfrom[j] = 0
+                vto[j] = 0
+                counts[j] = 0
+                continue
+        _vertex_range_row(j, start, end, lo_off, n_taps, nk, vfrom[j], vto[j], s_col, e_col)
         n = 0
         for i in range(vfrom.shape[1]):
             vs, ve = vfrom[j, i], vto[j, i]

@@ -596,24 +596,47 @@ def _settle_stops(r0, r1, row0, every, columns, active, coarse, r, a, window1, n
             stop[j, i] = _extended(s, max(last, s) + 1, near, nk)[1]
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _vertex_range_row(j, cstart, cstop, lo_off, n_taps, nk, vstart, vstop, s_col, e_col):
+    # vertex row j's ranges (vstart, vstop: 1-D, its vertices): over the cells whose stencils
+    # hold a vertex, the least start + lo_off and the greatest stop - 1 + lo_off + n_taps of
+    # those with cells, taken over the stencil's cell rows per cell column (s_col, e_col),
+    # then over its cell columns: the same extremes as over the n_taps^2 cells at once
+    ncj, nci = cstart.shape
+    for ci in range(nci):
+        s_col[ci] = nk
+        e_col[ci] = 0
+    for cj in range(max(j - lo_off - n_taps + 1, 0), min(j - lo_off, ncj - 1) + 1):
+        row_start = cstart[cj]
+        row_stop = cstop[cj]
+        for ci in range(nci):
+            a = row_start[ci]
+            b = row_stop[ci]
+            s = s_col[ci]
+            e = e_col[ci]
+            s_col[ci] = min(s, a + lo_off) if b > a else s
+            e_col[ci] = max(e, b - 1 + lo_off + n_taps) if b > a else e
+    for i in range(vstart.shape[0]):
+        s = nk
+        e = 0
+        for ci in range(max(i - lo_off - n_taps + 1, 0), min(i - lo_off, nci - 1) + 1):
+            s = min(s, s_col[ci])
+            e = max(e, e_col[ci])
+        if e <= s:
+            vstart[i] = 0
+            vstop[i] = 0
+        else:
+            vstart[i] = max(s, 0)
+            vstop[i] = min(e, nk)
+
+
 @nb.njit(cache=True, nogil=True)
 def _vertex_ranges(j0, j1, cstart, cstop, lo_off, n_taps, nk, vstart, vstop):
-    ncj, nci = cstart.shape
+    s_col = np.empty(cstart.shape[1], np.int64)
+    e_col = np.empty(cstart.shape[1], np.int64)
     for j in range(j0, j1):
-        for i in range(vstart.shape[1]):
-            s = nk
-            e = 0
-            for cj in range(max(j - lo_off - n_taps + 1, 0), min(j - lo_off, ncj - 1) + 1):
-                for ci in range(max(i - lo_off - n_taps + 1, 0), min(i - lo_off, nci - 1) + 1):
-                    if cstop[cj, ci] > cstart[cj, ci]:
-                        s = min(s, cstart[cj, ci] + lo_off)
-                        e = max(e, cstop[cj, ci] - 1 + lo_off + n_taps)
-            if e <= s:
-                vstart[j, i] = 0
-                vstop[j, i] = 0
-            else:
-                vstart[j, i] = max(s, 0)
-                vstop[j, i] = min(e, nk)
+        _vertex_range_row(j, cstart, cstop, lo_off, n_taps, nk, vstart[j], vstop[j], s_col,
+                          e_col)
 
 
 def _radius(tracer, grid) -> int:

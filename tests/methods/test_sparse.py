@@ -173,3 +173,71 @@ def test_coarse_blocks_are_the_any_of_their_cells(shape, density):
     blocks = padded.reshape([x for n in padded.shape for x in (n // size, size)])
     np.testing.assert_array_equal(sparse_module.coarse_active(active),
                                   blocks.any(axis=(1, 3, 5)))
+
+
+def _vertex_ranges_by_definition(cstart, cstop, lo_off, n_taps, nk):
+    # per T vertex (j, i): over the cells with cells in their range whose stencil (offsets
+    # lo_off .. lo_off + n_taps - 1) holds it, the least start + lo_off and the greatest
+    # stop - 1 + lo_off + n_taps, within [0, nk]; (0, 0) where no such cell
+    ncj, nci = cstart.shape
+    vstart = np.zeros((ncj + 1, nci + 1), np.int64)
+    vstop = np.zeros_like(vstart)
+    for j in range(ncj + 1):
+        for i in range(nci + 1):
+            cells = [(cj, ci) for cj in range(ncj) for ci in range(nci)
+                     if cj + lo_off <= j <= cj + lo_off + n_taps - 1
+                     and ci + lo_off <= i <= ci + lo_off + n_taps - 1
+                     and cstop[cj, ci] > cstart[cj, ci]]
+            if cells:
+                s = min(cstart[c] + lo_off for c in cells)
+                e = max(cstop[c] - 1 + lo_off + n_taps for c in cells)
+                if e > s:
+                    vstart[j, i], vstop[j, i] = max(s, 0), min(e, nk)
+    return vstart, vstop
+
+
+@pytest.mark.parametrize("lo_off,n_taps", [(-1, 4), (0, 2), (-2, 6)])
+@pytest.mark.parametrize("seed", range(3))
+def test_vertex_ranges_by_rows_then_columns_are_their_definition(lo_off, n_taps, seed):
+    rng = np.random.default_rng(seed)
+    nk, shape = 30, (9, 11)
+    cstart = rng.integers(0, nk - 1, shape)
+    cstop = np.where(rng.random(shape) < 0.3, cstart, rng.integers(0, nk, shape))   # empties
+    vstart = np.empty((shape[0] + 1, shape[1] + 1), np.int64)
+    vstop = np.empty_like(vstart)
+    sparse_module._vertex_ranges(0, vstart.shape[0], cstart, cstop, lo_off, n_taps, nk,
+                                 vstart, vstop)
+    want = _vertex_ranges_by_definition(cstart, cstop, lo_off, n_taps, nk)
+    np.testing.assert_array_equal(vstart, want[0])
+    np.testing.assert_array_equal(vstop, want[1])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_lazy_windows_hand_out_each_stencil_vertex_once_as_they_grow(seed):
+    # pass after pass, the new vertices of each vertex row are its stencils' range less what
+    # earlier passes handed out (the rows next to no grown window get none)
+    from isobench.methods.casting.lazy import Windows
+    rng = np.random.default_rng(seed)
+    nk, shape, lo_off, n_taps = 60, (12, 10), -1, 4
+    cstart = rng.integers(0, 20, shape)
+    cstop = np.minimum(cstart + rng.integers(1, 40, shape), nk - 1)
+    plan = sparse_module.SparsePlan(cstart, cstop, 0, 1, "isobench.methods.tracers.tricubic",
+                                    nk=nk)
+    windows = Windows(plan, lo_off, n_taps, nk, np.ones(shape, bool), initial=4, growth=2)
+    handed = np.zeros((shape[0] + 1, shape[1] + 1, nk), np.int64)
+    for _ in range(5):
+        vfrom, vto = windows.new_vertices()
+        windows.passes += 1
+        for (j, i), a in np.ndenumerate(vfrom):
+            handed[j, i, a:max(vto[j, i], a)] += 1
+        want = _vertex_ranges_by_definition(windows.start, windows.end, lo_off, n_taps, nk)
+        every = np.zeros_like(handed)
+        for (j, i), a in np.ndenumerate(want[0]):
+            every[j, i, a:want[1][j, i]] = 1
+        np.testing.assert_array_equal(handed, every)        # each once, all of them
+        assert windows.vertices == every.sum()
+        rows = np.zeros(shape, bool)
+        rows[rng.integers(0, shape[0])] = rng.random(shape[1]) < 0.5        # one row grows
+        if not windows.grow(rows):
+            break
+    assert windows.passes > 1                               # some grew
