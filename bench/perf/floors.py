@@ -25,6 +25,10 @@ before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
   peak counted from the first frame on, not the phantom's making), fitted by least squares on
   log-log (:func:`bench.perf.suite.exponent_tables`). Floor: n-exponent <= 2.3 (the
   surface grows as n^2; T as n^3); the pixel exponent is reported (ideal 1).
+
+A timing floor's verdict is the medians'. It holds beyond the noise only where every pair
+of runs, one of each side, gives it too (:func:`verdicts`, ``beyond_spread``); where the
+spreads straddle the floor, the table and the report say "within the spread" after it.
 """
 
 from __future__ import annotations
@@ -138,28 +142,51 @@ def _scaled(s: dict, factor: float) -> dict:
     return spread([x * factor for x in s["samples"]])
 
 
+def _ratio_range(num: dict, den: dict) -> list[float]:
+    """The least and greatest ratio of a sample of ``num`` to one of ``den`` (spreads)."""
+    return [num["min"] / den["max"], num["max"] / den["min"]]
+
+
+def _beyond(met: bool, ratio_range: list[float], at_least: bool, target: float) -> bool:
+    # whether every ratio of samples gives the verdict the medians give
+    lo, hi = ratio_range
+    if at_least:
+        return lo >= target if met else hi < target
+    return hi <= target if met else lo > target
+
+
 def verdicts(first: list[dict], anim: list[dict], rss: dict | None, fits: dict,
              big: str = "512^3 at 1024^2") -> list[dict]:
     """The floors against the measurements: per floor the measured value (medians; the
-    spread is in the rows), the target and ``met`` (True, False, or None: not measured)."""
+    spread is in the rows), the target and ``met`` (True, False, or None: not measured).
+    A timing floor also carries ``range``, the least and greatest ratio of one run's time to
+    another's over the two spreads, and ``beyond_spread``: whether the verdict holds over all
+    of that range (False: the spreads straddle the floor, so the medians' verdict is not
+    claimed beyond the noise)."""
     out = []
     by = {r["method"]: r for r in first}
     mesh = by.get("mesh: skimage + embree")
     for method, times in FIRST_FRAME_FLOORS.items():
         r = by.get(method)
         ratio = (mesh["seconds"]["median"] / r["seconds"]["median"]) if r and mesh else None
+        span = _ratio_range(mesh["seconds"], r["seconds"]) if ratio is not None else None
         out.append({"floor": f"{method} first frame <= 1/{times:g} of the mesh pipeline",
                     "value": ratio, "unit": "mesh time / method time", "target": times,
-                    "met": None if ratio is None else ratio >= times})
+                    "met": None if ratio is None else ratio >= times, "range": span,
+                    "beyond_spread": None if ratio is None
+                    else _beyond(ratio >= times, span, True, times)})
     aby = {r["method"]: r for r in anim}
     amesh = aby.get("mesh: skimage + embree")
     for method in FIRST_FRAME_FLOORS:
         r = aby.get(method)
         ratio = (r["seconds"]["median"] / amesh["seconds"]["median"]) if r and amesh else None
+        span = _ratio_range(r["seconds"], amesh["seconds"]) if ratio is not None else None
         out.append({"floor": f"{method} per animation frame within {ANIMATION_FLOOR:g}x of "
                              f"the mesh's", "value": ratio, "unit": "method / mesh",
                     "target": ANIMATION_FLOOR,
-                    "met": None if ratio is None else ratio <= ANIMATION_FLOOR})
+                    "met": None if ratio is None else ratio <= ANIMATION_FLOOR, "range": span,
+                    "beyond_spread": None if ratio is None
+                    else _beyond(ratio <= ANIMATION_FLOOR, span, False, ANIMATION_FLOOR)})
     mb = None if rss is None else rss.get("rss_mb")
     out.append({"floor": f"{big} peak RSS < {RSS_FLOOR_MB:g} MiB", "value": mb,
                 "unit": "MiB", "target": RSS_FLOOR_MB,
@@ -220,10 +247,21 @@ def print_floors(result: dict) -> None:
                  ("rss_mb", "peak RSS MiB", ".0f"), ("setup_rss_mb", "setup peak MiB", ".0f"),
                  ("bands", "bands", ""), ("error", "refused", "")])
     print("\n== floors (issue 14)")
-    print_table([dict(f, status={True: "met", False: "NOT MET", None: "-"}[f["met"]])
+    print_table([dict(f, status=status_text(f),
+                      spread="" if not f.get("range") else "{:.3g}-{:.3g}".format(*f["range"]))
                  for f in result["floors"]],
-                [("floor", "floor", ""), ("value", "measured", ".3g"), ("target", "target", ""),
+                [("floor", "floor", ""), ("value", "measured", ".3g"),
+                 ("spread", "over the spread", ""), ("target", "target", ""),
                  ("status", "status", ""), ("note", "note", "")])
+
+
+def status_text(floor: dict) -> str:
+    """A floor's verdict in words: met, NOT MET or - (not measured), and for a timing floor
+    whose spreads straddle its target, "within the spread" after it."""
+    text = {True: "met", False: "NOT MET", None: "-"}[floor["met"]]
+    if floor["met"] is not None and floor.get("beyond_spread") is False:
+        text += ", within the spread"
+    return text
 
 
 def main(argv=None) -> int:

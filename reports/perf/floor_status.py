@@ -62,7 +62,9 @@ def _seconds_text(row) -> str:
 def cost_floors(section: dict | None) -> list[dict]:
     """The floors of the cost benchmark (``bench.perf.floors``, the document's ``floors``
     section, whose verdicts it carries) as floor entries, each text with the spreads of the
-    timings it compares; none where the section is absent."""
+    timings it compares, and where those spreads straddle the floor, the ratios over them
+    (``beyond_spread`` False: the verdict is the medians', not claimed beyond the noise);
+    none where the section is absent."""
     if not section:
         return []
     rows = {("first", r["method"]): r for r in section.get("first_frame", [])}
@@ -86,8 +88,14 @@ def cost_floors(section: dict | None) -> list[dict]:
                              if r.get("value") is not None)
         if f.get("note"):
             shown += f"; {f['note']}"
+        verdict = status
+        if f.get("beyond_spread") is False and f.get("range"):
+            # the medians' verdict, not claimed beyond the noise (bench.perf.floors.verdicts)
+            verdict += (", within the spread: {:.3g}–{:.3g} over its runs"
+                        .format(*f["range"]))
         out.append({"floor": f["floor"], "status": status, "value": value,
-                    "target": f["target"], "text": f"{f['floor']}: {shown} ({status})"})
+                    "target": f["target"], "beyond_spread": f.get("beyond_spread"),
+                    "text": f"{f['floor']}: {shown} ({verdict})"})
     return out
 
 

@@ -31,6 +31,38 @@ def test_verdicts_from_known_numbers():
     assert len(got) == 7
 
 
+def test_a_verdict_is_claimed_beyond_the_spread_only_where_every_pair_of_runs_gives_it():
+    from isobench.bench.perf.floors import status_text
+    # mesh 3.0 (2.9-3.3): cr 0.9-1.2 gives ratios 2.9/1.2 = 2.42 .. 3.3/0.9 = 3.67 (straddles
+    # 3); tri 0.5-0.55 gives 5.27 .. 6.6 (all >= 5)
+    first = [_row("catmull-rom/tricubic", 1.0, 0.9, 1.2),
+             _row("trilinear/trilinear", 0.5, 0.55, 0.52),
+             _row("mesh: skimage + embree", 3.0, 3.3, 2.9)]
+    # animation: cr 0.5-0.6 over mesh 0.2-0.25: 2.0 .. 3.0 (not met, straddling 2 from 2.0);
+    # tri 0.1 over 0.2-0.25: 0.4 .. 0.5 (met throughout)
+    anim = [_row("catmull-rom/tricubic", 0.5, 0.6, 0.55),
+            _row("trilinear/trilinear", 0.1, 0.1, 0.1),
+            _row("mesh: skimage + embree", 0.22, 0.2, 0.25)]
+    got = verdicts(first, anim, {"rss_mb": 100.0}, {"volume_exponent": 1.0})
+    cr, tri, acr, atri = got[:4]
+    assert math.isclose(cr["range"][0], 2.9 / 1.2) and math.isclose(cr["range"][1], 3.3 / 0.9)
+    assert cr["met"] and cr["beyond_spread"] is False
+    assert status_text(cr) == "met, within the spread"
+    assert math.isclose(tri["range"][0], 2.9 / 0.55) and tri["met"] and tri["beyond_spread"]
+    assert status_text(tri) == "met"
+    assert math.isclose(acr["value"], 0.55 / 0.22) and not acr["met"]
+    assert math.isclose(acr["range"][0], 0.5 / 0.25) and acr["beyond_spread"] is False
+    assert status_text(acr) == "NOT MET, within the spread"
+    assert atri["met"] and atri["beyond_spread"] and math.isclose(atri["range"][1], 0.1 / 0.2)
+    # a single number (memory, an exponent) has no spread here
+    assert all(f.get("beyond_spread") is None for f in got[4:])
+    # a not-met floor beyond the spread: every pair of runs misses it
+    slow = verdicts([_row("catmull-rom/tricubic", 2.0, 2.1), _row("mesh: skimage + embree",
+                                                                    3.0, 3.1)], [], None, {})
+    assert slow[0]["met"] is False and slow[0]["beyond_spread"] is True
+    assert status_text(slow[0]) == "NOT MET"
+
+
 def test_an_unmeasured_floor_says_so():
     got = verdicts([], [], None, {})
     assert all(f["met"] is None and f["value"] is None for f in got)

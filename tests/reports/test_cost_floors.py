@@ -22,6 +22,10 @@ def test_cost_floors_carry_the_verdicts_and_the_spreads():
                                           "not met"]
     assert "1.00 s (0.90–1.20, 3 runs) against 3.00 s (2.90–3.30, 3 runs)" in got[0]["text"]
     assert "refused" in got[4]["text"] and "pixels" in got[5]["text"]
+    # catmull-rom's runs give mesh / method ratios 2.9/1.2 .. 3.3/0.9, straddling the floor 3
+    assert got[0]["beyond_spread"] is False
+    assert got[0]["text"].endswith("(met, within the spread: 2.42–3.67 over its runs)")
+    assert got[1]["beyond_spread"] is True and got[1]["text"].endswith("(met)")
 
 
 def test_no_section_no_entries():
