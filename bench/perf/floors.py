@@ -85,14 +85,16 @@ def first_frames(vol, iso, view, repeats: int) -> list[dict]:
             workspace.release()
             per_volume.forget()
             out = render(vol, iso, view, rs, tr)
-            return out.timings, out.hits.stats, out.resampled.plan
+            # numbers only: the render (its plan holds the S side's grids) is dropped, so
+            # that nothing of it is kept while the next run is timed
+            return out.timings["resample_s"], dict(out.hits.stats), out.resampled.plan.vertices
         before = load()
         s, results = _timed(frame, repeats)
-        timings, stats, plan = results[-1]
+        resample_s, stats, plan_vertices = results[-1]
         rows.append({"method": f"{rs}/{tr}", "seconds": s, "load": [before, load()],
-                     "resample_s": timings["resample_s"],
+                     "resample_s": resample_s,
                      "vertices_resampled": stats.get("vertices_resampled"),
-                     "plan_vertices": plan.vertices,
+                     "plan_vertices": plan_vertices,
                      "lazy_passes": stats.get("lazy_passes")})
 
     def mesh_frame():
