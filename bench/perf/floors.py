@@ -6,7 +6,9 @@ nothing is asserted (timings are data). Every timing is ``repeats`` (>= 3) runs 
 spread (:func:`bench.study.spread.spread`: median, min, max) and the load average of the machine
 before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
 
-* *first frame*, n^3 at size^2 (default 256^3, 1024^2), in a process whose kernels are
+* *first frame*, n^3 at size^2 (default 256^3, 1024^2), the runs of the methods and the
+  mesh pipeline interleaved round by round (a drifting load falls on every side alike),
+  in a process whose kernels are
   loaded (one untimed frame of the same view and size first: a small warm-up frame leaves
   some of lazy T's paths, its bands and growing passes, to load on the first large frame,
   0.63 s against 0.50 s after it, catmull-rom) but with nothing kept from an earlier frame
@@ -72,40 +74,60 @@ def _timed(fn, repeats: int) -> tuple[dict, list]:
     return spread(seconds), results
 
 
+def _interleaved(runs: dict, repeats: int) -> dict:
+    """Per name of ``runs`` (name -> a function to time) the seconds of ``repeats`` calls and
+    the last call's result, the calls interleaved: round after round, each function once
+    (a load that drifts over the rounds then falls on every side alike), with the load
+    average before and after all of them."""
+    seconds = {name: [] for name in runs}
+    last = {}
+    before = load()
+    for _ in range(repeats):
+        for name, fn in runs.items():
+            t0 = time.perf_counter()
+            last[name] = fn()
+            seconds[name].append(time.perf_counter() - t0)
+    after = load()
+    return {name: (spread(seconds[name]), last[name], [before, after]) for name in runs}
+
+
 def first_frames(vol, iso, view, repeats: int) -> list[dict]:
     """The first-frame rows: each method (kernels loaded by an untimed frame, buffers and
     per-volume data released before each run) and the plain mesh pipeline (build + one trace,
-    after an untimed run of it)."""
+    after an untimed run of it), their runs interleaved (:func:`_interleaved`)."""
     from isobench.bench.study.mesh_peers import skimage_mesh
-    rows = []
-    for rs, tr in METHODS:
-        render(vol, iso, view, rs, tr)              # kernels loaded, every path of the frame
 
-        def frame(rs=rs, tr=tr):
+    def frame(rs, tr):
+        def run():
             workspace.release()
             per_volume.forget()
             out = render(vol, iso, view, rs, tr)
             # numbers only: the render (its plan holds the S side's grids) is dropped, so
             # that nothing of it is kept while the next run is timed
             return out.timings["resample_s"], dict(out.hits.stats), out.resampled.plan.vertices
-        before = load()
-        s, results = _timed(frame, repeats)
-        resample_s, stats, plan_vertices = results[-1]
-        rows.append({"method": f"{rs}/{tr}", "seconds": s, "load": [before, load()],
-                     "resample_s": resample_s,
-                     "vertices_resampled": stats.get("vertices_resampled"),
-                     "plan_vertices": plan_vertices,
-                     "lazy_passes": stats.get("lazy_passes")})
+        return run
 
     def mesh_frame():
         mesh = skimage_mesh(vol, iso)
         mesh.trace(view)
-        return mesh
-    mesh_frame()                                    # the same for the mesh pipeline
-    before = load()
-    s, meshes = _timed(mesh_frame, repeats)
-    rows.append({"method": "mesh: skimage + embree", "seconds": s, "load": [before, load()],
-                 "build_s": meshes[-1].build_s, "triangles": int(len(meshes[-1].triangles))})
+        return mesh.build_s, int(len(mesh.triangles))      # numbers only, as above
+
+    runs = {f"{rs}/{tr}": frame(rs, tr) for rs, tr in METHODS}
+    runs["mesh: skimage + embree"] = mesh_frame
+    for fn in runs.values():
+        fn()                                # kernels loaded, every path of the frame
+    timed = _interleaved(runs, repeats)
+    rows = []
+    for rs, tr in METHODS:
+        s, (resample_s, stats, plan_vertices), loads = timed[f"{rs}/{tr}"]
+        rows.append({"method": f"{rs}/{tr}", "seconds": s, "load": loads,
+                     "resample_s": resample_s,
+                     "vertices_resampled": stats.get("vertices_resampled"),
+                     "plan_vertices": plan_vertices,
+                     "lazy_passes": stats.get("lazy_passes")})
+    s, (build_s, triangles), loads = timed["mesh: skimage + embree"]
+    rows.append({"method": "mesh: skimage + embree", "seconds": s, "load": loads,
+                 "build_s": build_s, "triangles": triangles})
     workspace.release()
     return rows
 
