@@ -7,8 +7,10 @@ spread (:func:`bench.study.spread.spread`: median, min, max) and the load averag
 before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
 
 * *first frame*, n^3 at size^2 (default 256^3, 1024^2), the runs of the methods and the
-  mesh pipeline interleaved round by round (a drifting load falls on every side alike),
-  in a process whose kernels are
+  mesh pipeline interleaved round by round: a drifting load falls on every side alike, and
+  no timed run follows one of its own kind, whose freed memory it would find ready (in one
+  process, a catmull-rom frame right after a mesh run took 0.515-0.546 s, right after
+  another catmull-rom frame 0.450-0.510 s), in a process whose kernels are
   loaded (one untimed frame of the same view and size first: a small warm-up frame leaves
   some of lazy T's paths, its bands and growing passes, to load on the first large frame,
   0.63 s against 0.50 s after it, catmull-rom) but with nothing kept from an earlier frame
