@@ -7,10 +7,9 @@ spread (:func:`bench.study.spread.spread`: median, min, max) and the load averag
 before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
 
 * *first frame*, n^3 at size^2 (default 256^3, 1024^2), the runs of the methods and the
-  mesh pipeline interleaved round by round: a drifting load falls on every side alike, and
-  no timed run follows one of its own kind, whose freed memory it would find ready (in one
-  process, a catmull-rom frame right after a mesh run took 0.515-0.546 s, right after
-  another catmull-rom frame 0.450-0.510 s), in a process whose kernels are
+  mesh pipeline interleaved round by round (a drifting load falls on every side alike),
+  each after the process's threads are idle again (:func:`settle`: Embree's spin after a
+  trace would fall on the next run), in a process whose kernels are
   loaded (one untimed frame of the same view and size first: a small warm-up frame leaves
   some of lazy T's paths, its bands and growing passes, to load on the first large frame,
   0.63 s against 0.50 s after it, catmull-rom) but with nothing kept from an earlier frame
@@ -19,7 +18,8 @@ before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
   (:func:`bench.study.mesh_peers.skimage_mesh`: marching cubes with its own normals, Embree
   build, one trace; also run once untimed first, its first run being slower too, 1.78 s
   against 1.5 s). Floors: <= 1/3 and <= 1/5 of the mesh's time;
-* *per frame of a 24-frame animation* (0.5 degree yaw steps; the frame buffers and the plan's
+* *per frame of a 24-frame animation* (each run after :func:`settle` too; 0.5 degree yaw
+  steps; the frame buffers and the plan's
   S intervals are kept from frame to frame): each method's mean frame against the mesh built
   once and re-traced (build / frames + the mean re-trace). Floor: within 2x;
 * *peak RSS* of a 512^3 frame at 1024^2 in a fresh process (``VmHWM``,
@@ -66,10 +66,33 @@ def load() -> float:
         return float("nan")
 
 
+#: :func:`settle`'s window (s) and the share of it in CPU time below which the process is idle
+SETTLE_WINDOW = 0.05
+SETTLE_SHARE = 0.1
+
+
+def settle(max_s: float = 2.0) -> float:
+    """Wait, untimed, until this process's threads are idle: a window of
+    :data:`SETTLE_WINDOW` s with less than :data:`SETTLE_SHARE` of it in CPU time, at most
+    ``max_s``; return the seconds waited. Embree's worker threads spin for about 0.1 s of CPU
+    after a trace, so a run timed right after the mesh pipeline's paid for it: catmull-rom's
+    first frame 0.513 s (median of 8) right after a mesh run, 0.463 s after one and a settling
+    pause, 0.456 s after another catmull-rom frame."""
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < max_s:
+        c0 = time.process_time()
+        time.sleep(SETTLE_WINDOW)
+        if time.process_time() - c0 < SETTLE_SHARE * SETTLE_WINDOW:
+            break
+    return time.perf_counter() - t0
+
+
 def _timed(fn, repeats: int) -> tuple[dict, list]:
-    """The :func:`spread` of ``repeats`` timed calls of ``fn`` (seconds), and the results."""
+    """The :func:`spread` of ``repeats`` timed calls of ``fn`` (seconds, each after
+    :func:`settle`), and the results."""
     seconds, results = [], []
     for _ in range(repeats):
+        settle()
         t0 = time.perf_counter()
         results.append(fn())
         seconds.append(time.perf_counter() - t0)
@@ -86,6 +109,7 @@ def _interleaved(runs: dict, repeats: int) -> dict:
     before = load()
     for _ in range(repeats):
         for name, fn in runs.items():
+            settle()
             t0 = time.perf_counter()
             last[name] = fn()
             seconds[name].append(time.perf_counter() - t0)

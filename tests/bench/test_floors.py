@@ -63,6 +63,30 @@ def test_a_verdict_is_claimed_beyond_the_spread_only_where_every_pair_of_runs_gi
     assert status_text(slow[0]) == "NOT MET"
 
 
+def test_settle_waits_while_a_thread_of_the_process_burns_cpu_and_not_longer():
+    import threading
+    import time
+
+    from isobench.bench.perf.floors import SETTLE_WINDOW, settle
+    assert settle() < 1.0                                   # idle: a window or a few
+    end = time.perf_counter() + 0.4
+
+    def spin():                                             # a worker spinning, as Embree's
+        while time.perf_counter() < end:
+            pass
+    worker = threading.Thread(target=spin)
+    worker.start()
+    waited = settle(max_s=3.0)
+    worker.join()
+    assert 0.3 < waited < 1.4                               # until it stopped
+    end = time.perf_counter() + 0.8                         # busier than max_s: max_s
+    worker = threading.Thread(target=spin)
+    worker.start()
+    waited = settle(max_s=0.2)
+    worker.join()
+    assert 0.2 <= waited <= 0.2 + 2 * SETTLE_WINDOW
+
+
 def test_an_unmeasured_floor_says_so():
     got = verdicts([], [], None, {})
     assert all(f["met"] is None and f["value"] is None for f in got)
