@@ -122,6 +122,12 @@ def derived(name: str, values: np.ndarray, make):
 _RANGES = PerVolume(entries=16, max_bytes=2**20)
 
 
+#: the dtypes :func:`_plane_ranges` compiles for (numba has no float16); numpy reads the others
+_KERNEL_DTYPES = frozenset(np.dtype(t) for t in (np.float32, np.float64, np.int8, np.uint8,
+                                                 np.int16, np.uint16, np.int32, np.uint32,
+                                                 np.int64, np.uint64))
+
+
 @nb.njit(cache=True, nogil=True)
 def _plane_ranges(z0, z1, values, lo, hi):
     # per plane its least and greatest value, NaN where it holds a NaN (numpy's min and max);
@@ -144,7 +150,7 @@ def value_range(values: np.ndarray) -> tuple[float, float]:
     if S holds one), kept per S (C-contiguous; another array is read anew). Computed per plane
     in parallel (:func:`methods.parallel.run_rows`)."""
     def make():
-        if (values.ndim != 3 or values.size == 0 or values.dtype.kind not in "iuf"
+        if (values.ndim != 3 or values.size == 0 or values.dtype not in _KERNEL_DTYPES
                 or not values.flags.c_contiguous):
             return float(values.min()), float(values.max())
         lo = np.empty(values.shape[0])

@@ -142,6 +142,13 @@ def test_s_range_per_plane_in_parallel_is_numpy_s(dtype, shape):
     assert per_volume.value_range(s) == (float(s.min()), float(s.max()))
 
 
+@pytest.mark.parametrize("dtype", [np.float16, np.int32, np.uint64, ">f4"])
+def test_s_range_of_other_dtypes_and_byte_orders_is_numpy_s(dtype):
+    s = (np.arange(60) * 3 % 17 - 4).astype(dtype).reshape(3, 4, 5)
+    per_volume.forget()
+    assert per_volume.value_range(s) == (float(s.min()), float(s.max()))
+
+
 def test_s_range_is_nan_where_s_holds_a_nan_as_numpy_s():
     s = np.random.default_rng(1).standard_normal((9, 8, 7)).astype(np.float32)
     s[4, 3, 2] = np.nan
