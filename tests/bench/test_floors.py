@@ -13,13 +13,15 @@ def _row(method, *seconds):
     return {"method": method, "seconds": spread(seconds), "load": [0.0, 0.0]}
 
 
+def _rows(cr, tri, mesh):
+    # the rows of one table: each method's seconds and the mesh pipeline's
+    return [_row("catmull-rom/tricubic", *cr), _row("trilinear/trilinear", *tri),
+            _row("mesh: skimage + embree", *mesh)]
+
+
 def test_verdicts_from_known_numbers():
-    first = [_row("catmull-rom/tricubic", 1.0, 0.9, 1.2),
-             _row("trilinear/trilinear", 0.7, 0.7, 0.8),
-             _row("mesh: skimage + embree", 3.0, 3.3, 2.9)]
-    anim = [_row("catmull-rom/tricubic", 0.5, 0.6, 0.5),
-            _row("trilinear/trilinear", 0.1, 0.1, 0.1),
-            _row("mesh: skimage + embree", 0.2, 0.2, 0.2)]
+    first = _rows((1.0, 0.9, 1.2), (0.7, 0.7, 0.8), (3.0, 3.3, 2.9))
+    anim = _rows((0.5, 0.6, 0.5), (0.1, 0.1, 0.1), (0.2, 0.2, 0.2))
     fits = {"volume_exponent": 2.31, "volume_fit_range": [128, 512], "pixel_exponent": 0.9}
     got = verdicts(first, anim, {"rss_mb": 4095.0}, fits)
     values = [f["value"] for f in got]
@@ -35,14 +37,10 @@ def test_a_verdict_is_claimed_beyond_the_spread_only_where_every_pair_of_runs_gi
     from isobench.bench.perf.floors import status_text
     # mesh 3.0 (2.9-3.3): cr 0.9-1.2 gives ratios 2.9/1.2 = 2.42 .. 3.3/0.9 = 3.67 (straddles
     # 3); tri 0.5-0.55 gives 5.27 .. 6.6 (all >= 5)
-    first = [_row("catmull-rom/tricubic", 1.0, 0.9, 1.2),
-             _row("trilinear/trilinear", 0.5, 0.55, 0.52),
-             _row("mesh: skimage + embree", 3.0, 3.3, 2.9)]
+    first = _rows((1.0, 0.9, 1.2), (0.5, 0.55, 0.52), (3.0, 3.3, 2.9))
     # animation: cr 0.5-0.6 over mesh 0.2-0.25: 2.0 .. 3.0 (not met, straddling 2 from 2.0);
     # tri 0.1 over 0.2-0.25: 0.4 .. 0.5 (met throughout)
-    anim = [_row("catmull-rom/tricubic", 0.5, 0.6, 0.55),
-            _row("trilinear/trilinear", 0.1, 0.1, 0.1),
-            _row("mesh: skimage + embree", 0.22, 0.2, 0.25)]
+    anim = _rows((0.5, 0.6, 0.55), (0.1, 0.1, 0.1), (0.22, 0.2, 0.25))
     got = verdicts(first, anim, {"rss_mb": 100.0}, {"volume_exponent": 1.0})
     cr, tri, acr, atri = got[:4]
     assert math.isclose(cr["range"][0], 2.9 / 1.2) and math.isclose(cr["range"][1], 3.3 / 0.9)
