@@ -17,7 +17,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
+
+from isobench.methods.parallel import run_rows
 
 
 @dataclass
@@ -37,3 +40,33 @@ class HitBuffer:
     def empty(cls, height: int, width: int) -> HitBuffer:
         return cls(np.zeros((height, width), bool), np.full((height, width), np.nan),
                    np.zeros((height, width, 3), np.float32))
+
+
+@nb.njit(cache=True, nogil=True)
+def _count_rows(r0, r1, mask, tested, skipped, out):
+    # per image row: cells tested, cells skipped, pixels that skipped and tested none, hits
+    for r in range(r0, r1):
+        n_tested = 0
+        n_skipped = 0
+        only_skipped = 0
+        hit = 0
+        for c in range(mask.shape[1]):
+            n_tested += tested[r, c]
+            n_skipped += skipped[r, c]
+            only_skipped += (tested[r, c] == 0) & (skipped[r, c] > 0)
+            hit += mask[r, c]
+        out[r, 0] = n_tested
+        out[r, 1] = n_skipped
+        out[r, 2] = only_skipped
+        out[r, 3] = hit
+
+
+def counters(mask: np.ndarray, tested: np.ndarray, skipped: np.ndarray) -> dict:
+    """An image's caster counters from its per-pixel arrays: ``cells_tested``,
+    ``cells_skipped``, ``columns_skipped`` (the pixels whose ray skipped cells and tested
+    none) and ``pixels_hit``, counted per image row in parallel."""
+    per_row = np.empty((mask.shape[0], 4), np.int64)
+    run_rows(_count_rows, mask.shape[0], np.ascontiguousarray(mask), tested, skipped, per_row)
+    n_tested, n_skipped, only_skipped, hit = (int(n) for n in per_row.sum(axis=0))
+    return {"cells_tested": n_tested, "cells_skipped": n_skipped,
+            "columns_skipped": only_skipped, "pixels_hit": hit}

@@ -28,6 +28,7 @@ from isobench.methods.casting.sparse import SparsePlan
 from isobench.methods.errors import InputError
 from isobench.methods.gradients import central_gradient, check_gradient, sparse_holds_central
 from isobench.methods.hits import HitBuffer
+from isobench.methods.hits import counters as image_counters
 from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import ray_major
 from isobench.methods.shading import Material, shade
@@ -296,9 +297,7 @@ def cast(resampled: Resampled, iso: float, tracer="tricubic", solver="robust",
                   "bounds_s": (t_ranges - t0) + (t1 - t_caps),
                   "trace_s": (t_caps - t_ranges) + (t2 - t1), **extra_stats}
     if counters:
-        hits.stats.update(cells_tested=int(tested.sum()), cells_skipped=int(skipped.sum()),
-                          columns_skipped=int(((tested == 0) & (skipped > 0)).sum()),
-                          pixels_hit=int(mask.sum()))
+        hits.stats.update(image_counters(mask, tested, skipped))
     return hits
 
 

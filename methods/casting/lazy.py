@@ -66,7 +66,7 @@ import numpy as np
 from isobench.methods import tgrid
 from isobench.methods.casting.box import box_interval
 from isobench.methods.casting.sparse import SparsePlan, _vertex_range_row
-from isobench.methods.hits import HitBuffer
+from isobench.methods.hits import HitBuffer, counters
 from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import cell_and_fraction
 
@@ -414,35 +414,11 @@ def add_stats(totals: dict, stats: dict) -> None:
             totals[key] = value
 
 
-@nb.njit(cache=True, nogil=True)
-def _count_rows(r0, r1, mask, tested, skipped, out):
-    # per image row: pixels hit, cells tested, cells skipped, pixels that skipped and tested none
-    for r in range(r0, r1):
-        hit = 0
-        n_tested = 0
-        n_skipped = 0
-        only_skipped = 0
-        for c in range(mask.shape[1]):
-            hit += mask[r, c]
-            n_tested += tested[r, c]
-            n_skipped += skipped[r, c]
-            only_skipped += (tested[r, c] == 0) & (skipped[r, c] > 0)
-        out[r, 0] = hit
-        out[r, 1] = n_tested
-        out[r, 2] = n_skipped
-        out[r, 3] = only_skipped
-
-
 def final_stats(totals: dict, hits: HitBuffer, n_bands: int = 1) -> dict:
-    """``totals`` with the image's counters taken from its hit buffer: ``pixels_hit``,
-    ``cells_tested``, ``cells_skipped`` and ``columns_skipped`` (the pixels whose ray skipped
-    cells and tested none), counted per image row in parallel."""
-    per_row = np.empty((hits.shape[0], 4), np.int64)
-    run_rows(_count_rows, hits.shape[0], hits.mask, hits.cells_tested, hits.cells_skipped,
-             per_row)
-    hit, tested, skipped, only_skipped = (int(n) for n in per_row.sum(axis=0))
-    return {**totals, "pixels_hit": hit, "cells_tested": tested, "cells_skipped": skipped,
-            "columns_skipped": only_skipped, "bands": n_bands}
+    """``totals`` with the image's counters taken from its hit buffer
+    (:func:`methods.hits.counters`) and ``bands``."""
+    return {**totals, **counters(hits.mask, hits.cells_tested, hits.cells_skipped),
+            "bands": n_bands}
 
 
 def trace_lazily(windows: Windows, pj: np.ndarray, pi: np.ndarray, resample, cast) -> HitBuffer:

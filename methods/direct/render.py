@@ -19,7 +19,7 @@ import numpy as np
 from isobench.methods import registry
 from isobench.methods.direct.kernel import SKIP_CELL, SKIP_MACRO, TEST, trace_rows
 from isobench.methods.errors import InputError
-from isobench.methods.hits import HitBuffer
+from isobench.methods.hits import HitBuffer, counters
 from isobench.methods.parallel import run_rows
 from isobench.methods.shading import Material, shade
 from isobench.methods.tgrid import DEFAULT_FACTOR, make_tgrid
@@ -113,9 +113,7 @@ def render_direct(volume: Volume, iso: float, view: View, trace="tricubic",
              float(iso), TRACERS[name][1], mask, depth, grad, tested, skipped, chunk=ROW_CHUNK)
     t2 = time.perf_counter()
     hits = HitBuffer(mask, depth, normals_from_t_gradient(grad, mask), tested, skipped)
-    hits.stats = {"cells_tested": int(tested.sum()), "cells_skipped": int(skipped.sum()),
-                  "columns_skipped": int(((tested == 0) & (skipped > 0)).sum()),
-                  "pixels_hit": int(mask.sum()), "sparse": "off (no T)",
+    hits.stats = {**counters(mask, tested, skipped), "sparse": "off (no T)",
                   "bounds_s": t1 - t0, "trace_s": t2 - t1}
     rgb = shade(hits, material)
     t3 = time.perf_counter()
