@@ -369,13 +369,14 @@ def copy_hits(into: HitBuffer, at, new: HitBuffer, take=slice(None)) -> None:
     ``take`` index the image (a bool mask of pixels, or a slice of rows). Whole buffers into
     a slice of rows, C-ordered (a band's hits into the image's) are copied in parallel over
     the rows."""
-    dst = [getattr(into, name)[at] for name in HIT_FIELDS]
-    src = [getattr(new, name)[take] for name in HIT_FIELDS]
-    rows = isinstance(at, slice) and take == slice(None)
-    if rows and all(d.shape == s.shape and d.dtype == s.dtype and d.flags.c_contiguous
-                    and s.flags.c_contiguous for d, s in zip(dst, src)):
-        run_rows(_copy_rows_of, len(src[0]), *src, *dst)
-        return
+    if isinstance(at, slice) and take == slice(None):
+        # views, not copies: a slice of rows and the whole of the new buffer
+        dst = [getattr(into, name)[at] for name in HIT_FIELDS]
+        src = [getattr(new, name) for name in HIT_FIELDS]
+        if all(d.shape == s.shape and d.dtype == s.dtype and d.flags.c_contiguous
+               and s.flags.c_contiguous for d, s in zip(dst, src)):
+            run_rows(_copy_rows_of, len(src[0]), *src, *dst)
+            return
     for name in HIT_FIELDS:
         getattr(into, name)[at] = getattr(new, name)[take]
 
