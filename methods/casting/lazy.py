@@ -65,7 +65,7 @@ import numpy as np
 
 from isobench.methods import tgrid
 from isobench.methods.casting.box import box_interval
-from isobench.methods.casting.sparse import SparsePlan, _vertex_range_row
+from isobench.methods.casting.sparse import SparsePlan, _vertex_range_row, stencil_cells
 from isobench.methods.hits import HitBuffer, counters
 from isobench.methods.parallel import run_rows
 from isobench.methods.resamplers.shared import cell_and_fraction
@@ -175,7 +175,8 @@ def _new_vertices(j0, j1, start, end, lo_off, n_taps, nk, first, grew, done, vfr
     for j in range(j0, j1):
         if not first:
             changed = False
-            for cj in range(max(j - lo_off - n_taps + 1, 0), min(j - lo_off, ncj - 1) + 1):
+            cj0, cj1 = stencil_cells(j, lo_off, n_taps, ncj)
+            for cj in range(cj0, cj1):
                 changed |= grew[cj]
             if not changed:
                 vfrom[j] = 0

@@ -597,6 +597,13 @@ def _settle_stops(r0, r1, row0, every, columns, active, coarse, r, a, window1, n
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
+def stencil_cells(v, lo_off, n_taps, n_cells):
+    """The cells ``[c0, c1)`` of ``n_cells`` along an axis whose stencils (offsets ``lo_off ..
+    lo_off + n_taps - 1``) hold vertex ``v``."""
+    return max(v - lo_off - n_taps + 1, 0), min(v - lo_off, n_cells - 1) + 1
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
 def _vertex_range_row(j, cstart, cstop, lo_off, n_taps, nk, vstart, vstop, s_col, e_col):
     # vertex row j's ranges (vstart, vstop: 1-D, its vertices): over the cells whose stencils
     # hold a vertex, the least start + lo_off and the greatest stop - 1 + lo_off + n_taps of
@@ -606,7 +613,8 @@ def _vertex_range_row(j, cstart, cstop, lo_off, n_taps, nk, vstart, vstop, s_col
     for ci in range(nci):
         s_col[ci] = nk
         e_col[ci] = 0
-    for cj in range(max(j - lo_off - n_taps + 1, 0), min(j - lo_off, ncj - 1) + 1):
+    cj0, cj1 = stencil_cells(j, lo_off, n_taps, ncj)
+    for cj in range(cj0, cj1):
         row_start = cstart[cj]
         row_stop = cstop[cj]
         for ci in range(nci):
@@ -619,7 +627,8 @@ def _vertex_range_row(j, cstart, cstop, lo_off, n_taps, nk, vstart, vstop, s_col
     for i in range(vstart.shape[0]):
         s = nk
         e = 0
-        for ci in range(max(i - lo_off - n_taps + 1, 0), min(i - lo_off, nci - 1) + 1):
+        ci0, ci1 = stencil_cells(i, lo_off, n_taps, nci)
+        for ci in range(ci0, ci1):
             s = min(s, s_col[ci])
             e = max(e, e_col[ci])
         if e <= s:
