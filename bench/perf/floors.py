@@ -8,8 +8,8 @@ before and after (``os.getloadavg``). Marschner-Lobb, iso 0.5, view (30, 20, 0):
 
 * *first frame*, n^3 at size^2 (default 256^3, 1024^2), the runs of the methods and the
   mesh pipeline interleaved round by round (a drifting load falls on every side alike),
-  each after the process's threads are idle again (:func:`settle`: Embree's spin after a
-  trace would fall on the next run), in a process whose kernels are
+  each after the process's threads are idle again (:func:`bench.perf.timing.settle`:
+  Embree's spin after a trace would fall on the next run), in a process whose kernels are
   loaded (one untimed frame of the same view and size first: a small warm-up frame leaves
   some of lazy T's paths, its bands and growing passes, to load on the first large frame,
   0.63 s against 0.50 s after it, catmull-rom) but with nothing kept from an earlier frame
@@ -43,7 +43,13 @@ import sys
 import time
 
 from isobench.bench.perf.suite import exponent_tables, ml_volume
-from isobench.bench.perf.timing import environment, print_table, write_json
+from isobench.bench.perf.timing import (
+    environment,
+    interleaved,
+    print_table,
+    settle,
+    write_json,
+)
 from isobench.bench.study.spread import spread
 from isobench.methods import per_volume, workspace
 from isobench.methods.render import render
@@ -66,27 +72,6 @@ def load() -> float:
         return float("nan")
 
 
-#: :func:`settle`'s window (s) and the share of it in CPU time below which the process is idle
-SETTLE_WINDOW = 0.05
-SETTLE_SHARE = 0.1
-
-
-def settle(max_s: float = 2.0) -> float:
-    """Wait, untimed, until this process's threads are idle: a window of
-    :data:`SETTLE_WINDOW` s with less than :data:`SETTLE_SHARE` of it in CPU time, at most
-    ``max_s``; return the seconds waited. Embree's worker threads spin for about 0.1 s of CPU
-    after a trace, so a run timed right after the mesh pipeline's paid for it: catmull-rom's
-    first frame 0.513 s (median of 8) right after a mesh run, 0.463 s after one and a settling
-    pause, 0.456 s after another catmull-rom frame."""
-    t0 = time.perf_counter()
-    while time.perf_counter() - t0 < max_s:
-        c0 = time.process_time()
-        time.sleep(SETTLE_WINDOW)
-        if time.process_time() - c0 < SETTLE_SHARE * SETTLE_WINDOW:
-            break
-    return time.perf_counter() - t0
-
-
 def _timed(fn, repeats: int) -> tuple[dict, list]:
     """The :func:`spread` of ``repeats`` timed calls of ``fn`` (seconds, each after
     :func:`settle`), and the results."""
@@ -100,21 +85,13 @@ def _timed(fn, repeats: int) -> tuple[dict, list]:
 
 
 def _interleaved(runs: dict, repeats: int) -> dict:
-    """Per name of ``runs`` (name -> a function to time) the seconds of ``repeats`` calls and
-    the last call's result, the calls interleaved: round after round, each function once
-    (a load that drifts over the rounds then falls on every side alike), with the load
-    average before and after all of them."""
-    seconds = {name: [] for name in runs}
-    last = {}
+    """Per name of ``runs`` (name -> a function to time) the :func:`spread` of ``repeats``
+    calls (:func:`bench.perf.timing.interleaved`, each after :func:`settle`), the last call's
+    result and the load average before and after all of them."""
     before = load()
-    for _ in range(repeats):
-        for name, fn in runs.items():
-            settle()
-            t0 = time.perf_counter()
-            last[name] = fn()
-            seconds[name].append(time.perf_counter() - t0)
+    samples, last = interleaved(runs, repeats, before_each=settle, keep=True)
     after = load()
-    return {name: (spread(seconds[name]), last[name], [before, after]) for name in runs}
+    return {name: (spread(samples[name]), last[name], [before, after]) for name in runs}
 
 
 def first_frames(vol, iso, view, repeats: int) -> list[dict]:

@@ -22,20 +22,57 @@ def best_of(fn, repeat: int = 5, warmup: int = 1) -> float:
     return best
 
 
-def best_of_interleaved(fns: dict, repeat: int = 3, warmup: int = 1) -> dict:
-    """Seconds of the fastest of ``repeat`` calls of each of ``fns`` (name -> callable), the
-    calls interleaved round by round (a b c, a b c, ...), so that a slow spell of a shared
-    machine touches every candidate alike; ``warmup`` rounds first."""
+def interleaved(fns: dict, repeat: int, warmup: int = 0, before_each=None,
+                keep: bool = False) -> tuple[dict, dict]:
+    """The seconds of ``repeat`` calls of each of ``fns`` (name -> callable), the calls
+    interleaved round by round (a b c, a b c, ...), so that a slow spell of a shared machine
+    touches every candidate alike; ``warmup`` untimed rounds first, and ``before_each()``
+    (untimed) before every timed call. Returns (name -> list of seconds, name -> the last
+    call's result where ``keep``, else nothing: a result is dropped before the next call)."""
     for _ in range(warmup):
         for fn in fns.values():
             fn()
-    best = {name: float("inf") for name in fns}
+    seconds = {name: [] for name in fns}
+    last = {}
     for _ in range(repeat):
         for name, fn in fns.items():
+            if before_each is not None:
+                before_each()
             t0 = time.perf_counter()
-            fn()
-            best[name] = min(best[name], time.perf_counter() - t0)
-    return best
+            result = fn()
+            seconds[name].append(time.perf_counter() - t0)
+            if keep:
+                last[name] = result
+            del result
+    return seconds, last
+
+
+def best_of_interleaved(fns: dict, repeat: int = 3, warmup: int = 1) -> dict:
+    """Seconds of the fastest of ``repeat`` calls of each of ``fns`` (name -> callable),
+    :func:`interleaved`, ``warmup`` rounds first."""
+    seconds, _ = interleaved(fns, repeat, warmup)
+    return {name: min(s, default=float("inf")) for name, s in seconds.items()}
+
+
+#: :func:`settle`'s window (s) and the share of it in CPU time below which the process is idle
+SETTLE_WINDOW = 0.05
+SETTLE_SHARE = 0.1
+
+
+def settle(max_s: float = 2.0) -> float:
+    """Wait, untimed, until this process's threads are idle: a window of
+    :data:`SETTLE_WINDOW` s with less than :data:`SETTLE_SHARE` of it in CPU time, at most
+    ``max_s``; return the seconds waited. Embree's worker threads spin for about 0.1 s of CPU
+    after a trace, so a run timed right after the mesh pipeline's paid for it: catmull-rom's
+    first frame 0.513 s (median of 8) right after a mesh run, 0.463 s after one and a settling
+    pause, 0.456 s after another catmull-rom frame."""
+    t0 = time.perf_counter()
+    while time.perf_counter() - t0 < max_s:
+        c0 = time.process_time()
+        time.sleep(SETTLE_WINDOW)
+        if time.process_time() - c0 < SETTLE_SHARE * SETTLE_WINDOW:
+            break
+    return time.perf_counter() - t0
 
 
 def environment() -> dict:

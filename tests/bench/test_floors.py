@@ -65,7 +65,7 @@ def test_settle_waits_while_a_thread_of_the_process_burns_cpu_and_not_longer():
     import threading
     import time
 
-    from isobench.bench.perf.floors import SETTLE_WINDOW, settle
+    from isobench.bench.perf.timing import SETTLE_WINDOW, settle
     assert settle() < 1.0                                   # idle: a window or a few
     end = time.perf_counter() + 0.4
 
